@@ -1,0 +1,49 @@
+#pragma once
+/// @file
+/// Scenario YAML <-> sim::Scenario, strict (conventions.md: validate at construction, with the
+/// value in the message).
+///
+/// The file mirrors the struct, section for section:
+///
+///     scenario: <name>            duration: <s>            control_period: <s>
+///     model:        gravity, airframe_mass, airframe_inertia[3], link_mass[2], link_length[2],
+///                   link_inertia[2][3]
+///     model_error:  mass_scale, inertia_scale, external_force (signal)
+///     plant:        substeps, actuator_limit (none | [8])
+///     disturbance:  signal          reference: signal
+///     initial_state: eta[8], eta_dot[8], delta_hat[8]
+///     observer:     Tc1, p1, q1, mu, sigma, k, phi, mode (measured_acceleration | differentiation)
+///     controller:   lambda1, lambda2, m, n, p, q, c1, c2, c3, Tc2, Tc3, m2, n2, p2, q2, nu, phi,
+///                   eps_s, compensation (estimate_plus_residual | estimate),
+///                   adaptive: {rho0, rho_a, rho_b, d, k1, k2, epsilon}
+///     metrics:      tracking_band, observer_band
+///
+/// A signal is a sequence of 8 coordinates (x y z phi theta psi q1 q2); each is a number (a
+/// constant) or a map {constant: c, terms: [{amplitude, omega, phase, decay}, ..]} meaning
+/// c + sum a cos(omega t + phase) exp(-decay t); amplitude and omega are required in a term,
+/// phase and decay default to 0, constant to 0.
+///
+/// Rules: an omitted key takes the paper's default (sim::paper_scenario()); an unknown key,
+/// a wrong type, a vector of the wrong length, a non-finite number (.nan, .inf) or a value the
+/// params' validate() rejects is a ConfigError(file, dotted.key, problem). A present but empty
+/// (null) value is a type error, not "use the default".
+
+#include <string>
+
+#include "common/config/config_error.h"
+#include "common/sim/scenario.h"
+
+namespace skyarm::config {
+
+/// Reads and validates `path`. Throws ConfigError (also when the file cannot be read).
+sim::Scenario load_scenario(const std::string& path);
+
+/// Same, from text; `origin_name` stands for the file in errors.
+sim::Scenario load_scenario_from_string(const std::string& text, const std::string& origin_name);
+
+/// Every key of the scenario, in the layout above, with numbers printed to round-trip exactly
+/// (the shortest text that round-trips, at most 17 significant digits): load_scenario_from_string(
+/// emit_scenario_yaml(s)) reproduces s exactly.
+std::string emit_scenario_yaml(const sim::Scenario& scenario);
+
+}  // namespace skyarm::config

@@ -1,0 +1,123 @@
+#include "common/sim/signal.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+namespace skyarm::sim {
+
+Signal::Signal(const VectorN& constant, Terms terms)
+    : constant_(constant), terms_(std::move(terms)) {}
+
+Signal Signal::constant(const VectorN& value) { return Signal(value, Terms{}); }
+
+VectorN Signal::value(double t) const {
+  VectorN out = constant_;
+  for (int i = 0; i < kDof; ++i) {
+    for (const SignalTerm& term : terms_[i]) {
+      out[i] += term.amplitude * std::cos(term.omega * t + term.phase) * std::exp(-term.decay * t);
+    }
+  }
+  return out;
+}
+
+// d/dt [a cos(wt+ph) e^-lt] = a e^-lt (-w sin(wt+ph) - l cos(wt+ph))
+VectorN Signal::first_derivative(double t) const {
+  VectorN out = VectorN::Zero();
+  for (int i = 0; i < kDof; ++i) {
+    for (const SignalTerm& term : terms_[i]) {
+      const double arg = term.omega * t + term.phase;
+      out[i] += term.amplitude * std::exp(-term.decay * t) *
+                (-term.omega * std::sin(arg) - term.decay * std::cos(arg));
+    }
+  }
+  return out;
+}
+
+// d2/dt2 [a cos(wt+ph) e^-lt] = a e^-lt ((l^2 - w^2) cos(wt+ph) + 2 l w sin(wt+ph))
+VectorN Signal::second_derivative(double t) const {
+  VectorN out = VectorN::Zero();
+  for (int i = 0; i < kDof; ++i) {
+    for (const SignalTerm& term : terms_[i]) {
+      const double arg = term.omega * t + term.phase;
+      const double w = term.omega;
+      const double l = term.decay;
+      out[i] += term.amplitude * std::exp(-l * t) *
+                ((l * l - w * w) * std::cos(arg) + 2.0 * l * w * std::sin(arg));
+    }
+  }
+  return out;
+}
+
+double Signal::derivative_norm_bound() const {
+  double sum_sq = 0.0;
+  for (int i = 0; i < kDof; ++i) {
+    double bound_i = 0.0;
+    for (const SignalTerm& term : terms_[i]) {
+      bound_i += std::abs(term.amplitude) * std::hypot(term.omega, term.decay);
+    }
+    sum_sq += bound_i * bound_i;
+  }
+  return std::sqrt(sum_sq);
+}
+
+void Signal::validate(const std::string& prefix) const {
+  auto fail = [&](const std::string& key, double value, const char* rule) {
+    std::ostringstream msg;
+    msg.precision(17);
+    msg << key << " = " << value << ": " << rule;
+    throw std::invalid_argument(msg.str());
+  };
+  for (int i = 0; i < kDof; ++i) {
+    const std::string coord = prefix + "[" + std::to_string(i) + "]";
+    if (!std::isfinite(constant_[i])) fail(coord + ".constant", constant_[i], "must be finite");
+    for (std::size_t j = 0; j < terms_[i].size(); ++j) {
+      const SignalTerm& term = terms_[i][j];
+      const std::string key = coord + ".terms[" + std::to_string(j) + "]";
+      if (!std::isfinite(term.amplitude)) fail(key + ".amplitude", term.amplitude, "must be finite");
+      if (!std::isfinite(term.omega)) fail(key + ".omega", term.omega, "must be finite");
+      if (!std::isfinite(term.phase)) fail(key + ".phase", term.phase, "must be finite");
+      if (!std::isfinite(term.decay) || term.decay < 0.0) {
+        fail(key + ".decay", term.decay, "must be finite and >= 0 (bounded on t >= 0)");
+      }
+    }
+  }
+}
+
+bool Signal::is_constant() const {
+  for (const auto& coordinate_terms : terms_) {
+    if (!coordinate_terms.empty()) return false;
+  }
+  return true;
+}
+
+bool Signal::operator==(const Signal& other) const {
+  return constant_ == other.constant_ && terms_ == other.terms_;
+}
+
+Signal paper_disturbance() {
+  // algorithm.md §2: each coordinate a sum of a cos(w t) e^(-l t).
+  Signal::Terms terms;
+  terms[0] = {{0.8, 0.3, 0.0, 0.0}};
+  terms[1] = {{0.8, 0.25, 0.0, 0.25}};
+  terms[2] = {{1.2, 0.5, 0.0, 0.25}};
+  terms[3] = {{1.1, 1.0, 0.0, 0.25}};
+  terms[4] = {{0.2, 0.5, 0.0, 0.25}, {0.2, 1.0, 0.0, 0.25}};
+  terms[5] = {{0.6, 1.0, 0.0, 0.15}};
+  terms[6] = {{0.5, 1.0, 0.0, 0.1}};
+  terms[7] = {{0.5, 1.0, 0.0, 0.1}};  // (reading) the 8th repeats the 7th
+  return Signal(VectorN::Zero(), std::move(terms));
+}
+
+Signal paper_reference() {
+  const double pi = 3.14159265358979323846;
+  VectorN constant;
+  constant << 0.0, 0.0, 25.0, pi / 3.0, pi / 6.0, pi / 12.0, pi / 2.0, pi / 3.0;
+  Signal::Terms terms;
+  terms[0] = {{20.0, 1.0, 0.0, 0.0}};        // 20 cos t
+  terms[1] = {{20.0, 1.0, -pi / 2.0, 0.0}};  // 20 sin t = 20 cos(t - pi/2)
+  return Signal(constant, std::move(terms));
+}
+
+}  // namespace skyarm::sim

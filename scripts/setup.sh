@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Installs the Debian packages SkyArm needs (only the missing ones), configures and builds.
+# Safe to re-run. Sourced by scripts/demo.sh and scripts/test.sh; also usable alone:
+#   scripts/setup.sh [extra cmake -D options]
+# Environment: SKYARM_BUILD_DIR (default build), SKYARM_BUILD_TYPE (default Release).
+set -euo pipefail
+
+SKYARM_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+SKYARM_BUILD_DIR="${SKYARM_BUILD_DIR:-$SKYARM_ROOT/build}"
+SKYARM_BUILD_TYPE="${SKYARM_BUILD_TYPE:-Release}"
+
+skyarm_packages=(
+  cmake ninja-build g++ pkg-config
+  libeigen3-dev libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  libfastrtps-dev libfastcdr-dev fastddsgen
+  python3 python3-numpy python3-matplotlib
+  libzstd-dev iproute2 openssl procps
+)
+
+skyarm_install_packages() {
+  local missing=() p
+  for p in "${skyarm_packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  local sudo=""
+  if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+  echo "[setup] installing: ${missing[*]}"
+  $sudo apt-get update -qq
+  $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+skyarm_build() {
+  local build_dir="$1"; shift
+  local generator=()
+  if [ ! -f "$build_dir/CMakeCache.txt" ]; then generator=(-G Ninja); fi
+  cmake -S "$SKYARM_ROOT" -B "$build_dir" "${generator[@]}" \
+    -DCMAKE_BUILD_TYPE="$SKYARM_BUILD_TYPE" "$@"
+  cmake --build "$build_dir" -j"$(nproc)"
+}
+
+if [ "${BASH_SOURCE[0]}" = "$0" ]; then
+  skyarm_install_packages
+  skyarm_build "$SKYARM_BUILD_DIR" "$@"
+fi

@@ -1,0 +1,19 @@
+# skyarm_add_test(<name> SOURCES <files> LIBS <targets> LABELS <unit|integration|e2e> [TIMEOUT s])
+# One executable per test file group; every GoogleTest case becomes a CTest test carrying the
+# labels, so `ctest -L unit` runs a slice.
+function(skyarm_add_test name)
+  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 300)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    SKYARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SKYARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name}
+    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+    DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(unit)

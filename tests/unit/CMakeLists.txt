@@ -1,0 +1,3 @@
+add_subdirectory(dynamics)
+add_subdirectory(control)
+add_subdirectory(sim)

@@ -1,0 +1,11 @@
+# The scenario loader, signals, metrics, the in-process closed loop and `skyarm sim`.
+skyarm_add_test(sim_config_test SOURCES config_test.cpp
+  LIBS skyarm_config LABELS unit TIMEOUT 60)
+skyarm_add_test(sim_signal_metrics_test SOURCES signal_metrics_test.cpp
+  LIBS skyarm_sim LABELS unit TIMEOUT 60)
+skyarm_add_test(sim_closed_loop_test SOURCES closed_loop_test.cpp
+  LIBS skyarm_config LABELS unit TIMEOUT 300)
+skyarm_add_test(sim_cli_test SOURCES cli_test.cpp
+  LIBS skyarm_config LABELS unit TIMEOUT 120)
+# The CLI test runs the real binary.
+add_dependencies(sim_cli_test skyarm)

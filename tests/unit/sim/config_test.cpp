@@ -1,0 +1,196 @@
+// The strict scenario loader: every error names the file, the dotted key and the problem;
+// the shipped paper.yaml is exactly the paper's scenario; emit -> load reproduces a scenario.
+
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "common/config/config_error.h"
+#include "common/config/scenario_loader.h"
+
+namespace skyarm::config {
+namespace {
+
+const std::string kOrigin = "test.yaml";
+
+/// Loads `text`, expects a ConfigError and returns it.
+ConfigError expect_error(const std::string& text) {
+  try {
+    load_scenario_from_string(text, kOrigin);
+  } catch (const ConfigError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no ConfigError for:\n" << text;
+  return ConfigError("", "", "");
+}
+
+void expect_same(const sim::Scenario& a, const sim::Scenario& b) {
+  // The emitter writes every field with round-trip precision, so equal text = equal scenario.
+  EXPECT_EQ(emit_scenario_yaml(a), emit_scenario_yaml(b));
+  EXPECT_EQ(a.name, b.name);
+  EXPECT_EQ(a.duration, b.duration);
+  EXPECT_EQ(a.control_period, b.control_period);
+  EXPECT_TRUE(a.disturbance == b.disturbance);
+  EXPECT_TRUE(a.reference == b.reference);
+  EXPECT_EQ(a.initial.eta, b.initial.eta);
+  EXPECT_EQ(a.observer.Tc1, b.observer.Tc1);
+  EXPECT_EQ(a.controller.Tc2, b.controller.Tc2);
+  EXPECT_EQ(a.controller.adaptive.epsilon, b.controller.adaptive.epsilon);
+  EXPECT_EQ(a.model.link_inertia[1], b.model.link_inertia[1]);
+}
+
+TEST(ScenarioConfig, PaperYamlIsExactlyThePaperScenario) {
+  const sim::Scenario loaded =
+      load_scenario(std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/paper.yaml");
+  expect_same(loaded, sim::paper_scenario());
+}
+
+TEST(ScenarioConfig, EmptyDocumentIsThePaperScenario) {
+  expect_same(load_scenario_from_string("", kOrigin), sim::paper_scenario());
+  expect_same(load_scenario_from_string("scenario: paper\n", kOrigin), sim::paper_scenario());
+}
+
+TEST(ScenarioConfig, ShippedScenariosLoad) {
+  const std::string dir = std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/";
+  const sim::Scenario setpoint = load_scenario(dir + "setpoint.yaml");
+  EXPECT_TRUE(setpoint.reference.is_constant());
+  EXPECT_EQ(setpoint.reference.value(3.0)[2], 10.0);
+  const sim::Scenario model_error = load_scenario(dir + "model_error.yaml");
+  EXPECT_EQ(model_error.model_error.mass_scale, 1.2);
+  EXPECT_EQ(model_error.model_error.inertia_scale, 1.3);
+  EXPECT_FALSE(model_error.model_error.external_force.is_constant());
+  EXPECT_FALSE(model_error.model_error.is_none());
+}
+
+TEST(ScenarioConfig, EmitThenLoadRoundTripsANonDefaultScenario) {
+  sim::Scenario s = sim::paper_scenario();
+  s.name = "custom";
+  s.duration = 3.5;
+  s.control_period = 5e-4;
+  s.model.airframe_mass = 2.345678901234567;
+  s.model_error.mass_scale = 1.1;
+  s.model_error.external_force = sim::Signal::constant(sim::VectorN::LinSpaced(0.1, 0.8));
+  s.plant.substeps = 7;
+  s.plant.actuator_limit = sim::VectorN::Constant(123.456);
+  s.initial.eta << 1.0 / 3.0, -2, 3, 0.1, -0.2, 0.3, 0.4, -0.5;
+  s.initial.delta_hat.setConstant(-0.7);
+  s.observer.mode = control::ObserverMode::kDifferentiation;
+  s.observer.sigma = 3.25;
+  s.controller.compensation = control::Compensation::kEstimate;
+  s.controller.adaptive.rho0 = 2.0;
+  s.metrics.tracking_band = 0.05;
+  const sim::Scenario back = load_scenario_from_string(emit_scenario_yaml(s), "emitted");
+  expect_same(back, s);
+  EXPECT_EQ(back.plant.actuator_limit, s.plant.actuator_limit);
+  EXPECT_EQ(back.observer.mode, control::ObserverMode::kDifferentiation);
+  EXPECT_EQ(back.controller.compensation, control::Compensation::kEstimate);
+}
+
+TEST(ScenarioConfig, OmittedKeysTakeThePaperDefaults) {
+  const sim::Scenario s = load_scenario_from_string("observer:\n  Tc1: 5\n", kOrigin);
+  EXPECT_EQ(s.observer.Tc1, 5.0);
+  EXPECT_EQ(s.observer.sigma, 2.0);
+  EXPECT_EQ(s.controller.Tc2, 8.0);
+}
+
+TEST(ScenarioConfig, UnknownTopLevelKeyListsTheValidKeys) {
+  const ConfigError e = expect_error("durration: 5\n");
+  EXPECT_EQ(e.file(), kOrigin);
+  EXPECT_EQ(e.key(), "durration");
+  EXPECT_NE(e.problem().find("unknown key"), std::string::npos) << e.what();
+  EXPECT_NE(e.problem().find("duration"), std::string::npos) << e.what();
+  EXPECT_NE(e.problem().find("control_period"), std::string::npos) << e.what();
+}
+
+TEST(ScenarioConfig, UnknownNestedKeyIsNamedWithItsPath) {
+  const ConfigError e = expect_error("controller:\n  adaptive:\n    rho_c: 1\n");
+  EXPECT_EQ(e.key(), "controller.adaptive.rho_c");
+  EXPECT_NE(e.problem().find("rho_b"), std::string::npos) << e.what();
+  const ConfigError t = expect_error(
+      "disturbance: [0, 0, 0, 0, 0, 0, 0, {terms: [{amplitude: 1, omega: 1, freq: 2}]}]\n");
+  EXPECT_EQ(t.key(), "disturbance[7].terms[0].freq");
+}
+
+TEST(ScenarioConfig, DuplicateKeyIsAnError) {
+  const ConfigError e = expect_error("observer:\n  Tc1: 5\n  Tc1: 6\n");
+  EXPECT_EQ(e.key(), "observer.Tc1");
+  EXPECT_NE(e.problem().find("duplicate"), std::string::npos);
+}
+
+TEST(ScenarioConfig, WrongTypeNamesKeyAndValue) {
+  const ConfigError e = expect_error("observer:\n  Tc1: fast\n");
+  EXPECT_EQ(e.file(), kOrigin);
+  EXPECT_EQ(e.key(), "observer.Tc1");
+  EXPECT_NE(e.problem().find("expected a number"), std::string::npos) << e.what();
+  EXPECT_NE(e.problem().find("fast"), std::string::npos) << e.what();
+
+  EXPECT_EQ(expect_error("observer: 3\n").key(), "observer");
+  EXPECT_EQ(expect_error("observer:\n  Tc1: \"8\"\n").key(), "observer.Tc1");
+  EXPECT_EQ(expect_error("observer:\n  Tc1:\n").key(), "observer.Tc1");
+  EXPECT_EQ(expect_error("plant:\n  substeps: 2.5\n").key(), "plant.substeps");
+  EXPECT_EQ(expect_error("initial_state:\n  eta: 0\n").key(), "initial_state.eta");
+  EXPECT_EQ(expect_error("observer:\n  mode: magic\n").key(), "observer.mode");
+  EXPECT_EQ(expect_error("controller:\n  compensation: both\n").key(), "controller.compensation");
+}
+
+TEST(ScenarioConfig, WrongVectorLengthSaysEight) {
+  const ConfigError e = expect_error("initial_state:\n  eta: [1, 2, 3]\n");
+  EXPECT_EQ(e.key(), "initial_state.eta");
+  EXPECT_NE(e.problem().find("expected 8"), std::string::npos) << e.what();
+  EXPECT_NE(e.problem().find("got 3"), std::string::npos) << e.what();
+  EXPECT_EQ(expect_error("reference: [1, 2]\n").key(), "reference");
+  EXPECT_EQ(expect_error("plant:\n  actuator_limit: [1, 2, 3, 4, 5, 6, 7, 8, 9]\n").key(),
+            "plant.actuator_limit");
+  EXPECT_EQ(expect_error("model:\n  link_mass: [0.5]\n").key(), "model.link_mass");
+}
+
+TEST(ScenarioConfig, OutOfRangeValueIsRethrownWithTheFile) {
+  const ConfigError e = expect_error("controller:\n  Tc2: -1\n");
+  EXPECT_EQ(e.file(), kOrigin);
+  EXPECT_EQ(e.key(), "controller.Tc2");
+  EXPECT_NE(e.problem().find("-1"), std::string::npos) << e.what();
+  EXPECT_NE(e.problem().find("> 0"), std::string::npos) << e.what();
+
+  EXPECT_EQ(expect_error("observer:\n  sigma: 0\n").key(), "observer.sigma");
+  EXPECT_EQ(expect_error("model:\n  airframe_mass: -2\n").key(), "model.airframe_mass");
+  EXPECT_EQ(expect_error("plant:\n  substeps: 0\n").key(), "plant.substeps");
+  EXPECT_EQ(expect_error("duration: 0\n").key(), "duration");
+  EXPECT_EQ(expect_error("metrics:\n  tracking_band: 0\n").key(), "metrics.tracking_band");
+  EXPECT_EQ(expect_error("model_error:\n  inertia_scale: 0\n").key(), "model_error.inertia_scale");
+  EXPECT_EQ(expect_error("disturbance: [0, 0, 0, 0, 0, 0, 0, {terms: [{amplitude: 1, omega: 1, "
+                         "decay: -1}]}]\n").key(),
+            "disturbance[7].terms[0].decay");
+  // m/n outside (1, 2): the params' own rule, reported under the pair.
+  const ConfigError r = expect_error("controller:\n  m: 7\n");
+  EXPECT_NE(r.key().find("controller."), std::string::npos) << r.what();
+}
+
+TEST(ScenarioConfig, NonFiniteNumbersAreRejected) {
+  for (const char* text : {"observer:\n  k: .nan\n", "observer:\n  k: .inf\n",
+                           "observer:\n  k: -.inf\n", "observer:\n  k: nan\n",
+                           "observer:\n  k: 1e999\n"}) {
+    const ConfigError e = expect_error(text);
+    EXPECT_EQ(e.key(), "observer.k") << text;
+    EXPECT_FALSE(e.problem().empty());
+  }
+  const ConfigError e = expect_error("initial_state:\n  eta: [0, 0, 0, 0, .nan, 0, 0, 0]\n");
+  EXPECT_EQ(e.key(), "initial_state.eta[4]");
+  EXPECT_NE(e.problem().find("finite"), std::string::npos) << e.what();
+}
+
+TEST(ScenarioConfig, SyntaxErrorAndMissingFile) {
+  const ConfigError e = expect_error("observer: [1, 2\n");
+  EXPECT_EQ(e.file(), kOrigin);
+  EXPECT_NE(e.problem().find("line"), std::string::npos) << e.what();
+  try {
+    load_scenario("/nonexistent/dir/scenario.yaml");
+    ADD_FAILURE() << "no error for a missing file";
+  } catch (const ConfigError& err) {
+    EXPECT_EQ(err.file(), "/nonexistent/dir/scenario.yaml");
+    EXPECT_NE(err.problem().find("cannot open"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace skyarm::config

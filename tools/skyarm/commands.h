@@ -1,0 +1,20 @@
+#pragma once
+/// @file
+/// Subcommand registration for the `skyarm` tool. Each register_* function adds its
+/// subcommands to `app`; a subcommand's callback stores its process exit code in
+/// `*exit_code` (0 ok, 1 runtime failure, 2 bad input). Callbacks may throw
+/// skyarm::config::ConfigError (exit 2) or any std::exception (exit 1); main() maps them.
+
+#include <CLI/CLI.hpp>
+
+namespace skyarm::tools {
+
+/// `skyarm sim`: the in-process simulator (no DDS).
+void register_sim_commands(CLI::App& app, int* exit_code);
+
+#ifdef SKYARM_WITH_DDS
+/// `skyarm launch`, `skyarm topic list|echo|hz`, ...
+void register_dds_commands(CLI::App& app, int* exit_code);
+#endif
+
+}  // namespace skyarm::tools

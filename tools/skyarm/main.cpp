@@ -1,0 +1,39 @@
+/// @file
+/// `skyarm`: one command line for the simulator and the distributed system's tools.
+/// Exit codes: 0 ok, 1 runtime failure, 2 bad input (flags, config, files).
+
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "common/config/config_error.h"
+#include "tools/skyarm/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"SkyArm: predefined-time control of an aerial manipulator"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  skyarm::tools::register_sim_commands(app, &exit_code);
+#ifdef SKYARM_WITH_DDS
+  skyarm::tools::register_dds_commands(app, &exit_code);
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const skyarm::config::ConfigError& e) {
+    std::cerr << "skyarm: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "skyarm: invalid input: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "skyarm: " << e.what() << "\n";
+    return 1;
+  }
+  return exit_code;
+}

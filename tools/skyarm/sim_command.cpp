@@ -1,0 +1,219 @@
+/// @file
+/// `skyarm sim`: runs the in-process closed loop (common/sim) for one or all laws and writes
+///     <out>/<law>.csv      time series (columns: common/sim/output.h)
+///     <out>/summary.json   metrics, guarantee verdicts with margins, the scenario
+///     <out>/scenario.yaml  the exact configuration used (after --duration)
+///     <out>/fig*.png       the paper's Figures 2-5 and tracking-error plots (tools/plot/plot_run.py)
+/// and prints a table of settling times and guarantee verdicts.
+///
+/// Exit codes: 0 ok (a violated guarantee is a finding, reported, not a failure of the tool),
+/// 2 bad input (flags, scenario file), 1 runtime failure (cannot write, plotting failed).
+
+#include <sys/wait.h>
+#include <spawn.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "common/config/config_error.h"
+#include "common/config/scenario_loader.h"
+#include "common/sim/closed_loop.h"
+#include "common/sim/metrics.h"
+#include "common/sim/output.h"
+#include "tools/skyarm/commands.h"
+
+extern char** environ;
+
+namespace skyarm::tools {
+
+namespace {
+
+#ifndef SKYARM_PLOT_SCRIPT
+#error "SKYARM_PLOT_SCRIPT must be defined (absolute path of tools/plot/plot_run.py)"
+#endif
+constexpr const char* kPlotScript = SKYARM_PLOT_SCRIPT;
+constexpr const char* kPython = "/usr/bin/python3";
+
+struct SimOptions {
+  std::string scenario_path;
+  std::string law = "all";
+  std::string out_dir = "sim-out";
+  std::optional<double> duration;
+  bool no_plots = false;
+  int csv_stride = 1;
+};
+
+std::string format_time(const std::optional<double>& t) {
+  if (!t) return "not settled";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f s", *t);
+  return buf;
+}
+
+std::string format_guarantee(const sim::Guarantee& g) {
+  char buf[160];
+  if (g.verdict == sim::Verdict::kNotEvaluated) {
+    std::snprintf(buf, sizeof buf, "%s by %.3g s: not evaluated (run ends before)", g.name.c_str(),
+                  g.deadline);
+  } else {
+    std::snprintf(buf, sizeof buf, "%s by %.3g s: %s (worst %.3e vs band %.1e)", g.name.c_str(),
+                  g.deadline, sim::to_string(g.verdict), g.worst_after_deadline, g.band);
+  }
+  return buf;
+}
+
+/// Runs argv without a shell; returns the exit status or throws with a clear message.
+int run_process(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) throw std::runtime_error(std::string("cannot start ") + args[0] + ": " + std::strerror(rc));
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+}
+
+void make_plots(const SimOptions& opt, const sim::Scenario& scenario,
+                const std::vector<control::Law>& laws) {
+  if (!std::filesystem::exists(kPython)) {
+    throw std::runtime_error(std::string("plots need ") + kPython +
+                             " with matplotlib (apt-get install python3-matplotlib); "
+                             "use --no-plots to skip them");
+  }
+  if (!std::filesystem::exists(kPlotScript)) {
+    throw std::runtime_error(std::string("plot script not found: ") + kPlotScript +
+                             " (use --no-plots to skip plots)");
+  }
+  std::vector<std::string> args{kPython, kPlotScript, "--dir", opt.out_dir,
+                                "--tc1", std::to_string(scenario.observer.Tc1),
+                                "--tc23",
+                                std::to_string(scenario.controller.Tc2 + scenario.controller.Tc3),
+                                "--title", scenario.name, "--laws"};
+  for (control::Law law : laws) args.emplace_back(control::to_string(law));
+  const int status = run_process(args);
+  if (status == 3) {
+    throw std::runtime_error(std::string(kPython) +
+                             " has no matplotlib (apt-get install python3-matplotlib); "
+                             "use --no-plots to skip plots");
+  }
+  if (status != 0) {
+    throw std::runtime_error("plotting failed (" + std::string(kPlotScript) + " exited with " +
+                             std::to_string(status) + "); the CSV and JSON outputs are written");
+  }
+}
+
+int run_sim(const SimOptions& opt) {
+  std::vector<control::Law> laws;
+  if (opt.law == "all") {
+    laws = {control::Law::kFtsmc, control::Law::kAftsmc, control::Law::kPtAftsmc};
+  } else if (const auto law = control::parse_law(opt.law)) {
+    laws = {*law};
+  } else {
+    throw std::invalid_argument("--law '" + opt.law + "': must be one of ftsmc, aftsmc, pt-aftsmc, all");
+  }
+  sim::Scenario scenario = config::load_scenario(opt.scenario_path);
+  if (opt.duration) {
+    scenario.duration = *opt.duration;
+    try {
+      scenario.validate();
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument(std::string("--duration: ") + e.what());
+    }
+  }
+  for (const std::string& w : scenario.warnings()) std::cerr << "skyarm sim: warning: " << w << "\n";
+
+  std::error_code ec;
+  std::filesystem::create_directories(opt.out_dir, ec);
+  if (ec) throw std::runtime_error("cannot create " + opt.out_dir + ": " + ec.message());
+
+  const std::string yaml = config::emit_scenario_yaml(scenario);
+  {
+    const std::string path = opt.out_dir + "/scenario.yaml";
+    std::ofstream file(path);
+    file << yaml;
+    if (!file) throw std::runtime_error("cannot write " + path);
+  }
+
+  std::vector<sim::RunMetrics> metrics;
+  std::vector<double> rtf;
+  for (control::Law law : laws) {
+    const sim::RunResult run = sim::simulate(scenario, law);
+    metrics.push_back(sim::compute_metrics(run.records, scenario, law));
+    rtf.push_back(run.wall_seconds > 0.0 ? scenario.duration / run.wall_seconds : INFINITY);
+    sim::write_csv(opt.out_dir + "/" + control::to_string(law) + ".csv", run.records, opt.csv_stride);
+  }
+  sim::write_json(opt.out_dir + "/summary.json", sim::summary_json(scenario, yaml, metrics, rtf));
+
+  std::printf("scenario '%s', %.3g s, h = %g s, observer %s, compensation %s\n",
+              scenario.name.c_str(), scenario.duration, scenario.control_period,
+              scenario.observer.mode == control::ObserverMode::kMeasuredAcceleration
+                  ? "measured_acceleration"
+                  : "differentiation",
+              scenario.controller.compensation == control::Compensation::kEstimatePlusResidual
+                  ? "estimate_plus_residual"
+                  : "estimate");
+  std::printf("%-10s %-14s %-14s %-12s %-12s %-10s %s\n", "law", "tracking", "observer",
+              "peak|u|", "chattering", "x realtime", "guarantees");
+  for (std::size_t i = 0; i < metrics.size(); ++i) {
+    const sim::RunMetrics& m = metrics[i];
+    std::string verdicts = format_guarantee(m.observer_guarantee);
+    if (m.pt_guarantee) verdicts += "; " + format_guarantee(*m.pt_guarantee);
+    if (m.aftsmc_settling_bound) {
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "; Thm-2 bound %.3g s", *m.aftsmc_settling_bound);
+      verdicts += buf;
+    }
+    std::printf("%-10s %-14s %-14s %-12.4g %-12.4g %-10.0f %s\n", control::to_string(m.law),
+                format_time(m.tracking_settling_time).c_str(),
+                format_time(m.observer_error_settling_time).c_str(), m.peak_abs_u, m.chattering,
+                rtf[i], verdicts.c_str());
+  }
+  std::printf("per-coordinate tracking settling times (band %.1e):\n", scenario.metrics.tracking_band);
+  for (const sim::RunMetrics& m : metrics) {
+    std::printf("  %-10s", control::to_string(m.law));
+    for (int c = 0; c < dynamics::kDof; ++c) {
+      std::printf(" %s=%s", dynamics::kCoordinateNames[c], format_time(m.coordinates[c].settling_time).c_str());
+    }
+    std::printf("\n");
+  }
+  std::fflush(stdout);
+
+  if (!opt.no_plots) make_plots(opt, scenario, laws);
+  std::printf("outputs in %s\n", opt.out_dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void register_sim_commands(CLI::App& app, int* exit_code) {
+  auto opt = std::make_shared<SimOptions>();
+  CLI::App* sim = app.add_subcommand("sim", "Run the in-process closed-loop simulator (no DDS)");
+  sim->add_option("--scenario", opt->scenario_path, "Scenario YAML (deploy/scenarios/*.yaml)")
+      ->required();
+  sim->add_option("--law", opt->law, "ftsmc | aftsmc | pt-aftsmc | all")->capture_default_str();
+  sim->add_option("--out", opt->out_dir, "Output directory")->capture_default_str();
+  sim->add_option_function<double>(
+      "--duration", [opt](double d) { opt->duration = d; },
+      "Override the scenario's duration (s)");
+  sim->add_flag("--no-plots", opt->no_plots, "Skip the PNG plots");
+  sim->add_option("--csv-stride", opt->csv_stride, "Write every N-th sample to the CSVs")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  sim->callback([opt, exit_code]() { *exit_code = run_sim(*opt); });
+}
+
+}  // namespace skyarm::tools
