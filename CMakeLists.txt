@@ -39,6 +39,10 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 add_subdirectory(common)
+if(SKYARM_WITH_DDS)
+  add_subdirectory(idl)
+  add_subdirectory(components)
+endif()
 add_subdirectory(tools)
 
 if(SKYARM_BUILD_TESTS)

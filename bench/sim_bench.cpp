@@ -10,8 +10,9 @@ namespace {
 
 using skyarm::control::Law;
 
-void run_paper_scenario(benchmark::State& state, Law law) {
-  const skyarm::sim::Scenario scenario = skyarm::sim::paper_scenario();
+void run_paper_scenario(benchmark::State& state, Law law, int substeps = 4) {
+  skyarm::sim::Scenario scenario = skyarm::sim::paper_scenario();
+  scenario.plant.substeps = substeps;
   skyarm::sim::ClosedLoop loop(scenario, law);
   double simulated = 0.0;
   for (auto _ : state) {
@@ -31,9 +32,14 @@ void run_paper_scenario(benchmark::State& state, Law law) {
 void BM_SimPaperFtsmc(benchmark::State& state) { run_paper_scenario(state, Law::kFtsmc); }
 void BM_SimPaperAftsmc(benchmark::State& state) { run_paper_scenario(state, Law::kAftsmc); }
 void BM_SimPaperPtAftsmc(benchmark::State& state) { run_paper_scenario(state, Law::kPtAftsmc); }
+/// The same with one RK4 step per period instead of four: the plant's share of the cost.
+void BM_SimPaperPtAftsmc1Substep(benchmark::State& state) {
+  run_paper_scenario(state, Law::kPtAftsmc, 1);
+}
 
 }  // namespace
 
 BENCHMARK(BM_SimPaperFtsmc)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SimPaperAftsmc)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_SimPaperPtAftsmc)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_SimPaperPtAftsmc1Substep)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -17,3 +17,7 @@ function(skyarm_add_test name)
 endfunction()
 
 add_subdirectory(unit)
+if(SKYARM_WITH_DDS)
+  add_subdirectory(integration)
+  add_subdirectory(e2e)
+endif()

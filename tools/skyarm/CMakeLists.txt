@@ -3,7 +3,24 @@
 add_executable(skyarm main.cpp sim_command.cpp)
 target_link_libraries(skyarm PRIVATE skyarm_sim skyarm_config CLI11::CLI11)
 target_include_directories(skyarm PRIVATE ${PROJECT_SOURCE_DIR})
+if(SKYARM_WITH_DDS)
+  target_sources(skyarm PRIVATE dds_commands.cpp)
+  target_link_libraries(skyarm PRIVATE skyarm_runtime)
+  target_compile_definitions(skyarm PRIVATE SKYARM_WITH_DDS=1)
+endif()
 # `skyarm sim` runs the plot script from the source tree (absolute path compiled in).
 target_compile_definitions(skyarm PRIVATE
   SKYARM_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_run.py")
 
+# Tools engineer: the launcher (no DDS: plain POSIX + yaml-cpp) and the DDS inspection tools.
+# skyarm_launch and skyarm_dds_tools are libraries so tests and bench/ can reuse them.
+if(SKYARM_WITH_DDS)
+  add_library(skyarm_launch STATIC launch_file.cpp launcher.cpp)
+  target_include_directories(skyarm_launch PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(skyarm_launch PUBLIC yaml-cpp skyarm_config)
+  add_library(skyarm_dds_tools STATIC dds_tool.cpp message_text.cpp)
+  target_include_directories(skyarm_dds_tools PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(skyarm_dds_tools PUBLIC skyarm_runtime skyarm_msgs CLI11::CLI11)
+  target_sources(skyarm PRIVATE topic_commands.cpp)
+  target_link_libraries(skyarm PRIVATE skyarm_launch skyarm_dds_tools)
+endif()

@@ -1,0 +1,81 @@
+#!/usr/bin/python3
+"""Writes a transport variant of the SkyArm Fast DDS profiles for bench/loop_latency.sh.
+
+    qos_variant.py IN.xml OUT.xml VARIANT
+
+VARIANT:
+  default  the shipped profiles unchanged: Fast DDS builtin transports (shared memory + UDPv4)
+           and data-sharing AUTO (on for SkyArm's bounded types between processes of one host)
+  shm      shared-memory transport only (skyarm_participant uses an SHM descriptor, builtin
+           transports off), data-sharing OFF on every endpoint profile
+  udp      UDPv4 only (use participant profile skyarm_participant_udp), data-sharing OFF
+Only the transport and data-sharing settings change; every other QoS stays as shipped.
+"""
+import sys
+import xml.etree.ElementTree as ET
+
+NS = "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"
+
+
+def q(tag):
+    return "{%s}%s" % (NS, tag)
+
+
+def sub(parent, tag, text=None):
+    child = ET.SubElement(parent, q(tag))
+    if text is not None:
+        child.text = text
+    return child
+
+
+def data_sharing_off(profiles):
+    for kind in ("data_writer", "data_reader"):
+        for endpoint in profiles.findall(q(kind)):
+            qos = endpoint.find(q("qos"))
+            if qos is None:
+                qos = sub(endpoint, "qos")
+            for old in qos.findall(q("data_sharing")):
+                qos.remove(old)
+            sub(sub(qos, "data_sharing"), "kind", "OFF")
+
+
+def shm_only(profiles):
+    descriptors = profiles.find(q("transport_descriptors"))
+    if descriptors is None:
+        descriptors = ET.Element(q("transport_descriptors"))
+        profiles.insert(0, descriptors)
+    d = sub(descriptors, "transport_descriptor")
+    sub(d, "transport_id", "skyarm_shm")
+    sub(d, "type", "SHM")
+    for participant in profiles.findall(q("participant")):
+        if participant.get("profile_name") != "skyarm_participant":
+            continue
+        rtps = participant.find(q("rtps"))
+        user = ET.Element(q("userTransports"))
+        sub(user, "transport_id", "skyarm_shm")
+        builtin = ET.Element(q("useBuiltinTransports"))
+        builtin.text = "false"
+        rtps.insert(0, builtin)
+        rtps.insert(0, user)
+        return
+    sys.exit("qos_variant.py: no participant profile 'skyarm_participant'")
+
+
+def main():
+    if len(sys.argv) != 4 or sys.argv[3] not in ("default", "shm", "udp"):
+        sys.exit(__doc__)
+    ET.register_namespace("", NS)
+    tree = ET.parse(sys.argv[1])
+    profiles = tree.getroot().find(q("profiles"))
+    if profiles is None:
+        sys.exit("qos_variant.py: %s has no <profiles>" % sys.argv[1])
+    variant = sys.argv[3]
+    if variant in ("shm", "udp"):
+        data_sharing_off(profiles)
+    if variant == "shm":
+        shm_only(profiles)
+    tree.write(sys.argv[2], xml_declaration=True, encoding="UTF-8")
+
+
+if __name__ == "__main__":
+    main()

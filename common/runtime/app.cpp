@@ -1,0 +1,134 @@
+#include "common/runtime/app.h"
+
+#include <cstdlib>
+#include <iostream>
+
+#include <spdlog/spdlog.h>
+
+#include "common/config/config_error.h"
+#include "common/netem/netem_config.h"
+#include "common/runtime/logging.h"
+#include "common/runtime/shutdown.h"
+#include "common/runtime/startup.h"
+
+namespace skyarm::runtime {
+
+ClockMode CommonOptions::clock_mode() const {
+  return mode == "lockstep" ? ClockMode::kLockstep : ClockMode::kRealtime;
+}
+
+ParticipantOptions CommonOptions::participant(const std::string& name) const {
+  ParticipantOptions p;
+  p.profiles_file = profiles;
+  p.participant_profile = participant_profile;
+  p.domain_id = domain;
+  p.name = name;
+  p.netem = netem;
+  return p;
+}
+
+std::string default_profiles_file() {
+  if (const char* env = std::getenv("SKYARM_PROFILES"); env && *env) return env;
+  return SKYARM_DEFAULT_PROFILES;
+}
+std::string default_scenario_file() { return SKYARM_DEFAULT_SCENARIO; }
+std::string default_config_file(const std::string& component) {
+  return std::string(SKYARM_DEFAULT_CONFIG_DIR) + "/" + component + ".yaml";
+}
+
+namespace {
+int default_domain() {
+  if (const char* env = std::getenv("SKYARM_DOMAIN"); env && *env) {
+    char* end = nullptr;
+    const long v = std::strtol(env, &end, 10);
+    if (end && *end == '\0' && v >= 0 && v <= 232) return static_cast<int>(v);
+  }
+  return 0;
+}
+}  // namespace
+
+void add_common_options(CLI::App& app, CommonOptions* o, const std::string& component) {
+  o->config = default_config_file(component);
+  o->profiles = default_profiles_file();
+  o->scenario = default_scenario_file();
+  o->domain = default_domain();
+  app.add_option("--config", o->config, "component YAML configuration")->capture_default_str();
+  app.add_option("--profiles", o->profiles,
+                 "Fast DDS XML QoS profiles file (env SKYARM_PROFILES)")
+      ->capture_default_str();
+  app.add_option("--participant-profile", o->participant_profile,
+                 std::string("participant profile in the profiles file: ") + profile::kParticipant +
+                     " (shared memory + UDPv4) or " + profile::kParticipantUdp + " (UDPv4 only)")
+      ->capture_default_str();
+  app.add_option("--domain", o->domain, "DDS domain id, 0..232 (env SKYARM_DOMAIN)")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  app.add_option("--mode", o->mode,
+                 "clock mode: realtime (the plant runs on a wall-clock timer) or lockstep (every "
+                 "step waits for the command computed from its state)")
+      ->check(CLI::IsMember({"realtime", "lockstep"}))
+      ->capture_default_str();
+  app.add_option("--scenario", o->scenario, "scenario YAML (model, disturbance, reference, gains)")
+      ->capture_default_str();
+  app.add_option("--startup-timeout", o->startup_timeout,
+                 "seconds to wait for peers before exiting with code 1 (0 = forever)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--log-level", o->log_level, std::string("log level: ") + kLogLevels)
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+  app.add_option("--netem", o->netem_spec,
+                 "latency injection on this process's outgoing datagrams (env SKYARM_NETEM), e.g. "
+                 "delay=5ms,jitter=1ms,dist=normal,loss=0.02,dst=127.0.0.1:7413; fields delay, "
+                 "jitter, dist, loss, dst, seed, reorder, limit, limit_bytes "
+                 "(common/netem/netem_config.h)");
+  app.add_flag("--check", o->check, "parse the flags, the config and the scenario, then exit 0");
+}
+
+int run_component(int argc, char** argv, const std::string& component,
+                  const std::string& description,
+                  const std::function<Body(CLI::App&, CommonOptions&)>& declare) {
+  install_signal_handling();
+  CLI::App app(description, component);
+  CommonOptions common;
+  Body body;
+  try {
+    add_common_options(app, &common, component);
+    body = declare(app, common);
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  try {
+    init_logging(component, common.log_level);
+    const CLI::Option* netem_flag = app.get_option("--netem");
+    common.netem = netem::select_netem_config(
+        netem_flag->count() > 0 ? std::optional<std::string>(common.netem_spec) : std::nullopt);
+    return body();
+  } catch (const config::ConfigError& e) {
+    spdlog::error("configuration: {}", e.what());
+    return 2;
+  } catch (const ProfileError& e) {
+    spdlog::error("QoS profiles: {}", e.what());
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("invalid input: {}", e.what());
+    return 2;
+  } catch (const StartupTimeout& e) {
+    spdlog::error("{}", e.what());
+    return 1;
+  } catch (const DdsError& e) {
+    spdlog::error("DDS: {}", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    spdlog::error("fatal: {}", e.what());
+    return 1;
+  }
+}
+
+}  // namespace skyarm::runtime

@@ -1,0 +1,71 @@
+#pragma once
+/// @file
+/// The one main() shape every component shares (conventions.md pattern 8).
+///
+///     int main(int argc, char** argv) {
+///       return skyarm::runtime::run_component(argc, argv, "plant", "SkyArm plant",
+///           [](CLI::App& app, CommonOptions& common) {   // declare flags
+///             ...
+///             return [&]() -> int { ...; return 0; };     // body, after parsing
+///           });
+///     }
+///
+/// Exit codes: 0 ok (and --help, --check), 2 bad input (invalid flag, config::ConfigError,
+/// ProfileError, std::invalid_argument), 1 runtime failure (DdsError, StartupTimeout, any
+/// other exception). Signal handling is installed before anything else.
+///
+/// Common flags: --config, --profiles, --participant-profile, --domain, --mode,
+/// --startup-timeout, --log-level, --check, --scenario, --netem.
+///
+/// --netem SPEC (env SKYARM_NETEM when the flag is absent) turns latency injection on for
+/// every participant of the process (common/netem/netem_config.h has the grammar). The spec is
+/// parsed after the flags, before the body (so --check validates it too); a bad spec is a
+/// ConfigError naming the source and the field: exit 2.
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "common/netem/netem_config.h"
+#include "common/runtime/participant.h"
+
+namespace skyarm::runtime {
+
+struct CommonOptions {
+  std::string config;       ///< component YAML (deploy/config/<component>.yaml)
+  std::string profiles;     ///< Fast DDS XML profiles
+  std::string participant_profile = profile::kParticipant;
+  int domain = 0;
+  std::string mode = "realtime";  ///< realtime | lockstep
+  double startup_timeout = 30.0;  ///< s, 0 = wait forever
+  std::string log_level = "info";
+  bool check = false;             ///< parse config and flags, then exit 0
+  std::string scenario;           ///< scenario YAML (deploy/scenarios/paper.yaml)
+  std::string netem_spec;         ///< --netem as given (meaningful only if the flag was given)
+  /// Latency injection in force (from --netem, else SKYARM_NETEM), resolved by run_component
+  /// before the body runs; nullopt = off. Copied into every participant().
+  std::optional<netem::NetemConfig> netem;
+
+  ClockMode clock_mode() const;
+  /// ParticipantOptions for a participant named `name`.
+  ParticipantOptions participant(const std::string& name) const;
+};
+
+/// Source tree defaults (compiled in, overridable by flags and the SKYARM_PROFILES env var).
+std::string default_profiles_file();
+std::string default_scenario_file();
+std::string default_config_file(const std::string& component);
+
+/// Adds the common flags to `app`, with defaults for `component`.
+void add_common_options(CLI::App& app, CommonOptions* options, const std::string& component);
+
+/// Declares flags, parses, initializes logging, runs the body, maps exceptions to exit codes.
+/// `declare` adds the component's own flags and returns the body to run after parsing.
+using Body = std::function<int()>;
+int run_component(int argc, char** argv, const std::string& component,
+                  const std::string& description,
+                  const std::function<Body(CLI::App&, CommonOptions&)>& declare);
+
+}  // namespace skyarm::runtime

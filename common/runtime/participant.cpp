@@ -1,0 +1,287 @@
+#include "common/runtime/participant.h"
+
+#include <algorithm>
+#include <fstream>
+#include <set>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <spdlog/spdlog.h>
+
+#include "common/netem/latency_injection.h"
+
+namespace skyarm::runtime {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+std::string rc_name(const ReturnCode_t& rc) {
+  switch (rc()) {
+    case ReturnCode_t::RETCODE_OK: return "OK";
+    case ReturnCode_t::RETCODE_ERROR: return "ERROR";
+    case ReturnCode_t::RETCODE_UNSUPPORTED: return "UNSUPPORTED";
+    case ReturnCode_t::RETCODE_BAD_PARAMETER: return "BAD_PARAMETER";
+    case ReturnCode_t::RETCODE_PRECONDITION_NOT_MET: return "PRECONDITION_NOT_MET";
+    case ReturnCode_t::RETCODE_OUT_OF_RESOURCES: return "OUT_OF_RESOURCES";
+    case ReturnCode_t::RETCODE_NOT_ENABLED: return "NOT_ENABLED";
+    case ReturnCode_t::RETCODE_IMMUTABLE_POLICY: return "IMMUTABLE_POLICY";
+    case ReturnCode_t::RETCODE_INCONSISTENT_POLICY: return "INCONSISTENT_POLICY";
+    case ReturnCode_t::RETCODE_ALREADY_DELETED: return "ALREADY_DELETED";
+    case ReturnCode_t::RETCODE_TIMEOUT: return "TIMEOUT";
+    case ReturnCode_t::RETCODE_NO_DATA: return "NO_DATA";
+    case ReturnCode_t::RETCODE_ILLEGAL_OPERATION: return "ILLEGAL_OPERATION";
+    default: return "code " + std::to_string(rc());
+  }
+}
+
+/// Fast DDS ignores errors in an XML file at participant creation; loading it explicitly gives
+/// a return code. Each file is loaded once per process (the factory keeps the profiles).
+void load_profiles_once(const std::string& path) {
+  static std::mutex mutex;
+  static std::set<std::string> loaded;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (loaded.count(path)) return;
+  if (path.empty()) throw ProfileError("no QoS profiles file given (--profiles)");
+  std::ifstream probe(path);
+  if (!probe) throw ProfileError("QoS profiles file '" + path + "': cannot be read");
+  const ReturnCode_t rc = dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(path);
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    throw ProfileError("QoS profiles file '" + path + "': Fast DDS rejected it (" + rc_name(rc) +
+                       "); see the XML parser's messages above");
+  }
+  loaded.insert(path);
+}
+
+}  // namespace
+
+const char* qos_policy_name(std::uint32_t id) {
+  switch (id) {
+    case dds::DURABILITY_QOS_POLICY_ID: return "DURABILITY";
+    case dds::DEADLINE_QOS_POLICY_ID: return "DEADLINE";
+    case dds::LATENCYBUDGET_QOS_POLICY_ID: return "LATENCY_BUDGET";
+    case dds::OWNERSHIP_QOS_POLICY_ID: return "OWNERSHIP";
+    case dds::LIVELINESS_QOS_POLICY_ID: return "LIVELINESS";
+    case dds::RELIABILITY_QOS_POLICY_ID: return "RELIABILITY";
+    case dds::DESTINATIONORDER_QOS_POLICY_ID: return "DESTINATION_ORDER";
+    case dds::HISTORY_QOS_POLICY_ID: return "HISTORY";
+    case dds::RESOURCELIMITS_QOS_POLICY_ID: return "RESOURCE_LIMITS";
+    case dds::PRESENTATION_QOS_POLICY_ID: return "PRESENTATION";
+    case dds::PARTITION_QOS_POLICY_ID: return "PARTITION";
+    case dds::DATAREPRESENTATION_QOS_POLICY_ID: return "DATA_REPRESENTATION";
+    case dds::TYPECONSISTENCYENFORCEMENT_QOS_POLICY_ID: return "TYPE_CONSISTENCY";
+    case dds::INVALID_QOS_POLICY_ID: return "none";
+    default: return "other";
+  }
+}
+
+class Participant::DiscoveryListener : public dds::DomainParticipantListener {
+ public:
+  explicit DiscoveryListener(Participant* owner) : owner_(owner) {}
+  void on_participant_discovery(dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    std::ostringstream guid;
+    guid << info.info.m_guid.guidPrefix;
+    const std::string name = info.info.m_participantName.to_string();
+    {
+      std::lock_guard<std::mutex> lock(owner_->discovered_mutex_);
+      auto& d = owner_->discovered_;
+      auto it = std::find_if(d.begin(), d.end(), [&](const auto& p) { return p.first == guid.str(); });
+      if (info.status == Status::DISCOVERED_PARTICIPANT) {
+        if (it == d.end()) d.emplace_back(guid.str(), name);
+      } else if (info.status == Status::REMOVED_PARTICIPANT ||
+                 info.status == Status::DROPPED_PARTICIPANT) {
+        if (it != d.end()) d.erase(it);
+      }
+    }
+    owner_->discovery_waker_.notify();
+  }
+
+ private:
+  Participant* owner_;
+};
+
+Participant::Participant(const ParticipantOptions& options) : options_(options) {
+  if (options_.domain_id < 0 || options_.domain_id > 232) {
+    throw ProfileError("domain id " + std::to_string(options_.domain_id) +
+                       ": must be in [0, 232] (RTPS port mapping)");
+  }
+  load_profiles_once(options_.profiles_file);
+  auto* factory = dds::DomainParticipantFactory::get_instance();
+  dds::DomainParticipantQos qos;
+  if (factory->get_participant_qos_from_profile(options_.participant_profile, qos) !=
+      ReturnCode_t::RETCODE_OK) {
+    throw ProfileError("participant profile '" + options_.participant_profile + "' not found in '" +
+                       options_.profiles_file + "'");
+  }
+  if (!options_.name.empty()) qos.name(options_.name);
+  if (options_.netem) {
+    // The transport logs its configuration when the participant creates it, and a summary of
+    // what it did when the participant is deleted (spdlog loggers are thread-safe).
+    netem::apply_latency_injection(qos, *options_.netem,
+                                   [](const std::string& line) { spdlog::info("{}", line); });
+  }
+  if (options_.customize_qos) options_.customize_qos(qos);
+  listener_ = std::make_unique<DiscoveryListener>(this);
+  // The participant listener handles no entity status (StatusMask::none): every writer and
+  // reader has its own listener (upstream #3423). Discovery callbacks are not masked.
+  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options_.domain_id), qos,
+                                             listener_.get(), dds::StatusMask::none());
+  if (!participant_) {
+    throw DdsError("create_participant failed (domain " + std::to_string(options_.domain_id) +
+                   ", profile '" + options_.participant_profile + "')");
+  }
+  publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT, nullptr,
+                                              dds::StatusMask::none());
+  if (!publisher_) {
+    factory->delete_participant(participant_);
+    throw DdsError("create_publisher failed (participant '" + options_.name + "')");
+  }
+  subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT, nullptr,
+                                                dds::StatusMask::none());
+  if (!subscriber_) {
+    participant_->delete_publisher(publisher_);
+    factory->delete_participant(participant_);
+    throw DdsError("create_subscriber failed (participant '" + options_.name + "')");
+  }
+}
+
+Participant::~Participant() {
+  // Reverse order of creation: subscriber, publisher, topics, participant.
+  bool leaked = false;
+  if (subscriber_ && participant_->delete_subscriber(subscriber_) != ReturnCode_t::RETCODE_OK) leaked = true;
+  if (publisher_ && participant_->delete_publisher(publisher_) != ReturnCode_t::RETCODE_OK) leaked = true;
+  for (auto it = topics_.rbegin(); it != topics_.rend(); ++it) {
+    if (participant_->delete_topic(*it) != ReturnCode_t::RETCODE_OK) leaked = true;
+  }
+  if (leaked) {
+    spdlog::error("participant '{}': endpoints still alive at teardown (destroy readers/writers "
+                  "before their participant); deleting contained entities",
+                  options_.name);
+    participant_->delete_contained_entities();
+  }
+  participant_->set_listener(nullptr);
+  dds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+dds::Topic* Participant::topic(const char* name, dds::TypeSupport type) {
+  for (dds::Topic* t : topics_) {
+    if (t->get_name() == name) return t;
+  }
+  if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
+    throw DdsError(std::string("register_type '") + type.get_type_name() + "' failed for topic " + name);
+  }
+  dds::Topic* t = participant_->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+  if (!t) throw DdsError(std::string("create_topic failed: ") + name);
+  topics_.push_back(t);
+  return t;
+}
+
+dds::DataWriterQos Participant::writer_qos(const std::string& profile_name) const {
+  dds::DataWriterQos qos;
+  if (publisher_->get_datawriter_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) {
+    throw ProfileError("data_writer profile '" + profile_name + "' not found in '" +
+                       options_.profiles_file + "'");
+  }
+  return qos;
+}
+
+dds::DataReaderQos Participant::reader_qos(const std::string& profile_name) const {
+  dds::DataReaderQos qos;
+  if (subscriber_->get_datareader_qos_from_profile(profile_name, qos) != ReturnCode_t::RETCODE_OK) {
+    throw ProfileError("data_reader profile '" + profile_name + "' not found in '" +
+                       options_.profiles_file + "'");
+  }
+  return qos;
+}
+
+std::vector<std::string> Participant::discovered_participants() const {
+  std::lock_guard<std::mutex> lock(discovered_mutex_);
+  std::vector<std::string> names;
+  for (const auto& p : discovered_) names.push_back(p.second.empty() ? p.first : p.second);
+  return names;
+}
+
+namespace detail {
+
+void WriterListener::on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& s) {
+  counters_->matched = s.current_count;
+  if (waker_) waker_->notify();
+}
+void WriterListener::on_offered_deadline_missed(dds::DataWriter*,
+                                                const dds::OfferedDeadlineMissedStatus& s) {
+  counters_->deadline_missed += static_cast<std::uint64_t>(s.total_count_change);
+  if (waker_) waker_->notify();
+}
+void WriterListener::on_offered_incompatible_qos(dds::DataWriter*,
+                                                 const dds::OfferedIncompatibleQosStatus& s) {
+  counters_->incompatible_qos += static_cast<std::uint64_t>(s.total_count_change);
+  counters_->last_incompatible_policy = s.last_policy_id;
+  if (waker_) waker_->notify();
+}
+void WriterListener::on_liveliness_lost(dds::DataWriter*, const dds::LivelinessLostStatus& s) {
+  counters_->liveliness_lost += static_cast<std::uint64_t>(s.total_count_change);
+}
+
+dds::DataWriter* create_writer(Participant& participant, const char* topic_name, dds::TypeSupport type,
+                               const std::string& profile, int strength,
+                               dds::DataWriterListener* listener) {
+  dds::DataWriterQos qos = participant.writer_qos(profile);
+  if (strength >= 0) qos.ownership_strength().value = static_cast<std::uint32_t>(strength);
+  if (participant.options().netem) netem::apply_latency_injection(qos);  // data sharing off
+  dds::Topic* topic = participant.topic(topic_name, type);
+  dds::DataWriter* w =
+      participant.publisher()->create_datawriter(topic, qos, listener, dds::StatusMask::all());
+  if (!w) {
+    throw DdsError(std::string("create_datawriter failed: topic ") + topic_name + ", profile '" +
+                   profile + "' (inconsistent QoS in the profile?)");
+  }
+  return w;
+}
+
+dds::DataReader* create_reader(Participant& participant, const char* topic_name, dds::TypeSupport type,
+                               const std::string& profile, dds::DataReaderListener* listener) {
+  dds::DataReaderQos qos = participant.reader_qos(profile);
+  if (participant.options().netem) netem::apply_latency_injection(qos);  // data sharing off
+  dds::Topic* topic = participant.topic(topic_name, type);
+  dds::DataReader* r =
+      participant.subscriber()->create_datareader(topic, qos, listener, dds::StatusMask::all());
+  if (!r) {
+    throw DdsError(std::string("create_datareader failed: topic ") + topic_name + ", profile '" +
+                   profile + "' (inconsistent QoS in the profile?)");
+  }
+  return r;
+}
+
+void delete_writer(Participant& participant, dds::DataWriter* w) {
+  if (!w) return;
+  w->set_listener(nullptr);
+  const ReturnCode_t rc = participant.publisher()->delete_datawriter(w);
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    spdlog::error("delete_datawriter failed ({})", rc_name(rc));
+  }
+}
+
+void delete_reader(Participant& participant, dds::DataReader* r) {
+  if (!r) return;
+  r->set_listener(nullptr);
+  const ReturnCode_t rc = participant.subscriber()->delete_datareader(r);
+  if (rc != ReturnCode_t::RETCODE_OK) {
+    spdlog::error("delete_datareader failed ({})", rc_name(rc));
+  }
+}
+
+void on_reader_matched(ReaderCounters* c, const dds::SubscriptionMatchedStatus& s) {
+  c->matched = s.current_count;
+}
+
+void on_reader_liveliness(ReaderCounters* c, const dds::LivelinessChangedStatus& s) {
+  c->alive_writers = s.alive_count;
+  if (s.not_alive_count_change > 0) c->liveliness_lost += static_cast<std::uint64_t>(s.not_alive_count_change);
+}
+
+}  // namespace detail
+}  // namespace skyarm::runtime

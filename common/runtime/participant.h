@@ -1,0 +1,397 @@
+#pragma once
+/// @file
+/// Fast DDS participant, typed writers and readers, all QoS from the XML profiles file.
+///
+/// Ownership and teardown: a Participant owns its DomainParticipant, one Publisher, one
+/// Subscriber and the Topics. Writer<T> / Reader<T> own their DataWriter / DataReader and
+/// their own listener, and must be destroyed before the Participant that made them (declare the
+/// Participant first in a node so C++ destroys in reverse order). The Participant's destructor
+/// deletes subscriber, publisher, topics, then the participant, and if an endpoint was leaked
+/// it logs it and deletes the contained entities anyway.
+///
+/// Errors: every create_* / profile lookup is checked; a failure throws DdsError naming the
+/// entity, the topic and the profile (a missing profile is a configuration error: the profiles
+/// file is data, and Fast DDS itself ignores XML errors, so we look the profile up explicitly).
+///
+/// Listeners (Fast DDS runs them on its own threads, with entity locks held): they only copy
+/// the newest sample into a latch, bump counters and notify a Waker. Every writer has its own
+/// DataWriterListener (works around upstream bug #3423: a deadline writer without a listener of
+/// its own segfaults on a miss when a participant listener handles that status).
+
+#include <atomic>
+#include <functional>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "common/netem/netem_config.h"
+#include "common/runtime/clock.h"
+#include "common/runtime/topics.h"
+#include "common/runtime/waker.h"
+
+namespace skyarm::runtime {
+
+/// A DDS entity could not be created or configured. Components map it to exit code 1, except
+/// a missing profile (ProfileError, exit 2: the profiles file is configuration).
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+class ProfileError : public DdsError {
+ public:
+  using DdsError::DdsError;
+};
+
+struct ParticipantOptions {
+  std::string profiles_file;  ///< Fast DDS XML profiles (deploy/qos/skyarm_profiles.xml)
+  std::string participant_profile = profile::kParticipant;
+  int domain_id = 0;          ///< 0..232
+  std::string name;           ///< participant name = component id ("plant", "controller/a")
+  /// Latency injection (issue 4, common/netem): if set, the participant sends through the
+  /// netem-decorated UDPv4 transport only (applied to the profile's QoS before customize_qos)
+  /// and every Writer/Reader it makes has data sharing off, so that same-host samples cannot
+  /// bypass the transport. nullopt = the profile's transports, untouched.
+  std::optional<netem::NetemConfig> netem;
+  /// Optional last word on the participant QoS loaded from the profile, before creation: the
+  /// hook for things a profile cannot express, e.g. a latency-injecting transport decorator
+  /// (issue 4) replacing the user transports. Not for QoS that belongs in the profiles file.
+  std::function<void(eprosima::fastdds::dds::DomainParticipantQos&)> customize_qos;
+};
+
+/// Counters shared by a writer and its listener (atomics: written on DDS threads).
+struct WriterCounters {
+  std::atomic<int> matched{0};
+  std::atomic<std::uint64_t> deadline_missed{0};
+  std::atomic<std::uint64_t> liveliness_lost{0};
+  std::atomic<std::uint64_t> incompatible_qos{0};
+  std::atomic<std::uint32_t> last_incompatible_policy{0};
+};
+
+struct ReaderCounters {
+  std::atomic<int> matched{0};
+  std::atomic<std::uint64_t> received{0};          ///< valid samples taken
+  std::atomic<std::uint64_t> deadline_missed{0};   ///< requested deadline misses (all instances)
+  std::atomic<std::uint64_t> samples_lost{0};      ///< reported by DDS (best-effort gaps)
+  std::atomic<std::uint64_t> samples_rejected{0};  ///< history full (resource limits)
+  std::atomic<std::uint64_t> incompatible_qos{0};
+  std::atomic<std::uint32_t> last_incompatible_policy{0};
+  std::atomic<int> alive_writers{0};               ///< liveliness: writers currently alive
+  std::atomic<std::uint64_t> liveliness_lost{0};   ///< alive -> not alive transitions seen
+};
+
+/// Name of a QoS policy id (for incompatible-QoS messages).
+const char* qos_policy_name(std::uint32_t policy_id);
+
+class Participant {
+ public:
+  /// Loads the profiles file (once per process), creates the participant from
+  /// `participant_profile` with its name set, plus one publisher and one subscriber.
+  /// Throws ProfileError (missing file or profile) or DdsError.
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  const ParticipantOptions& options() const { return options_; }
+  const std::string& name() const { return options_.name; }
+  int domain_id() const { return options_.domain_id; }
+
+  /// Registers the type and creates (or reuses) the topic. Throws DdsError.
+  eprosima::fastdds::dds::Topic* topic(const char* name, eprosima::fastdds::dds::TypeSupport type);
+
+  /// QoS of a writer / reader profile, with a clear ProfileError if the profile is missing.
+  eprosima::fastdds::dds::DataWriterQos writer_qos(const std::string& profile_name) const;
+  eprosima::fastdds::dds::DataReaderQos reader_qos(const std::string& profile_name) const;
+
+  eprosima::fastdds::dds::DomainParticipant* native() const { return participant_; }
+  eprosima::fastdds::dds::Publisher* publisher() const { return publisher_; }
+  eprosima::fastdds::dds::Subscriber* subscriber() const { return subscriber_; }
+
+  /// Names of the remote participants discovered so far (for "waiting for ..." messages).
+  std::vector<std::string> discovered_participants() const;
+
+  /// Wakes on discovery changes (the startup wait uses it).
+  Waker& discovery_waker() { return discovery_waker_; }
+
+ private:
+  class DiscoveryListener;
+  ParticipantOptions options_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  std::vector<eprosima::fastdds::dds::Topic*> topics_;
+  std::unique_ptr<DiscoveryListener> listener_;
+  Waker discovery_waker_;
+  mutable std::mutex discovered_mutex_;
+  std::vector<std::pair<std::string, std::string>> discovered_;  // (guid prefix, name)
+};
+
+namespace detail {
+
+class WriterListener : public eprosima::fastdds::dds::DataWriterListener {
+ public:
+  WriterListener(WriterCounters* counters, Waker* waker) : counters_(counters), waker_(waker) {}
+  void on_publication_matched(eprosima::fastdds::dds::DataWriter*,
+                              const eprosima::fastdds::dds::PublicationMatchedStatus& s) override;
+  void on_offered_deadline_missed(
+      eprosima::fastdds::dds::DataWriter*,
+      const eprosima::fastdds::dds::OfferedDeadlineMissedStatus& s) override;
+  void on_offered_incompatible_qos(
+      eprosima::fastdds::dds::DataWriter*,
+      const eprosima::fastdds::dds::OfferedIncompatibleQosStatus& s) override;
+  void on_liveliness_lost(eprosima::fastdds::dds::DataWriter*,
+                          const eprosima::fastdds::dds::LivelinessLostStatus& s) override;
+
+ private:
+  WriterCounters* counters_;
+  Waker* waker_;
+};
+
+/// Creates a DataWriter from a profile, with `listener` attached for all its statuses.
+/// `strength` >= 0 overrides the profile's OWNERSHIP_STRENGTH. Throws DdsError/ProfileError.
+eprosima::fastdds::dds::DataWriter* create_writer(Participant& participant, const char* topic_name,
+                                                  eprosima::fastdds::dds::TypeSupport type,
+                                                  const std::string& profile, int strength,
+                                                  eprosima::fastdds::dds::DataWriterListener* l);
+eprosima::fastdds::dds::DataReader* create_reader(Participant& participant, const char* topic_name,
+                                                  eprosima::fastdds::dds::TypeSupport type,
+                                                  const std::string& profile,
+                                                  eprosima::fastdds::dds::DataReaderListener* l);
+void delete_writer(Participant& participant, eprosima::fastdds::dds::DataWriter* w);
+void delete_reader(Participant& participant, eprosima::fastdds::dds::DataReader* r);
+
+/// Reader-side status handling shared by every Reader<T>.
+void on_reader_matched(ReaderCounters* c, const eprosima::fastdds::dds::SubscriptionMatchedStatus& s);
+void on_reader_liveliness(ReaderCounters* c,
+                          const eprosima::fastdds::dds::LivelinessChangedStatus& s);
+
+}  // namespace detail
+
+/// Typed writer. `write()` stamps header.publish_time_ns (CLOCK_REALTIME) and nothing else:
+/// the component owns seq, epoch, sim_time and the input sequence numbers.
+template <class T>
+class Writer {
+ public:
+  /// `profile` empty = Topic<T>::writer_profile(mode). `strength` >= 0 overrides the
+  /// profile's OWNERSHIP_STRENGTH (command writers). `waker` (optional) is notified on match
+  /// changes.
+  Writer(Participant& participant, ClockMode mode, std::string profile = {}, int strength = -1,
+         Waker* waker = nullptr)
+      : participant_(participant),
+        profile_(profile.empty() ? Topic<T>::writer_profile(mode) : std::move(profile)),
+        listener_(&counters_, waker) {
+    writer_ = detail::create_writer(participant_, Topic<T>::kName,
+                                    eprosima::fastdds::dds::TypeSupport(new typename Topic<T>::PubSubType()),
+                                    profile_, strength, &listener_);
+  }
+  ~Writer() { detail::delete_writer(participant_, writer_); }
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
+
+  /// Publishes. Returns false (and counts it) if Fast DDS refused the sample, e.g. a reliable
+  /// KEEP_ALL history still full after max_blocking_time. Never throws.
+  bool write(T& sample) {
+    sample.header().publish_time_ns(wall_ns());
+    if (writer_->write(&sample)) {
+      ++written_;
+      return true;
+    }
+    ++failed_;
+    return false;
+  }
+
+  /// Changes OWNERSHIP_STRENGTH at run time (supported on an enabled writer since 2.8).
+  bool set_strength(int strength) {
+    auto qos = writer_->get_qos();
+    qos.ownership_strength().value = static_cast<std::uint32_t>(strength);
+    return writer_->set_qos(qos) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK;
+  }
+  int strength() const { return static_cast<int>(writer_->get_qos().ownership_strength().value); }
+
+  const char* topic_name() const { return Topic<T>::kName; }
+  const std::string& profile() const { return profile_; }
+  int matched() const { return counters_.matched.load(); }
+  std::uint64_t written() const { return written_; }
+  std::uint64_t failed() const { return failed_; }
+  std::uint64_t deadline_missed() const { return counters_.deadline_missed.load(); }
+  std::uint64_t liveliness_lost() const { return counters_.liveliness_lost.load(); }
+  const WriterCounters& counters() const { return counters_; }
+  eprosima::fastdds::dds::DataWriter* native() const { return writer_; }
+
+ private:
+  Participant& participant_;
+  std::string profile_;
+  WriterCounters counters_;
+  detail::WriterListener listener_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  std::uint64_t written_ = 0;
+  std::uint64_t failed_ = 0;
+};
+
+/// How a Reader hands samples to the loop.
+enum class ReaderMode {
+  /// The listener takes every sample and keeps the newest (a latch); the loop copies it.
+  kLatest,
+  /// The listener only wakes the loop; the loop take()s every queued sample (recorders, and
+  /// anything that must not miss a sample). Queue depth = the profile's history.
+  kQueue,
+};
+
+/// A sample plus when and in what order it arrived.
+template <class T>
+struct Received {
+  T sample;
+  std::int64_t receive_ns = 0;  ///< CLOCK_MONOTONIC when the listener took it
+  std::uint64_t count = 0;      ///< 1-based arrival number (0 = nothing received yet)
+};
+
+template <class T>
+class Reader {
+ public:
+  /// `profile` empty = Topic<T>::reader_profile(mode). `waker` is notified on every sample
+  /// and on match/liveliness changes; it may be shared by several readers.
+  Reader(Participant& participant, ClockMode mode, Waker* waker, ReaderMode reader_mode,
+         std::string profile = {})
+      : participant_(participant),
+        profile_(profile.empty() ? Topic<T>::reader_profile(mode) : std::move(profile)),
+        mode_(reader_mode),
+        listener_(this, waker) {
+    reader_ = detail::create_reader(participant_, Topic<T>::kName,
+                                    eprosima::fastdds::dds::TypeSupport(new typename Topic<T>::PubSubType()),
+                                    profile_, &listener_);
+  }
+  ~Reader() { detail::delete_reader(participant_, reader_); }
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
+
+  /// kLatest: copies the newest sample into `out` if one arrived after `*seen_count` (the
+  /// caller's last seen arrival number, updated). Returns false if nothing newer.
+  bool take_newer(Received<T>* out, std::uint64_t* seen_count) const {
+    std::lock_guard<std::mutex> lock(latch_mutex_);
+    if (latch_.count == 0 || latch_.count == *seen_count) return false;
+    *out = latch_;  // vectors reuse their capacity: no allocation once sized
+    *seen_count = latch_.count;
+    return true;
+  }
+
+  /// kLatest: copies the newest sample regardless of whether it was seen. False if none yet.
+  bool latest(Received<T>* out) const {
+    std::lock_guard<std::mutex> lock(latch_mutex_);
+    if (latch_.count == 0) return false;
+    *out = latch_;
+    return true;
+  }
+
+  /// kQueue: appends every valid queued sample to `out` (in arrival order); returns how many.
+  std::size_t take_all(std::vector<T>* out) {
+    std::size_t n = 0;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (reader_->take_next_sample(&scratch_take_, &info) ==
+           eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      out->push_back(scratch_take_);
+      ++n;
+    }
+    counters_.received += n;
+    return n;
+  }
+
+  const char* topic_name() const { return Topic<T>::kName; }
+  const std::string& profile() const { return profile_; }
+  int matched() const { return counters_.matched.load(); }
+  std::uint64_t received() const { return counters_.received.load(); }
+  std::uint64_t deadline_missed() const { return counters_.deadline_missed.load(); }
+  const ReaderCounters& counters() const { return counters_; }
+  eprosima::fastdds::dds::DataReader* native() const { return reader_; }
+
+ private:
+  class Listener : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    Listener(Reader* owner, Waker* waker) : owner_(owner), waker_(waker) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+      if (owner_->mode_ == ReaderMode::kLatest) {
+        eprosima::fastdds::dds::SampleInfo info;
+        std::uint64_t taken = 0;
+        while (r->take_next_sample(&owner_->scratch_listener_, &info) ==
+               eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+          if (!info.valid_data) continue;
+          ++taken;
+          const std::int64_t now = monotonic_ns();
+          std::lock_guard<std::mutex> lock(owner_->latch_mutex_);
+          std::swap(owner_->latch_.sample, owner_->scratch_listener_);
+          owner_->latch_.receive_ns = now;
+          ++owner_->latch_.count;
+        }
+        owner_->counters_.received += taken;
+      }
+      if (waker_) waker_->notify();
+    }
+    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+      detail::on_reader_matched(&owner_->counters_, s);
+      if (waker_) waker_->notify();
+    }
+    void on_requested_deadline_missed(
+        eprosima::fastdds::dds::DataReader*,
+        const eprosima::fastdds::dds::RequestedDeadlineMissedStatus& s) override {
+      owner_->counters_.deadline_missed += static_cast<std::uint64_t>(s.total_count_change);
+      if (waker_) waker_->notify();
+    }
+    void on_liveliness_changed(eprosima::fastdds::dds::DataReader*,
+                               const eprosima::fastdds::dds::LivelinessChangedStatus& s) override {
+      detail::on_reader_liveliness(&owner_->counters_, s);
+      if (waker_) waker_->notify();
+    }
+    void on_sample_lost(eprosima::fastdds::dds::DataReader*,
+                        const eprosima::fastdds::dds::SampleLostStatus& s) override {
+      owner_->counters_.samples_lost += static_cast<std::uint64_t>(s.total_count_change);
+    }
+    void on_sample_rejected(eprosima::fastdds::dds::DataReader*,
+                            const eprosima::fastdds::dds::SampleRejectedStatus& s) override {
+      owner_->counters_.samples_rejected += static_cast<std::uint64_t>(s.total_count_change);
+    }
+    void on_requested_incompatible_qos(
+        eprosima::fastdds::dds::DataReader*,
+        const eprosima::fastdds::dds::RequestedIncompatibleQosStatus& s) override {
+      owner_->counters_.incompatible_qos += static_cast<std::uint64_t>(s.total_count_change);
+      owner_->counters_.last_incompatible_policy = s.last_policy_id;
+      if (waker_) waker_->notify();
+    }
+
+   private:
+    Reader* owner_;
+    Waker* waker_;
+  };
+
+  Participant& participant_;
+  std::string profile_;
+  ReaderMode mode_;
+  ReaderCounters counters_;
+  mutable std::mutex latch_mutex_;
+  Received<T> latch_;
+  T scratch_listener_;  // listener thread only
+  T scratch_take_;      // loop thread only (kQueue)
+  Listener listener_;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace skyarm::runtime

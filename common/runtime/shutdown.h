@@ -1,0 +1,45 @@
+#pragma once
+/// @file
+/// SIGINT/SIGTERM -> a clean stop.
+///
+/// install_signal_handling() must be the first thing main() does, before any thread exists
+/// (Fast DDS starts threads when a participant is created): it blocks SIGINT and SIGTERM in
+/// the calling thread (so every thread created later inherits the mask) and starts one thread
+/// that sigwait()s for them. On a signal that thread calls request_stop(), which sets the stop
+/// flag and notifies every attached Waker, so loops blocked on samples or timers return. No
+/// work happens in signal context. A second signal while stopping exits immediately (code 1),
+/// so a wedged process can still be interrupted.
+
+#include "common/runtime/waker.h"
+
+namespace skyarm::runtime {
+
+/// Blocks SIGINT/SIGTERM process-wide and starts the signal thread. Idempotent.
+void install_signal_handling();
+
+/// True once a stop was requested (signal, SIM_SHUTDOWN, --duration elapsed, fatal error).
+bool stop_requested();
+
+/// Requests a stop and wakes every attached waker. Thread-safe.
+void request_stop();
+
+/// The signal that caused the stop (0 if none, e.g. --duration).
+int stop_signal();
+
+/// Wakers to notify on stop. The waker must stay alive until detach_waker() (ScopedWakerAttach).
+void attach_waker(Waker* waker);
+void detach_waker(Waker* waker);
+
+/// RAII attach/detach.
+class ScopedWakerAttach {
+ public:
+  explicit ScopedWakerAttach(Waker* waker) : waker_(waker) { attach_waker(waker_); }
+  ~ScopedWakerAttach() { detach_waker(waker_); }
+  ScopedWakerAttach(const ScopedWakerAttach&) = delete;
+  ScopedWakerAttach& operator=(const ScopedWakerAttach&) = delete;
+
+ private:
+  Waker* waker_;
+};
+
+}  // namespace skyarm::runtime

@@ -1,0 +1,16 @@
+# Layer 4: one thin executable per process, wiring the math core to topics (no control math
+# here). Each component's node.h is its I/O contract; main.cpp only parses and runs it.
+add_library(skyarm_component_common INTERFACE)
+target_include_directories(skyarm_component_common INTERFACE ${PROJECT_SOURCE_DIR})
+target_link_libraries(skyarm_component_common INTERFACE
+  skyarm_runtime skyarm_convert skyarm_sim skyarm_config skyarm_control skyarm_dynamics)
+
+foreach(component plant observer controller reference logger)
+  add_library(skyarm_${component}_node STATIC ${component}/node.cpp)
+  target_link_libraries(skyarm_${component}_node PUBLIC skyarm_component_common)
+  add_executable(${component} ${component}/main.cpp)
+  target_link_libraries(${component} PRIVATE skyarm_${component}_node)
+endforeach()
+# The logger plots through the same script as `skyarm sim`.
+target_compile_definitions(skyarm_logger_node PRIVATE
+  SKYARM_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_run.py")

@@ -1,0 +1,551 @@
+#include "components/plant/node.h"
+
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include <spdlog/spdlog.h>
+
+#include "common/control/safe_action.h"
+#include "common/runtime/clock.h"
+#include "common/runtime/shutdown.h"
+#include "common/runtime/startup.h"
+#include "common/runtime/yaml_config.h"
+#include "components/common/node_util.h"
+
+namespace skyarm::components {
+
+using dynamics::VectorN;
+using runtime::ClockMode;
+using runtime::Reader;
+using runtime::ReaderMode;
+using runtime::Received;
+using runtime::Writer;
+
+PlantConfig PlantConfig::load(const std::string& path) {
+  PlantConfig c;
+  runtime::YamlReader r(path);
+  auto plant = r.section("plant");
+  plant.number("duration", &c.duration);
+  plant.number("status_period", &c.status_period, runtime::YamlReader::positive());
+  plant.boolean("publish_acceleration", &c.publish_acceleration);
+  plant.integer("min_state_readers", &c.min_state_readers, 0, 64);
+  plant.string("source_id", &c.source_id);
+  plant.finish();
+  auto stale = r.section("stale");
+  stale.number("hold_after", &c.hold_after, runtime::YamlReader::positive());
+  stale.number("safe_after", &c.safe_after, runtime::YamlReader::positive());
+  stale.finish();
+  if (c.safe_after <= c.hold_after) {
+    throw config::ConfigError(path, "stale.safe_after",
+                              "= " + std::to_string(c.safe_after) +
+                                  ": must be > stale.hold_after (" + std::to_string(c.hold_after) + ")");
+  }
+  auto safe = r.section("safe");
+  std::vector<double> damping(c.damping.data(), c.damping.data() + dynamics::kDof);
+  safe.vector("damping", &damping, dynamics::kDof, runtime::YamlReader::non_negative());
+  for (int i = 0; i < dynamics::kDof; ++i) c.damping[i] = damping[static_cast<std::size_t>(i)];
+  safe.finish();
+  auto lockstep = r.section("lockstep");
+  lockstep.number("command_timeout", &c.command_timeout, runtime::YamlReader::positive());
+  lockstep.finish();
+  r.finish();
+  return c;
+}
+
+namespace {
+constexpr std::size_t kRing = 8192;  // publish times kept for loop latency (8 s at 1 kHz)
+
+const char* mode_name(msg::PlantMode m) {
+  switch (m) {
+    case msg::PLANT_NORMAL: return "NORMAL";
+    case msg::PLANT_HOLDING: return "HOLDING";
+    case msg::PLANT_SAFE: return "SAFE";
+  }
+  return "?";
+}
+}  // namespace
+
+struct PlantNode::Impl {
+  PlantConfig cfg;
+  sim::Scenario scenario;
+  runtime::CommonOptions common;
+  ClockMode mode;
+  double h;
+  long last_k;  // K: last step index (-1: unbounded)
+
+  dynamics::Model nominal;
+  dynamics::Model true_model;
+  dynamics::Plant plant;
+  dynamics::DynamicsTerms terms;
+
+  runtime::Waker waker;
+  runtime::ScopedWakerAttach attach{&waker};
+  runtime::Participant participant;
+  Writer<msg::PlantState> state_writer;
+  Writer<msg::PlantTruth> truth_writer;
+  Writer<msg::PlantStatus> status_writer;
+  Writer<msg::SimControl> control_writer;
+  Reader<msg::ControlCommand> command_reader;
+  Reader<msg::SimControl> control_reader;
+
+  // Loop state.
+  long k = 0;
+  std::uint32_t epoch = 0;
+  bool paused = false;
+  bool shutdown_received = false;
+  msg::PlantState state_msg;
+  msg::PlantTruth truth_msg;
+  msg::PlantStatus status_msg;
+  Received<msg::ControlCommand> cmd_rx;
+  std::uint64_t cmd_seen = 0;
+  std::uint64_t control_seen = 0;
+  Received<msg::SimControl> control_rx;
+
+  // The command being applied.
+  bool have_command = false;
+  VectorN u_good = VectorN::Zero();
+  std::uint64_t u_good_seq = msg::kNoInput;
+  std::uint64_t u_good_state_seq = 0;
+  std::uint64_t last_rejected_state_seq = msg::kNoInput;
+  std::string u_good_controller;
+  std::int64_t u_good_receive_ns = 0;
+  double applied_age = 0.0;
+  std::uint64_t applied_seq = msg::kNoInput;
+  std::string applied_controller;
+  msg::PlantMode plant_mode = msg::PLANT_NORMAL;
+
+  // Counters.
+  std::uint64_t steps = 0;
+  std::uint64_t applied = 0;
+  std::uint64_t rejected = 0;
+  std::uint64_t rejected_size = 0, rejected_epoch = 0, rejected_order = 0, rejected_stale = 0;
+  std::uint64_t safe_steps = 0, holding_steps = 0;
+  runtime::LatencyHistogram loop_latency;
+  runtime::LatencyHistogram command_age;
+  std::array<std::int64_t, kRing> publish_ns{};
+  std::array<std::uint64_t, kRing> publish_seq{};
+  RateLimitedLog reject_log{std::chrono::seconds(1)};
+  std::int64_t last_status_ns = 0;
+  std::int64_t run_start_ns = 0;
+  std::int64_t run_end_ns = 0;
+  std::uint64_t timer_skipped = 0;
+  std::string timer_lateness;
+
+  Impl(const PlantConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
+      : cfg(c),
+        scenario(s),
+        common(o),
+        mode(o.clock_mode()),
+        h(s.control_period),
+        last_k(cfg.duration == 0.0 ? -1
+                                   : (cfg.duration < 0 ? s.num_periods()
+                                                       : static_cast<long>(std::llround(cfg.duration / h)))),
+        nominal(s.model),
+        true_model(s.true_model_params()),
+        plant(true_model, s.plant, &scenario.disturbance,
+              scenario.model_error.external_force == sim::Signal() ? nullptr
+                                                                    : &scenario.model_error.external_force),
+        participant(o.participant(cfg.source_id)),
+        state_writer(participant, mode, {}, -1, &waker),
+        truth_writer(participant, mode, {}, -1, &waker),
+        status_writer(participant, mode),
+        control_writer(participant, mode),
+        command_reader(participant, mode, &waker, ReaderMode::kLatest),
+        control_reader(participant, mode, &waker, ReaderMode::kLatest) {
+    if (mode == ClockMode::kRealtime && last_k < 0 && cfg.duration != 0.0) last_k = s.num_periods();
+    reset_plant();
+  }
+
+  void reset_plant() {
+    dynamics::PlantState init;
+    init.t = 0.0;
+    init.eta = scenario.initial.eta;
+    init.eta_dot = scenario.initial.eta_dot;
+    plant.reset(init);
+    k = 0;
+    have_command = false;
+    u_good.setZero();
+    u_good_seq = msg::kNoInput;
+    u_good_state_seq = 0;
+    applied_seq = msg::kNoInput;
+    applied_controller.clear();
+    applied_age = 0.0;
+  }
+
+  double t_of(long step) const { return static_cast<double>(step) * h; }
+
+  void publish_state() {
+    const dynamics::PlantState& st = plant.state();
+    const VectorN eta_ddot = plant.measured_acceleration();
+    const VectorN& u_prev = plant.last_applied_command();
+    convert::PlantStateData d;
+    d.t = t_of(k);
+    d.eta = st.eta;
+    d.eta_dot = st.eta_dot;
+    d.has_eta_ddot = cfg.publish_acceleration;
+    d.eta_ddot = eta_ddot;
+    d.u_applied = u_prev;
+    convert::HeaderFields hf;
+    hf.seq = static_cast<std::uint64_t>(k);
+    hf.epoch = epoch;
+    hf.sim_time = d.t;
+    hf.source_id = cfg.source_id;
+    hf.state_seq = static_cast<std::uint64_t>(k);
+    hf.command_seq = applied_seq;
+    convert::fill_header(hf, &state_msg.header());
+    convert::to_msg(d, &state_msg);
+    state_msg.applied_command_seq(applied_seq);
+    state_msg.applied_controller(applied_controller);
+    state_msg.applied_command_age(applied_age);
+    state_msg.saturated(plant.last_step_saturated());
+
+    // Truth: the nominal-model total disturbance, as sim::ClosedLoop records it.
+    nominal.evaluate(st.eta, st.eta_dot, &terms);
+    const VectorN delta = eta_ddot - terms.acceleration(u_prev);
+    convert::fill_header(hf, &truth_msg.header());
+    convert::to_msg(delta, &truth_msg);
+
+    const std::int64_t now = runtime::monotonic_ns();
+    publish_ns[static_cast<std::size_t>(k) % kRing] = now;
+    publish_seq[static_cast<std::size_t>(k) % kRing] = static_cast<std::uint64_t>(k);
+    write_or_retry(state_writer, state_msg);
+    write_or_retry(truth_writer, truth_msg);
+  }
+
+  /// Lockstep writers block on a full history and fail after max_blocking_time: retry then
+  /// (a reader is slow, not gone). Realtime writers never block.
+  template <class T>
+  void write_or_retry(Writer<T>& w, T& sample) {
+    while (!w.write(sample)) {
+      if (mode == ClockMode::kRealtime || runtime::stop_requested()) return;
+      spdlog::warn("{}: write blocked (a reliable reader is not acknowledging); retrying", w.topic_name());
+    }
+  }
+
+  /// Publish time of state `seq` on the monotonic clock, or -1 if out of the ring.
+  std::int64_t published_at(std::uint64_t seq) const {
+    const std::size_t i = static_cast<std::size_t>(seq % kRing);
+    return publish_seq[i] == seq && publish_ns[i] != 0 ? publish_ns[i] : -1;
+  }
+
+  void reject(const char* why, const std::string& detail, std::uint64_t* counter) {
+    ++rejected;
+    last_rejected_state_seq = cmd_rx.sample.header().state_seq();
+    ++*counter;
+    if (reject_log.allow()) {
+      spdlog::warn("rejected command {} from '{}': {} ({} rejected so far)",
+                   cmd_rx.sample.header().seq(), cmd_rx.sample.controller_id().to_string(),
+                   why + (detail.empty() ? std::string() : ": " + detail), rejected);
+    }
+  }
+
+  /// Checks the newest received command; takes it as the good command if it passes.
+  /// Returns true if a new good command was taken.
+  bool take_command() {
+    if (!command_reader.take_newer(&cmd_rx, &cmd_seen)) return false;
+    const auto& hdr = cmd_rx.sample.header();
+    // Loop latency: state published -> command from that state received (plant clock).
+    const std::int64_t pub = published_at(hdr.state_seq());
+    if (pub >= 0 && cmd_rx.receive_ns >= pub) loop_latency.add((cmd_rx.receive_ns - pub) * 1e-9);
+
+    VectorN u;
+    std::string error;
+    if (!convert::from_msg(cmd_rx.sample, &u, &error)) {
+      reject("invalid", error, &rejected_size);
+      return false;
+    }
+    if (hdr.epoch() != epoch) {
+      reject("wrong epoch", "epoch " + std::to_string(hdr.epoch()) + ", plant epoch " + std::to_string(epoch),
+             &rejected_epoch);
+      return false;
+    }
+    if (hdr.state_seq() == msg::kNoInput || hdr.state_seq() > static_cast<std::uint64_t>(k)) {
+      reject("unknown state", "state_seq " + std::to_string(hdr.state_seq()) + " not published yet",
+             &rejected_order);
+      return false;
+    }
+    if (have_command && hdr.state_seq() < u_good_state_seq) {
+      reject("out of order", "computed from state " + std::to_string(hdr.state_seq()) +
+                                 ", already holding one from state " + std::to_string(u_good_state_seq),
+             &rejected_order);
+      return false;
+    }
+    if (mode == ClockMode::kRealtime && pub >= 0 && cmd_rx.receive_ns - pub > cfg.hold_after * 1e9) {
+      reject("stale", "computed from a state published " +
+                          std::to_string((cmd_rx.receive_ns - pub) * 1e-6) + " ms ago",
+             &rejected_stale);
+      return false;
+    }
+    have_command = true;
+    u_good = u;
+    u_good_seq = hdr.seq();
+    u_good_state_seq = hdr.state_seq();
+    u_good_controller = cmd_rx.sample.controller_id().to_string();
+    u_good_receive_ns = cmd_rx.receive_ns;
+    return true;
+  }
+
+  void set_mode(msg::PlantMode m) {
+    if (m == plant_mode) return;
+    spdlog::log(m == msg::PLANT_NORMAL ? spdlog::level::info : spdlog::level::warn,
+                "mode {} -> {} at t = {:.3f} s", mode_name(plant_mode), mode_name(m), t_of(k));
+    plant_mode = m;
+    publish_status();
+  }
+
+  /// Applies `u` over [t_k, t_(k+1)] and advances k.
+  void integrate(const VectorN& u, std::uint64_t seq, const std::string& controller, double age) {
+    plant.step(u, h);
+    applied_seq = seq;
+    applied_controller = controller;
+    applied_age = age;
+    ++steps;
+    ++k;
+  }
+
+  void publish_status() {
+    convert::HeaderFields hf;
+    hf.seq = status_writer.written();
+    hf.epoch = epoch;
+    hf.sim_time = t_of(k);
+    hf.source_id = cfg.source_id;
+    hf.state_seq = static_cast<std::uint64_t>(k);
+    hf.command_seq = applied_seq;
+    convert::fill_header(hf, &status_msg.header());
+    status_msg.mode(plant_mode);
+    status_msg.steps(steps);
+    status_msg.commands_applied(applied);
+    status_msg.commands_rejected(rejected);
+    status_msg.command_deadline_misses(command_reader.deadline_missed());
+    status_msg.loop_latency_p50(loop_latency.p50());
+    status_msg.loop_latency_p99(loop_latency.p99());
+    status_msg.loop_latency_max(loop_latency.max());
+    status_writer.write(status_msg);
+    last_status_ns = runtime::monotonic_ns();
+  }
+
+  void maybe_status() {
+    if (runtime::monotonic_ns() - last_status_ns >= static_cast<std::int64_t>(cfg.status_period * 1e9)) {
+      publish_status();
+    }
+  }
+
+  /// Handles sim control. Returns true on a reset (the caller republishes state 0).
+  bool handle_control() {
+    if (!control_reader.take_newer(&control_rx, &control_seen)) return false;
+    const auto& c = control_rx.sample;
+    if (c.header().source_id().to_string() == cfg.source_id) return false;  // our own SIM_SHUTDOWN
+    switch (c.command()) {
+      case msg::SIM_PAUSE:
+        spdlog::info("paused by '{}'", c.header().source_id().to_string());
+        paused = true;
+        return false;
+      case msg::SIM_RESUME:
+        spdlog::info("resumed by '{}'", c.header().source_id().to_string());
+        paused = false;
+        return false;
+      case msg::SIM_SHUTDOWN:
+        spdlog::info("shutdown requested by '{}'", c.header().source_id().to_string());
+        shutdown_received = true;
+        runtime::request_stop();
+        return false;
+      case msg::SIM_RESET:
+        spdlog::info("reset by '{}': epoch {} -> {}", c.header().source_id().to_string(), epoch, c.new_epoch());
+        epoch = c.new_epoch();
+        reset_plant();
+        return true;
+    }
+    return false;
+  }
+
+  void broadcast_shutdown() {
+    msg::SimControl c;
+    convert::HeaderFields hf;
+    hf.epoch = epoch;
+    hf.sim_time = t_of(k);
+    hf.source_id = cfg.source_id;
+    convert::fill_header(hf, &c.header());
+    c.command(msg::SIM_SHUTDOWN);
+    c.new_epoch(epoch);
+    control_writer.write(c);
+    // Reliable: give the readers a moment to acknowledge before the participant goes away.
+    control_writer.native()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
+  }
+
+  bool startup() {
+    runtime::StartupWait wait(participant);
+    wait.require_writer_for(command_reader, "a controller");
+    wait.require_readers_of(state_writer, "observer, reference, controller", cfg.min_state_readers);
+    return wait.wait(common.startup_timeout, waker);
+  }
+
+  int run_lockstep() {
+    using Clock = std::chrono::steady_clock;
+    run_start_ns = runtime::monotonic_ns();
+    publish_status();
+    for (;;) {
+      publish_state();
+      // Wait for the command computed from state k.
+      const auto give_up = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                              std::chrono::duration<double>(cfg.command_timeout));
+      bool got = false;
+      bool held = false;
+      while (!got && !held) {
+        const auto g = waker.generation();
+        if (runtime::stop_requested()) return 0;
+        if (handle_control()) break;  // reset: republish state 0
+        if (take_command() && u_good_state_seq == static_cast<std::uint64_t>(k)) {
+          got = true;
+          break;
+        }
+        if (last_rejected_state_seq == static_cast<std::uint64_t>(k)) {
+          // The command for state k was rejected: hold the last good one (zero before any)
+          // and go on, as realtime would.
+          last_rejected_state_seq = msg::kNoInput;
+          held = true;
+          break;
+        }
+        if (Clock::now() >= give_up) {
+          spdlog::error("lockstep: no command for state {} (t = {:.3f} s) within {} s; "
+                        "command writers matched: {}",
+                        k, t_of(k), cfg.command_timeout, command_reader.matched());
+          return 1;
+        }
+        waker.wait_for_change(g, std::min(give_up, Clock::now() + std::chrono::milliseconds(100)));
+      }
+      if (!got && !held) continue;
+      if (got) ++applied;
+      if (last_k >= 0 && k >= last_k) break;  // the last record's command: recorded, not integrated
+      integrate(u_good, u_good_seq, u_good_controller, 0.0);
+      maybe_status();
+    }
+    run_end_ns = runtime::monotonic_ns();
+    publish_status();
+    return 0;
+  }
+
+  int run_realtime() {
+    const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(h * 1e9));
+    // Close the loop: republish state 0 until its command arrives.
+    {
+      runtime::PeriodicTimer arm(period_ns);
+      arm.start();
+      const std::int64_t give_up = runtime::monotonic_ns() +
+                                   static_cast<std::int64_t>(common.startup_timeout * 1e9);
+      while (!have_command) {
+        if (arm.wait_next() < 0) return 0;
+        handle_control();
+        publish_state();
+        take_command();
+        if (common.startup_timeout > 0 && runtime::monotonic_ns() > give_up) {
+          throw runtime::StartupTimeout("no command computed from state 0 within " +
+                                        std::to_string(common.startup_timeout) + " s (controller, "
+                                        "observer and reference must all be running)");
+        }
+      }
+    }
+    spdlog::info("loop closed: first command from '{}'", u_good_controller);
+    runtime::PeriodicTimer timer(period_ns);
+    timer.start();
+    run_start_ns = timer.start_ns();
+    publish_status();
+    const std::int64_t hold_ns = static_cast<std::int64_t>(cfg.hold_after * 1e9);
+    const std::int64_t safe_ns = static_cast<std::int64_t>(cfg.safe_after * 1e9);
+    while (!runtime::stop_requested()) {
+      const std::int64_t tick = timer.wait_next();
+      if (tick < 0) break;
+      if (handle_control()) {
+        publish_state();
+        continue;
+      }
+      if (paused) {
+        publish_state();  // same k: readers keep seeing the plant, deadlines stay quiet
+        maybe_status();
+        continue;
+      }
+      take_command();
+      const std::int64_t now = runtime::monotonic_ns();
+      const std::int64_t silence = now - u_good_receive_ns;
+      VectorN u;
+      if (silence <= hold_ns) {
+        set_mode(msg::PLANT_NORMAL);
+        u = u_good;
+      } else if (silence <= safe_ns) {
+        set_mode(msg::PLANT_HOLDING);
+        ++holding_steps;
+        u = u_good;
+      } else {
+        set_mode(msg::PLANT_SAFE);
+        ++safe_steps;
+        const dynamics::PlantState& st = plant.state();
+        u = control::safe_action(nominal, st.eta, st.eta_dot, cfg.damping);
+      }
+      double age = 0.0;
+      const std::int64_t pub = published_at(u_good_state_seq);
+      if (pub >= 0) age = (now - pub) * 1e-9;
+      if (plant_mode != msg::PLANT_SAFE) {
+        command_age.add(age);
+        ++applied;
+        integrate(u, u_good_seq, u_good_controller, age);
+      } else {
+        integrate(u, msg::kNoInput, "safe_action", 0.0);
+      }
+      publish_state();
+      maybe_status();
+      if (last_k >= 0 && k >= last_k) break;
+    }
+    run_end_ns = runtime::monotonic_ns();
+    timer_skipped = timer.skipped_ticks();
+    timer_lateness = timer.lateness().summary_ms();
+    publish_status();
+    return 0;
+  }
+};
+
+PlantNode::PlantNode(const PlantConfig& config, const sim::Scenario& scenario,
+                     const runtime::CommonOptions& common)
+    : impl_(std::make_unique<Impl>(config, scenario, common)) {}
+
+PlantNode::~PlantNode() = default;
+
+int PlantNode::run() {
+  Impl& m = *impl_;
+  spdlog::info("plant: mode {}, h = {} s, {} steps, profiles {}, domain {}",
+               runtime::to_string(m.mode), m.h, m.last_k < 0 ? std::string("unbounded") : std::to_string(m.last_k),
+               m.common.profiles, m.common.domain);
+  if (!m.startup()) return 0;
+  const int rc = m.mode == ClockMode::kLockstep ? m.run_lockstep() : m.run_realtime();
+  if (rc == 0 && !m.shutdown_received) m.broadcast_shutdown();
+  return rc;
+}
+
+std::string PlantNode::summary() const {
+  const Impl& m = *impl_;
+  const double wall = m.run_end_ns > m.run_start_ns ? (m.run_end_ns - m.run_start_ns) * 1e-9 : 0.0;
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "steps %llu (t = %.3f s) in %.3f s wall (%.0f steps/s); commands applied %llu, "
+                "rejected %llu (invalid %llu, epoch %llu, order %llu, stale %llu); holding %llu "
+                "steps, safe %llu steps; deadline misses: command (reader) %llu, state (writer) %llu",
+                static_cast<unsigned long long>(m.steps), m.t_of(m.k), wall,
+                wall > 0 ? static_cast<double>(m.steps) / wall : 0.0,
+                static_cast<unsigned long long>(m.applied), static_cast<unsigned long long>(m.rejected),
+                static_cast<unsigned long long>(m.rejected_size),
+                static_cast<unsigned long long>(m.rejected_epoch),
+                static_cast<unsigned long long>(m.rejected_order),
+                static_cast<unsigned long long>(m.rejected_stale),
+                static_cast<unsigned long long>(m.holding_steps),
+                static_cast<unsigned long long>(m.safe_steps),
+                static_cast<unsigned long long>(m.command_reader.deadline_missed()),
+                static_cast<unsigned long long>(m.state_writer.deadline_missed()));
+  std::string s = buf;
+  s += "; loop latency " + m.loop_latency.summary_ms();
+  if (m.mode == ClockMode::kRealtime) {
+    s += "; applied command age " + m.command_age.summary_ms();
+    s += "; timer lateness " + m.timer_lateness + ", skipped ticks " + std::to_string(m.timer_skipped);
+  }
+  return s;
+}
+
+}  // namespace skyarm::components

@@ -1,0 +1,95 @@
+#pragma once
+/// @file
+/// The plant process: the true aerial manipulator (dynamics::Plant with the scenario's model
+/// error and disturbance), stepped by a clock, reading commands and publishing what its sensors
+/// report.
+///
+/// I/O contract
+///   publishes  skyarm/plant/state    PlantState   periodic_writer  | lockstep_writer
+///              skyarm/plant/truth    PlantTruth   periodic_writer  | lockstep_writer
+///              skyarm/plant/status   PlantStatus  status_writer (every status_period, on change)
+///              skyarm/sim/control    SimControl   status_writer (SIM_SHUTDOWN at the end of a run)
+///   reads      skyarm/controller/command  ControlCommand  command_reader | lockstep_command_reader
+///              skyarm/sim/control    SimControl   status_reader (pause, resume, reset, shutdown)
+///
+/// Step k (algorithm.md §6), t_k = k h: publish state k = (eta_k, eta_dot_k, measured
+/// eta_ddot_k under u_(k-1), u_applied = u_(k-1)) with header.seq = k, and truth k
+/// (delta_k = eta_ddot_k - M0^-1 (u_(k-1) - C0 eta_dot_k - G0), the nominal-model total
+/// disturbance, exactly as sim::ClosedLoop records it); then integrate [t_k, t_(k+1)] with the
+/// command chosen below held.
+///
+/// Clock modes
+///   lockstep: after state k, wait for a command with header.state_seq = k (and the plant's
+///     epoch); apply it. The last step K also waits for its command (the logger records it)
+///     but does not integrate. No command within lockstep.command_timeout -> exit 1.
+///   realtime: state 0 is republished every period until the first command computed from it
+///     arrives (the loop closes, the timer starts); then every tick of an absolute-deadline
+///     timer (period h) applies the newest good command and publishes the next state. Ticks
+///     the process was too late for are caught up (sim time stays on the wall-clock base).
+///
+/// Command checks (a rejected command is counted, logged (rate-limited) and never
+/// integrated; the last good command stays): wrong size or non-finite u; epoch other than the
+/// plant's; computed from a state older than the one of the command already held (out of
+/// order); realtime only: computed from a state published more than stale.hold_after ago
+/// (a resumed, stalled controller's stale output).
+///
+/// Stale command stream (realtime): no fresh good command for stale.hold_after -> PLANT_HOLDING
+/// (the last good command stays applied); for stale.safe_after -> PLANT_SAFE, the safe action
+/// control::safe_action (gravity compensation with damping); the first fresh good command
+/// returns to PLANT_NORMAL. hold_after defaults to 50 ms: ten times the command DEADLINE, longer
+/// than a planned failover (deadline + one period).
+///
+/// Loop latency, on the plant's own monotonic clock: state k published -> command with
+/// state_seq = k received (a ring of publish times indexed by seq). The applied command's age
+/// (tick time - publish time of the state it was computed from) is in every state message.
+///
+/// Parameters: deploy/config/plant.yaml (see PlantConfig), scenario YAML, common flags.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "common/convert/convert.h"
+#include "common/dynamics/plant.h"
+#include "common/runtime/app.h"
+#include "common/runtime/participant.h"
+#include "common/runtime/stats.h"
+#include "common/sim/scenario.h"
+
+namespace skyarm::components {
+
+struct PlantConfig {
+  double duration = -1.0;         ///< s of sim time; < 0: the scenario's duration; 0: until stopped (realtime)
+  double hold_after = 0.05;       ///< stale.hold_after, s
+  double safe_after = 0.25;       ///< stale.safe_after, s (> hold_after)
+  dynamics::VectorN damping = (dynamics::VectorN() << 4, 4, 4, 2, 2, 2, 0.05, 0.05).finished();  ///< safe.damping
+  double status_period = 0.2;     ///< s of wall time between PlantStatus samples
+  bool publish_acceleration = true;  ///< measured eta_ddot in the state (observer mode a)
+  int min_state_readers = 1;      ///< startup: readers of the state topic to wait for
+  double command_timeout = 10.0;  ///< lockstep.command_timeout, s of wall time
+  std::string source_id = "plant";
+
+  /// Reads deploy/config/plant.yaml. Throws config::ConfigError naming file and key.
+  static PlantConfig load(const std::string& path);
+};
+
+class PlantNode {
+ public:
+  PlantNode(const PlantConfig& config, const sim::Scenario& scenario,
+            const runtime::CommonOptions& common);
+  ~PlantNode();
+
+  /// Runs until the duration elapses, a stop is requested or SIM_SHUTDOWN arrives. Returns the
+  /// exit code (0, or 1 on a lockstep command timeout).
+  int run();
+
+  /// One line per counter: samples, deadline misses, loop latency p50/p99/max, ...
+  std::string summary() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace skyarm::components

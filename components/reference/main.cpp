@@ -1,0 +1,26 @@
+// The reference process. See node.h for its I/O contract; `reference --help` lists every option.
+#include <spdlog/spdlog.h>
+
+#include "common/config/scenario_loader.h"
+#include "common/runtime/app.h"
+#include "components/reference/node.h"
+
+int main(int argc, char** argv) {
+  using namespace skyarm;
+  return runtime::run_component(
+      argc, argv, "reference", "SkyArm reference: eta_d(t) and its derivatives on the plant's time base",
+      [](CLI::App&, runtime::CommonOptions& common) -> runtime::Body {
+        return [&common]() -> int {
+          const components::ReferenceConfig cfg = components::ReferenceConfig::load(common.config);
+          const sim::Scenario scenario = config::load_scenario(common.scenario);
+          if (common.check) {
+            spdlog::info("configuration OK ({}, {})", common.config, common.scenario);
+            return 0;
+          }
+          components::ReferenceNode node(cfg, scenario, common);
+          const int rc = node.run();
+          spdlog::info("summary: {}", node.summary());
+          return rc;
+        };
+      });
+}

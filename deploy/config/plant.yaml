@@ -1,0 +1,14 @@
+# Plant process defaults (components/plant/node.h). Every key is optional; unknown keys are errors.
+plant:
+  duration: -1               # s of sim time; -1 = the scenario's duration; 0 = until stopped (realtime)
+  status_period: 0.2         # s between PlantStatus samples (also sent on every mode change)
+  publish_acceleration: true # measured eta_ddot in the state (observer mode measured_acceleration)
+  min_state_readers: 1       # startup: state readers to wait for (observer, reference, controller: 3)
+  source_id: plant
+stale:                       # realtime command-stream watchdog
+  hold_after: 0.05           # s without a fresh good command -> PLANT_HOLDING (last good command held)
+  safe_after: 0.25           # s -> PLANT_SAFE: gravity compensation with damping (common/control/safe_action.h)
+safe:
+  damping: [4, 4, 4, 2, 2, 2, 0.05, 0.05]  # K_d per coordinate (N s/m, N m s/rad), >= 0
+lockstep:
+  command_timeout: 10        # s of wall time to wait for the command of one step before exiting 1

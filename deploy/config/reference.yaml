@@ -1,0 +1,3 @@
+# Reference process defaults (components/reference/node.h). The signal: the scenario's reference section.
+reference:
+  source_id: reference

@@ -1,0 +1,58 @@
+# The paper's scenario (algorithm.md §2) as a distributed system: every process on this host,
+# realtime (the plant on a 1 kHz absolute-deadline timer), over Fast DDS on loopback. The
+# logger records what the processes published and writes the same outputs as `skyarm sim`
+# (<out>/<law>.csv, summary.json, scenario.yaml, plots). Run by scripts/demo.sh; alone:
+#
+#   build/bin/skyarm launch deploy/launch/demo.yaml --out out/distributed [--domain N]
+#       [--set law=aftsmc] [--set participant_profile=skyarm_participant_udp]
+#
+# The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger then
+# writes its outputs and its exit ends the launch (the others are stopped). Ctrl-C stops
+# everything (the logger still writes what it recorded).
+name: demo
+grace_period: 5
+vars:
+  out: ${launch_dir}/../../out/distributed
+  scenario: ${launch_dir}/../scenarios/paper.yaml
+  profiles: ${launch_dir}/../qos/skyarm_profiles.xml
+  participant_profile: skyarm_participant
+  config_dir: ${launch_dir}/../config
+  law: pt-aftsmc
+  mode: realtime
+  startup_timeout: "30"
+  log_level: info
+processes:
+  # Readers first, so nothing the plant publishes is missed; the plant waits for its readers
+  # anyway (startup requirements), the delays only keep the start-up log readable.
+  - name: logger
+    executable: logger
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --out, "${out}"]
+    exit_ends_launch: true
+  - name: reference
+    executable: reference
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/reference.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]
+  - name: observer
+    executable: observer
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/observer.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]
+  - name: controller
+    executable: controller
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/controller.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --law, "${law}"]
+  - name: plant
+    executable: plant
+    start_delay: 0.5
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/plant.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]

@@ -1,0 +1,56 @@
+# The paper's scenario in LOCKSTEP (architecture.md "Clocks"): the plant publishes state k and
+# waits for the command computed from it; the observer and the controller act on matching
+# sequence numbers. Deterministic, faster than real time, and it must reproduce the in-process
+# simulator's trajectory (the logger's --exact-csv writes every record with 17 significant
+# digits for that comparison). Alone:
+#
+#   build/bin/skyarm launch deploy/launch/lockstep.yaml --out out/lockstep [--domain N]
+#       [--set law=ftsmc]
+#
+# The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger's exit
+# (after writing) ends the launch.
+name: lockstep
+grace_period: 5
+vars:
+  out: ${launch_dir}/../../out/lockstep
+  scenario: ${launch_dir}/../scenarios/paper.yaml
+  profiles: ${launch_dir}/../qos/skyarm_profiles.xml
+  participant_profile: skyarm_participant
+  config_dir: ${launch_dir}/../config
+  law: pt-aftsmc
+  mode: lockstep
+  startup_timeout: "30"
+  log_level: info
+processes:
+  - name: logger
+    executable: logger
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --out, "${out}", --exact-csv, "${out}/${law}.exact.csv"]
+    exit_ends_launch: true
+  - name: reference
+    executable: reference
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/reference.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]
+  - name: observer
+    executable: observer
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/observer.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]
+  - name: controller
+    executable: controller
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/controller.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --law, "${law}"]
+  - name: plant
+    executable: plant
+    start_delay: 0.5
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${launch_dir}/lockstep_plant.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]

@@ -1,0 +1,270 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  SkyArm QoS profiles (Fast DDS 2.9.1). QoS is data: components name these profiles
+  (common/runtime/topics.h lists which topic uses which); the only QoS set in code is a
+  controller's OWNERSHIP_STRENGTH (option strength overrides the command writers' default 10).
+
+  Timing choices (1 kHz loop, period h = 1 ms):
+  - DEADLINE 5 ms = 5 h on state, truth, estimate and command, offered = requested. Timer
+    wake-ups on these VMs are ~0.1 ms late at median but a few ms at p99, so 1-2 h would
+    report misses the loop never noticed; 5 h stays quiet in a healthy realtime run and still
+    bounds controller failover (ownership passes ~one deadline after the owner's last
+    command) to about 6 ms. Measured: see the project docs / components report.
+  - Command liveliness MANUAL_BY_TOPIC, lease 20 ms: every write() asserts it; AUTOMATIC and
+    MANUAL_BY_PARTICIPANT are unreliable across participants in 2.9.1 (upstream #4373).
+  - Reliable topics use a 10 ms heartbeat (default 3 s) so a lost sample is repaired in
+    ~10 ms; lockstep uses 5 ms.
+  - Lockstep profiles carry no DEADLINE and no liveliness lease: a lockstep step has no
+    wall-clock period, so a slow machine must not read as a failure.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <profiles>
+    <transport_descriptors>
+      <transport_descriptor>
+        <transport_id>skyarm_udpv4</transport_id>
+        <type>UDPv4</type>
+      </transport_descriptor>
+    </transport_descriptors>
+
+    <!-- Default: Fast DDS's builtin transports (shared memory + UDPv4), one host. -->
+    <participant profile_name="skyarm_participant" is_default_profile="true">
+      <rtps>
+        <builtin>
+          <discovery_config>
+            <!-- A vanished peer is dropped after 5 s (default 20 s); announced every 1 s. -->
+            <leaseDuration><sec>5</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- UDPv4 only: containers (shared memory across containers moves no data unless they
+         share IPC and the host id), network namespaces, and latency injection. -->
+    <participant profile_name="skyarm_participant_udp">
+      <rtps>
+        <userTransports>
+          <transport_id>skyarm_udpv4</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
+            <!-- A vanished peer is dropped after 5 s (default 20 s); announced every 1 s. -->
+            <leaseDuration><sec>5</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- Realtime periodic data (state, truth, estimate) at 1 kHz: best-effort, keep-last 1, DEADLINE 5 ms. -->
+    <data_writer profile_name="periodic_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+    </data_writer>
+    <!-- Its reader: the newest sample only; a miss is 5 ms without a sample. -->
+    <data_reader profile_name="periodic_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+      </qos>
+    </data_reader>
+    <!-- Realtime command: periodic + EXCLUSIVE ownership (strength set per controller process by its strength option) + MANUAL_BY_TOPIC liveliness (every write asserts; lease 20 ms). Ownership passes about one DEADLINE after the owner stops. -->
+    <data_writer profile_name="command_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownershipStrength><value>10</value></ownershipStrength>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+    </data_writer>
+    <!-- The plant's command reader: KEEP_LAST 1 (EXCLUSIVE + KEEP_ALL can mix strengths, upstream #5182). -->
+    <data_reader profile_name="command_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
+      </qos>
+    </data_reader>
+    <!-- Realtime reference at 1 kHz: reliable keep-last 1 (never blocks), transient-local so a late controller gets the current reference, 10 ms heartbeat. No deadline: the reference is not a liveness signal. -->
+    <data_writer profile_name="reference_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <!-- Its reader. -->
+    <data_reader profile_name="reference_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+    <!-- Status, contracts and sim control: reliable, transient-local (late joiners see the latest), keep-last 8, 10 ms heartbeat. -->
+    <data_writer profile_name="status_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <!-- Its reader. -->
+    <data_reader profile_name="status_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+    <!-- Per-step telemetry (controller status every control step): best-effort, keep-last 1, no deadline. -->
+    <data_writer profile_name="telemetry_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+    </data_writer>
+    <!-- Its reader. -->
+    <data_reader profile_name="telemetry_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+    <!-- A recorder of a realtime topic (logger, topic echo/hz): best-effort, deep history, no deadline; matches any non-exclusive writer above. -->
+    <data_reader profile_name="recorder_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <!-- Data-sharing (on by default in 2.9 for bounded types on one host) would make this
+             reader read from the writer's keep-last-1 pool, losing every sample the writer
+             overwrites before the recorder looks: OFF gives it its own deep history.
+             Measured: 2-3 % of states lost with it, none without. -->
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- A recorder of realtime commands: EXCLUSIVE like the writer (ownership kinds must match), so it sees what the owner sends. -->
+    <data_reader profile_name="recorder_command_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1000</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <!-- Data-sharing (on by default in 2.9 for bounded types on one host) would make this
+             reader read from the writer's keep-last-1 pool, losing every sample the writer
+             overwrites before the recorder looks: OFF gives it its own deep history.
+             Measured: 2-3 % of states lost with it, none without. -->
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- Lockstep (every topic but status): reliable, KEEP_ALL bounded to 4096 samples, transient-local, 5 ms heartbeat, no deadline, no liveliness lease. A full history blocks write() until readers acknowledge (up to 1 s, then write() fails and the component retries): lossless back-pressure, wanted in lockstep. -->
+    <data_writer profile_name="lockstep_writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>4096</max_samples><max_instances>1</max_instances><max_samples_per_instance>4096</max_samples_per_instance><allocated_samples>256</allocated_samples></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <!-- Its reader: KEEP_ALL bounded; a full reader history refuses samples, which the writer then resends (no loss). -->
+    <data_reader profile_name="lockstep_reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>4096</max_samples><max_instances>1</max_instances><max_samples_per_instance>4096</max_samples_per_instance><allocated_samples>256</allocated_samples></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
+    <!-- Lockstep command: lockstep + EXCLUSIVE ownership. -->
+    <data_writer profile_name="lockstep_command_writer">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>4096</max_samples><max_instances>1</max_instances><max_samples_per_instance>4096</max_samples_per_instance><allocated_samples>256</allocated_samples></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec><nanosec>0</nanosec></max_blocking_time></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownershipStrength><value>10</value></ownershipStrength>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <!-- The plant's lockstep command reader: KEEP_LAST 1 (#5182); one command is outstanding per step, so nothing is overwritten. -->
+    <data_reader profile_name="lockstep_command_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+      </qos>
+    </data_reader>
+    <!-- A recorder of every lockstep command. -->
+    <data_reader profile_name="lockstep_recorder_command_reader">
+      <topic>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>4096</max_samples><max_instances>1</max_instances><max_samples_per_instance>4096</max_samples_per_instance><allocated_samples>256</allocated_samples></resourceLimitsQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+      </qos>
+    </data_reader>
+  </profiles>
+</dds>

@@ -1,0 +1,91 @@
+/// @file
+/// Launch-file loading (tools/skyarm/launch_file.h): substitutions, precedence, resolution.
+/// Label: unit (no processes started).
+
+#include "tools/skyarm/launch_file.h"
+
+#include <sys/stat.h>
+
+#include <gtest/gtest.h>
+
+#include "common/config/config_error.h"
+#include "tests/e2e/subprocess.h"
+
+namespace skyarm::tools {
+namespace {
+
+using config::ConfigError;
+
+TEST(SubstituteVariables, ExpandsKnownNamesAndDollarDollar) {
+  const LaunchVariables vars{{"a", "1"}, {"bb", "two"}};
+  EXPECT_EQ(substitute_variables("x${a}y${bb}z", vars, "f", "k"), "x1ytwoz");
+  EXPECT_EQ(substitute_variables("$$HOME and $ alone", vars, "f", "k"), "$HOME and $ alone");
+  EXPECT_EQ(substitute_variables("", vars, "f", "k"), "");
+}
+
+TEST(SubstituteVariables, UndefinedOrUnterminatedNamesTheKey) {
+  const LaunchVariables vars{{"a", "1"}};
+  try {
+    substitute_variables("${b}", vars, "file.yaml", "processes[0].args[1]");
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "processes[0].args[1]");
+    EXPECT_NE(e.problem().find("undefined variable ${b}"), std::string::npos);
+  }
+  EXPECT_THROW(substitute_variables("${a", vars, "f", "k"), ConfigError);
+}
+
+TEST(LoadLaunchFile, CommandLineBeatsFileVarsWhichBeatBuiltins) {
+  test::TempDir dir;
+  const std::string file = dir.file("l.yaml", R"(
+grace_period: 1.5
+vars:
+  domain: "9"
+  law: ftsmc
+  derived: ${launch_dir}/x-${law}
+processes:
+  - name: p
+    executable: sh
+    args: ["${domain}", "${law}", "${derived}"]
+    env: {K: "${law}"}
+    exit_ends_launch: true
+    start_delay: 0.25
+)");
+  const LaunchSpec from_file = load_launch_file(file, {});
+  ASSERT_EQ(from_file.processes.size(), 1u);
+  EXPECT_EQ(from_file.grace_period_s, 1.5);
+  EXPECT_EQ(from_file.processes[0].args,
+            (std::vector<std::string>{"9", "ftsmc", dir.path() + "/x-ftsmc"}));
+  const LaunchSpec overridden = load_launch_file(file, {{"domain", "3"}, {"law", "aftsmc"}});
+  EXPECT_EQ(overridden.processes[0].args,
+            (std::vector<std::string>{"3", "aftsmc", dir.path() + "/x-aftsmc"}));
+  EXPECT_EQ(overridden.processes[0].env,
+            (std::vector<std::pair<std::string, std::string>>{{"K", "aftsmc"}}));
+  EXPECT_TRUE(overridden.processes[0].exit_ends_launch);
+  EXPECT_EQ(overridden.processes[0].start_delay_s, 0.25);
+}
+
+TEST(LoadLaunchFile, BareExecutableResolvesInBinBeforePath) {
+  test::TempDir dir;
+  const std::string tool = dir.file("sh", "#!/bin/sh\n");
+  ASSERT_EQ(::chmod(tool.c_str(), 0755), 0);
+  const std::string file = dir.file("l.yaml", "processes:\n  - {name: p, executable: sh}\n");
+  EXPECT_EQ(load_launch_file(file, {{"bin", dir.path()}}).processes[0].executable, tool);
+  EXPECT_NE(load_launch_file(file, {{"bin", "/nonexistent"}}).processes[0].executable, tool);
+}
+
+TEST(LoadLaunchFile, ShippedLaunchFilesLoad) {
+  for (const char* name : {"demo.yaml", "lockstep.yaml"}) {
+    const std::string file = std::string(SKYARM_SOURCE_DIR) + "/deploy/launch/" + name;
+    // Components resolve against the build's bin dir.
+    const LaunchSpec spec =
+        load_launch_file(file, {{"bin", std::string(SKYARM_BINARY_DIR) + "/bin"}, {"out", "/tmp/x"}});
+    EXPECT_EQ(spec.processes.size(), 5u) << name;
+    bool ends = false;
+    for (const auto& p : spec.processes) ends = ends || p.exit_ends_launch;
+    EXPECT_TRUE(ends) << name << ": something must end the launch";
+  }
+}
+
+}  // namespace
+}  // namespace skyarm::tools

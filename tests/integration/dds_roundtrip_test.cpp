@@ -1,0 +1,198 @@
+// GIVEN two participants on a private domain WHEN a sample of each SkyArm type is written with
+// every field set THEN the reader receives an equal sample, with both the realtime and the
+// lockstep profiles of its topic. And: deadline-missed callbacks fire on both sides when a
+// periodic publisher stops, and never before its first sample.
+
+#include <chrono>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "common/runtime/participant.h"
+#include "tests/integration/test_domain.h"
+
+namespace skyarm {
+namespace {
+
+using runtime::ClockMode;
+using runtime::Participant;
+using runtime::Reader;
+using runtime::ReaderMode;
+using runtime::Received;
+using runtime::Waker;
+using runtime::Writer;
+
+std::vector<double> ramp(double base, std::size_t n = 8) {
+  std::vector<double> v(n);
+  for (std::size_t i = 0; i < n; ++i) v[i] = base + 0.125 * static_cast<double>(i) - 1e-300;
+  return v;
+}
+
+void fill(msg::SampleHeader& h, std::uint64_t seq) {
+  h.seq(seq);
+  h.epoch(7);
+  h.sim_time(1.234567890123);
+  h.source_id("test/source");
+  h.state_seq(seq + 1);
+  h.reference_seq(seq + 2);
+  h.estimate_seq(msg::kNoInput);
+  h.command_seq(seq + 4);
+}
+
+void fill(msg::PlantState& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.eta(ramp(1));
+  m.eta_dot(ramp(2));
+  m.eta_ddot(ramp(3));
+  m.u_applied(ramp(4));
+  m.applied_command_seq(seq);
+  m.applied_controller("controller/pt-aftsmc");
+  m.applied_command_age(0.00123);
+  m.saturated(true);
+}
+void fill(msg::PlantTruth& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.delta(ramp(5));
+}
+void fill(msg::PlantStatus& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.mode(msg::PLANT_SAFE);
+  m.steps(12345);
+  m.commands_applied(12000);
+  m.commands_rejected(3);
+  m.command_deadline_misses(2);
+  m.loop_latency_p50(1e-4);
+  m.loop_latency_p99(2e-4);
+  m.loop_latency_max(3e-3);
+}
+void fill(msg::Reference& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.eta_d(ramp(6));
+  m.eta_dot_d(ramp(7));
+  m.eta_ddot_d(ramp(8));
+}
+void fill(msg::DisturbanceEstimate& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.delta_hat(ramp(9));
+  m.s(ramp(10));
+}
+void fill(msg::ObserverStatus& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.tc1(8);
+  m.t0(0.5);
+  m.sigma(2);
+  m.mode("measured");
+}
+void fill(msg::ControlCommand& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.u(ramp(11));
+  m.controller_id("controller/a");
+  m.law("pt-aftsmc");
+}
+void fill(msg::ControllerStatus& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.controller_id("controller/a");
+  m.law("aftsmc");
+  m.active(true);
+  m.strength(20);
+  m.rho(1.5);
+  m.surface_norm(0.25);
+  m.tc2(8);
+  m.tc3(2);
+  m.t0(0.1);
+  m.u(ramp(12));
+}
+void fill(msg::SimControl& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.command(msg::SIM_PAUSE);
+  m.new_epoch(9);
+}
+
+template <class T>
+void expect_round_trip(ClockMode mode) {
+  const int domain = testing::unique_domain();
+  Participant pub(testing::test_participant(domain, "pub"));
+  Participant sub(testing::test_participant(domain, "sub"));
+  Waker waker;
+  Reader<T> reader(sub, mode, &waker, ReaderMode::kLatest);
+  Writer<T> writer(pub, mode);
+
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((writer.matched() < 1 || reader.matched() < 1) && std::chrono::steady_clock::now() < deadline) {
+    waker.wait_for_change(waker.generation(), std::chrono::milliseconds(10));
+  }
+  ASSERT_GE(writer.matched(), 1) << runtime::Topic<T>::kName << " never matched";
+
+  T sent;
+  fill(sent, 42);
+  Received<T> got;
+  std::uint64_t seen = 0;
+  bool received = false;
+  // Best-effort profiles may drop a sample: resend until one arrives.
+  while (!received && std::chrono::steady_clock::now() < deadline) {
+    ASSERT_TRUE(writer.write(sent));
+    const auto g = waker.generation();
+    received = reader.take_newer(&got, &seen);
+    if (!received) {
+      waker.wait_for_change(g, std::chrono::milliseconds(20));
+      received = reader.take_newer(&got, &seen);
+    }
+  }
+  ASSERT_TRUE(received) << runtime::Topic<T>::kName << ": nothing received";
+  // write() stamped the publish time on `sent` too.
+  EXPECT_GT(got.sample.header().publish_time_ns(), 0);
+  EXPECT_TRUE(got.sample == sent) << runtime::Topic<T>::kName << ": received sample differs";
+  EXPECT_GT(got.receive_ns, 0);
+}
+
+template <class T>
+class RoundTrip : public ::testing::Test {};
+using MessageTypes =
+    ::testing::Types<msg::PlantState, msg::PlantTruth, msg::PlantStatus, msg::Reference,
+                     msg::DisturbanceEstimate, msg::ObserverStatus, msg::ControlCommand,
+                     msg::ControllerStatus, msg::SimControl>;
+TYPED_TEST_SUITE(RoundTrip, MessageTypes);
+
+TYPED_TEST(RoundTrip, RealtimeProfilesDeliverAnEqualSample) { expect_round_trip<TypeParam>(ClockMode::kRealtime); }
+TYPED_TEST(RoundTrip, LockstepProfilesDeliverAnEqualSample) { expect_round_trip<TypeParam>(ClockMode::kLockstep); }
+
+TEST(Deadline, MissesAreCountedOnBothSidesWhenThePublisherStopsAndNeverBeforeTheFirstSample) {
+  const int domain = testing::unique_domain();
+  Participant pub(testing::test_participant(domain, "pub"));
+  Participant sub(testing::test_participant(domain, "sub"));
+  Waker waker;
+  Reader<msg::PlantState> reader(sub, ClockMode::kRealtime, &waker, ReaderMode::kLatest);
+  Writer<msg::PlantState> writer(pub, ClockMode::kRealtime);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while ((writer.matched() < 1 || reader.matched() < 1) && std::chrono::steady_clock::now() < deadline) {
+    waker.wait_for_change(waker.generation(), std::chrono::milliseconds(10));
+  }
+  ASSERT_GE(reader.matched(), 1);
+
+  // GIVEN matched endpoints and no sample yet: DEADLINE does not run (Fast DDS semantics).
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));  // 6 deadline periods
+  EXPECT_EQ(writer.deadline_missed(), 0u);
+  EXPECT_EQ(reader.deadline_missed(), 0u);
+
+  // WHEN the writer publishes and then stops for 60 ms (12 deadline periods of 5 ms).
+  msg::PlantState s;
+  fill(s, 0);
+  for (int i = 0; i < 5; ++i) {
+    s.header().seq(static_cast<std::uint64_t>(i));
+    writer.write(s);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_GE(reader.received(), 1u);
+  const auto quiet_until = std::chrono::steady_clock::now() + std::chrono::milliseconds(60);
+  while (std::chrono::steady_clock::now() < quiet_until &&
+         (writer.deadline_missed() == 0 || reader.deadline_missed() == 0)) {
+    waker.wait_for_change(waker.generation(), quiet_until);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // THEN both sides counted misses (the timer re-arms: several, not one).
+  EXPECT_GE(writer.deadline_missed(), 1u);
+  EXPECT_GE(reader.deadline_missed(), 1u);
+}
+
+}  // namespace
+}  // namespace skyarm

@@ -1,0 +1,131 @@
+// The profiles file is data the code relies on: every profile topics.h names exists, each
+// topic's writer and reader profiles are compatible, and the timing/ownership choices the
+// docs state are what Fast DDS actually parsed (it ignores XML mistakes silently).
+
+#include <gtest/gtest.h>
+
+#include "common/runtime/participant.h"
+#include "tests/integration/test_domain.h"
+
+namespace skyarm {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using runtime::Participant;
+
+double seconds(const eprosima::fastrtps::Duration_t& d) { return d.seconds + d.nanosec * 1e-9; }
+
+class Profiles : public ::testing::Test {
+ protected:
+  Participant p_{testing::test_participant(testing::unique_domain(), "profiles")};
+};
+
+TEST_F(Profiles, EveryTopicsProfilesExistAndWriterOffersWhatReaderRequests) {
+  for (const auto& t : runtime::kAllTopics) {
+    for (auto [w, r] : {std::pair{t.realtime_writer, t.realtime_reader},
+                        std::pair{t.lockstep_writer, t.lockstep_reader}}) {
+      SCOPED_TRACE(std::string(t.name) + " " + w + " / " + r);
+      const dds::DataWriterQos wq = p_.writer_qos(w);
+      const dds::DataReaderQos rq = p_.reader_qos(r);
+      EXPECT_GE(wq.reliability().kind, rq.reliability().kind);
+      EXPECT_GE(wq.durability().kind, rq.durability().kind);
+      EXPECT_LE(seconds(wq.deadline().period), seconds(rq.deadline().period));
+      EXPECT_EQ(wq.ownership().kind, rq.ownership().kind);
+      EXPECT_LE(seconds(wq.liveliness().lease_duration), seconds(rq.liveliness().lease_duration));
+    }
+  }
+}
+
+TEST_F(Profiles, PeriodicDataIsBestEffortKeepLastOneWithA5msDeadline) {
+  for (const char* name : {"periodic_writer", "command_writer"}) {
+    SCOPED_TRACE(name);
+    const auto q = p_.writer_qos(name);
+    EXPECT_EQ(q.reliability().kind, dds::BEST_EFFORT_RELIABILITY_QOS);
+    EXPECT_EQ(q.history().kind, dds::KEEP_LAST_HISTORY_QOS);
+    EXPECT_EQ(q.history().depth, 1);
+    EXPECT_DOUBLE_EQ(seconds(q.deadline().period), 0.005);
+  }
+  for (const char* name : {"periodic_reader", "command_reader"}) {
+    SCOPED_TRACE(name);
+    const auto q = p_.reader_qos(name);
+    EXPECT_EQ(q.history().kind, dds::KEEP_LAST_HISTORY_QOS);
+    EXPECT_EQ(q.history().depth, 1);
+    EXPECT_DOUBLE_EQ(seconds(q.deadline().period), 0.005);
+  }
+}
+
+TEST_F(Profiles, CommandsAreExclusiveWithManualByTopicLivelinessAndAKeepLastOneReader) {
+  const auto w = p_.writer_qos("command_writer");
+  EXPECT_EQ(w.ownership().kind, dds::EXCLUSIVE_OWNERSHIP_QOS);
+  EXPECT_EQ(w.ownership_strength().value, 10u);
+  EXPECT_EQ(w.liveliness().kind, dds::MANUAL_BY_TOPIC_LIVELINESS_QOS);
+  EXPECT_DOUBLE_EQ(seconds(w.liveliness().lease_duration), 0.020);
+  for (const char* name : {"command_reader", "lockstep_command_reader"}) {
+    const auto r = p_.reader_qos(name);
+    EXPECT_EQ(r.ownership().kind, dds::EXCLUSIVE_OWNERSHIP_QOS) << name;
+    EXPECT_EQ(r.history().kind, dds::KEEP_LAST_HISTORY_QOS) << name;
+    EXPECT_EQ(r.history().depth, 1) << name;
+  }
+}
+
+TEST_F(Profiles, StatusIsReliableTransientLocalWithAShortHeartbeat) {
+  for (const char* name : {"status_writer", "reference_writer"}) {
+    SCOPED_TRACE(name);
+    const auto q = p_.writer_qos(name);
+    EXPECT_EQ(q.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+    EXPECT_EQ(q.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+    EXPECT_LE(seconds(q.reliable_writer_qos().times.heartbeatPeriod), 0.010);
+  }
+}
+
+TEST_F(Profiles, LockstepIsLosslessAndHasNoWallClockTiming) {
+  for (const char* name : {"lockstep_writer", "lockstep_command_writer"}) {
+    SCOPED_TRACE(name);
+    const auto q = p_.writer_qos(name);
+    EXPECT_EQ(q.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+    EXPECT_EQ(q.history().kind, dds::KEEP_ALL_HISTORY_QOS);
+    EXPECT_EQ(q.deadline().period, eprosima::fastrtps::c_TimeInfinite);
+    EXPECT_EQ(q.liveliness().lease_duration, eprosima::fastrtps::c_TimeInfinite);
+  }
+  const auto r = p_.reader_qos("lockstep_reader");
+  EXPECT_EQ(r.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(r.history().kind, dds::KEEP_ALL_HISTORY_QOS);
+}
+
+TEST_F(Profiles, RecordersDoNotUseDataSharingSoTheyKeepTheirOwnDeepHistory) {
+  for (const char* name : {"recorder_reader", "recorder_command_reader"}) {
+    const auto q = p_.reader_qos(name);
+    EXPECT_EQ(q.data_sharing().kind(), dds::OFF) << name;
+    EXPECT_GE(q.history().depth, 1000) << name;
+  }
+}
+
+TEST(ProfileErrors, AMissingProfileOrFileIsAProfileErrorNamingIt) {
+  Participant p(testing::test_participant(testing::unique_domain(), "errors"));
+  try {
+    (void)p.writer_qos("no_such_profile");
+    FAIL() << "expected ProfileError";
+  } catch (const runtime::ProfileError& e) {
+    EXPECT_NE(std::string(e.what()).find("no_such_profile"), std::string::npos) << e.what();
+  }
+  auto o = testing::test_participant(testing::unique_domain(), "x");
+  o.profiles_file = "/nonexistent/profiles.xml";
+  EXPECT_THROW(Participant{o}, runtime::ProfileError);
+  o = testing::test_participant(testing::unique_domain(), "x");
+  o.participant_profile = "no_such_participant";
+  EXPECT_THROW(Participant{o}, runtime::ProfileError);
+  o = testing::test_participant(999, "x");
+  EXPECT_THROW(Participant{o}, runtime::ProfileError);
+}
+
+TEST(ProfileErrors, TheUdpOnlyParticipantProfileWorks) {
+  auto o = testing::test_participant(testing::unique_domain(), "udp");
+  o.participant_profile = runtime::profile::kParticipantUdp;
+  Participant p(o);
+  dds::DomainParticipantQos q = p.native()->get_qos();
+  EXPECT_FALSE(q.transport().use_builtin_transports);
+  ASSERT_EQ(q.transport().user_transports.size(), 1u);
+}
+
+}  // namespace
+}  // namespace skyarm

@@ -1,0 +1,147 @@
+// Runtime pieces without the network: histogram percentiles, the timer's bookkeeping, strict
+// YAML errors, the waker, the startup wait's timeout message, message conversion checks.
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "common/convert/convert.h"
+#include "common/runtime/clock.h"
+#include "common/runtime/startup.h"
+#include "common/runtime/stats.h"
+#include "common/runtime/yaml_config.h"
+#include "tests/integration/test_domain.h"
+
+namespace skyarm {
+namespace {
+
+TEST(LatencyHistogram, PercentilesAreWithinOneBinOfTheExactValue) {
+  runtime::LatencyHistogram h;
+  for (int i = 1; i <= 1000; ++i) h.add(i * 1e-6);  // 1 us .. 1 ms
+  EXPECT_EQ(h.count(), 1000u);
+  EXPECT_NEAR(h.p50(), 500e-6, 500e-6 * 0.024);
+  EXPECT_NEAR(h.p99(), 990e-6, 990e-6 * 0.024);
+  EXPECT_DOUBLE_EQ(h.max(), 1e-3);
+  EXPECT_DOUBLE_EQ(h.min(), 1e-6);
+  h.add(-1.0);
+  h.add(std::numeric_limits<double>::quiet_NaN());
+  EXPECT_EQ(h.invalid(), 2u);
+  EXPECT_EQ(h.count(), 1000u);
+}
+
+TEST(PeriodicTimer, TicksAreConsecutiveAndLatenessIsRecordedForEach) {
+  runtime::PeriodicTimer timer(1'000'000);
+  timer.start();
+  for (int i = 0; i < 20; ++i) EXPECT_EQ(timer.wait_next(), i);
+  EXPECT_EQ(timer.lateness().count(), 20u);
+  EXPECT_GE(runtime::monotonic_ns(), timer.due_ns(19));
+  EXPECT_THROW(runtime::PeriodicTimer(0), std::invalid_argument);
+}
+
+TEST(PeriodicTimer, AStallLongerThanTheCatchUpLimitSkipsTicksAndCountsThem) {
+  runtime::PeriodicTimer timer(1'000'000, 5);
+  timer.start_at(runtime::monotonic_ns() - 50'000'000);  // 50 periods behind
+  const auto first = timer.wait_next();
+  EXPECT_GE(first, 45);
+  EXPECT_GE(timer.skipped_ticks(), 45u);
+}
+
+std::string write_temp(const std::string& text) {
+  char name[] = "/tmp/skyarm_yaml_XXXXXX";
+  const int fd = mkstemp(name);
+  close(fd);
+  std::ofstream(name) << text;
+  return name;
+}
+
+TEST(YamlReader, UnknownKeysWrongTypesAndBrokenRulesNameTheFileAndTheKey) {
+  const std::string path = write_temp("plant:\n  period: -1\n  extra: 3\nname: [1]\n");
+  runtime::YamlReader r(path);
+  auto plant = r.section("plant");
+  double period = 0.001;
+  try {
+    plant.number("period", &period, runtime::YamlReader::positive());
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.key(), "plant.period");
+    EXPECT_NE(e.problem().find("must be > 0"), std::string::npos);
+  }
+  try {
+    plant.finish();
+    FAIL();
+  } catch (const config::ConfigError& e) {
+    EXPECT_EQ(e.key(), "plant.extra");
+  }
+  std::string name;
+  EXPECT_THROW(r.string("name", &name), config::ConfigError);
+  std::remove(path.c_str());
+  EXPECT_THROW(runtime::YamlReader("/nonexistent.yaml"), config::ConfigError);
+}
+
+TEST(YamlReader, AbsentKeysKeepDefaultsAndVectorsAreSizeChecked) {
+  const std::string path = write_temp("v: [1, 2]\nn: .nan\n");
+  runtime::YamlReader r(path);
+  double x = 3.0;
+  r.number("absent", &x);
+  EXPECT_EQ(x, 3.0);
+  std::vector<double> v;
+  EXPECT_THROW(r.vector("v", &v, 3), config::ConfigError);
+  EXPECT_THROW(r.number("n", &x), config::ConfigError);
+  std::remove(path.c_str());
+}
+
+TEST(StartupWait, TimeoutNamesWhatIsMissing) {
+  runtime::Participant p(testing::test_participant(testing::unique_domain(), "lonely"));
+  runtime::Waker waker;
+  runtime::Reader<msg::PlantState> reader(p, runtime::ClockMode::kRealtime, &waker,
+                                          runtime::ReaderMode::kLatest);
+  runtime::StartupWait wait(p);
+  wait.require_writer_for(reader, "the plant");
+  try {
+    wait.wait(0.2, waker);
+    FAIL() << "expected a timeout";
+  } catch (const runtime::StartupTimeout& e) {
+    EXPECT_NE(std::string(e.what()).find("skyarm/plant/state (the plant): 0 of 1"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Convert, WrongSizeAndNonFiniteEntriesAreRejectedWithTheFieldName) {
+  msg::ControlCommand cmd;
+  cmd.u(std::vector<double>(7, 1.0));
+  dynamics::VectorN u;
+  std::string err;
+  EXPECT_FALSE(convert::from_msg(cmd, &u, &err));
+  EXPECT_EQ(err, "ControlCommand.u has 7 entries, expected 8");
+  std::vector<double> v(8, 0.0);
+  v[3] = std::numeric_limits<double>::infinity();
+  cmd.u(v);
+  EXPECT_FALSE(convert::from_msg(cmd, &u, &err));
+  EXPECT_EQ(err, "ControlCommand.u[3] is not finite (inf)");
+  v[3] = 2.5;
+  cmd.u(v);
+  EXPECT_TRUE(convert::from_msg(cmd, &u, &err));
+  EXPECT_EQ(u[3], 2.5);
+}
+
+TEST(Convert, StateWithoutAccelerationIsAcceptedAndFlagged) {
+  convert::PlantStateData d;
+  d.eta.setConstant(1.0);
+  d.has_eta_ddot = false;
+  msg::PlantState m;
+  convert::to_msg(d, &m);
+  EXPECT_TRUE(m.eta_ddot().empty());
+  convert::PlantStateData back;
+  std::string err;
+  ASSERT_TRUE(convert::from_msg(m, &back, &err)) << err;
+  EXPECT_FALSE(back.has_eta_ddot);
+  EXPECT_EQ(back.eta, d.eta);
+}
+
+}  // namespace
+}  // namespace skyarm

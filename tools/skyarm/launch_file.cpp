@@ -1,0 +1,269 @@
+/// @file
+/// Launch-file loading and validation (format in launch_file.h).
+
+#include "tools/skyarm/launch_file.h"
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include "common/config/config_error.h"
+
+namespace skyarm::tools {
+namespace {
+
+using config::ConfigError;
+namespace fs = std::filesystem;
+
+bool is_executable_file(const fs::path& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec) && ::access(path.c_str(), X_OK) == 0;
+}
+
+/// Resolves an executable per launch_file.h; empty string when not found.
+std::string resolve_executable(const std::string& exe, const std::string& bin_dir) {
+  if (exe.find('/') != std::string::npos) {
+    return is_executable_file(exe) ? exe : std::string{};
+  }
+  if (!bin_dir.empty() && is_executable_file(fs::path(bin_dir) / exe)) {
+    return (fs::path(bin_dir) / exe).string();
+  }
+  const char* path_env = std::getenv("PATH");
+  std::stringstream path_list(path_env != nullptr ? path_env : "/usr/local/bin:/usr/bin:/bin");
+  std::string dir;
+  while (std::getline(path_list, dir, ':')) {
+    if (dir.empty()) continue;
+    if (is_executable_file(fs::path(dir) / exe)) return (fs::path(dir) / exe).string();
+  }
+  return {};
+}
+
+std::string node_kind(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Null: return "null";
+    case YAML::NodeType::Scalar: return "a scalar";
+    case YAML::NodeType::Sequence: return "a list";
+    case YAML::NodeType::Map: return "a map";
+    default: return "undefined";
+  }
+}
+
+void check_keys(const YAML::Node& map, const std::set<std::string>& allowed,
+                const std::string& file, const std::string& where) {
+  for (const auto& kv : map) {
+    const std::string key = kv.first.as<std::string>();
+    if (allowed.count(key) == 0) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw ConfigError(file, where.empty() ? key : where + "." + key,
+                        "unknown key (allowed: " + list + ")");
+    }
+  }
+}
+
+std::string scalar(const YAML::Node& node, const std::string& file, const std::string& key) {
+  if (!node.IsScalar()) {
+    throw ConfigError(file, key, "expected a string or number, got " + node_kind(node));
+  }
+  return node.Scalar();
+}
+
+bool boolean(const YAML::Node& node, const std::string& file, const std::string& key) {
+  const std::string text = scalar(node, file, key);
+  if (text == "true" || text == "True" || text == "yes") return true;
+  if (text == "false" || text == "False" || text == "no") return false;
+  throw ConfigError(file, key, "expected true or false, got '" + text + "'");
+}
+
+double seconds(const YAML::Node& node, const std::string& file, const std::string& key) {
+  const std::string text = scalar(node, file, key);
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !std::isfinite(value) || value < 0.0) {
+    throw ConfigError(file, key, "expected a finite number of seconds >= 0, got '" + text + "'");
+  }
+  return value;
+}
+
+bool valid_name(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string substitute_variables(const std::string& text, const LaunchVariables& vars,
+                                 const std::string& file, const std::string& key) {
+  std::string out;
+  out.reserve(text.size());
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c != '$') {
+      out += c;
+      continue;
+    }
+    if (i + 1 < text.size() && text[i + 1] == '$') {
+      out += '$';
+      ++i;
+      continue;
+    }
+    if (i + 1 < text.size() && text[i + 1] == '{') {
+      const std::size_t close = text.find('}', i + 2);
+      if (close == std::string::npos) {
+        throw ConfigError(file, key, "unterminated '${' in '" + text + "'");
+      }
+      const std::string name = text.substr(i + 2, close - i - 2);
+      const auto it = vars.find(name);
+      if (it == vars.end()) {
+        std::string known;
+        for (const auto& kv : vars) known += (known.empty() ? "" : ", ") + kv.first;
+        std::string hint;
+        if (name == "out") hint = "; pass --out DIR";
+        throw ConfigError(file, key,
+                          "undefined variable ${" + name + "} (defined: " + known + ")" + hint);
+      }
+      out += it->second;
+      i = close;
+      continue;
+    }
+    out += c;  // a lone '$' is literal
+  }
+  return out;
+}
+
+LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& command_line_vars) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) {
+    throw ConfigError(path, "(file)", "no such launch file");
+  }
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path, "(syntax)",
+                      "line " + std::to_string(e.mark.line + 1) + ", column " +
+                          std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+  if (!root.IsMap()) {
+    throw ConfigError(path, "(root)", "expected a map with a 'processes' list, got " +
+                                          node_kind(root));
+  }
+  check_keys(root, {"name", "description", "grace_period", "vars", "processes"}, path, "");
+
+  LaunchSpec spec;
+  spec.file = path;
+  spec.name = root["name"] ? scalar(root["name"], path, "name")
+                           : fs::path(path).stem().string();
+  if (root["description"]) scalar(root["description"], path, "description");
+  if (root["grace_period"]) {
+    spec.grace_period_s = seconds(root["grace_period"], path, "grace_period");
+  }
+
+  // Variables: built-ins, then command-line values, then the file's defaults in order.
+  LaunchVariables vars;
+  vars["domain"] = "0";
+  vars["launch_dir"] = fs::absolute(path).parent_path().lexically_normal().string();
+  for (const auto& kv : command_line_vars) vars[kv.first] = kv.second;
+  if (const YAML::Node file_vars = root["vars"]) {
+    if (!file_vars.IsMap()) {
+      throw ConfigError(path, "vars", "expected a map of name: value, got " + node_kind(file_vars));
+    }
+    for (const auto& kv : file_vars) {
+      const std::string name = kv.first.as<std::string>();
+      const std::string key = "vars." + name;
+      if (!valid_name(name)) throw ConfigError(path, key, "invalid variable name");
+      if (name == "bin" || name == "launch_dir") {
+        throw ConfigError(path, key, "'" + name + "' is built in and cannot be redefined");
+      }
+      const std::string raw = scalar(kv.second, path, key);
+      if (command_line_vars.count(name) != 0) continue;  // the command line wins
+      vars[name] = substitute_variables(raw, vars, path, key);
+    }
+  }
+
+  const YAML::Node processes = root["processes"];
+  if (!processes) throw ConfigError(path, "processes", "missing (a list of processes to start)");
+  if (!processes.IsSequence() || processes.size() == 0) {
+    throw ConfigError(path, "processes", "expected a non-empty list, got " + node_kind(processes));
+  }
+  const std::string bin_dir = vars.count("bin") != 0 ? vars.at("bin") : std::string{};
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < processes.size(); ++i) {
+    const YAML::Node node = processes[i];
+    const std::string where = "processes[" + std::to_string(i) + "]";
+    if (!node.IsMap()) throw ConfigError(path, where, "expected a map, got " + node_kind(node));
+    check_keys(node, {"name", "executable", "args", "env", "exit_ends_launch", "start_delay"},
+               path, where);
+    LaunchProcess process;
+    if (!node["name"]) throw ConfigError(path, where + ".name", "missing");
+    process.name = scalar(node["name"], path, where + ".name");
+    if (!valid_name(process.name)) {
+      throw ConfigError(path, where + ".name",
+                        "'" + process.name + "' must be 1-64 characters of [A-Za-z0-9_.-]");
+    }
+    if (!names.insert(process.name).second) {
+      throw ConfigError(path, where + ".name", "duplicate process name '" + process.name + "'");
+    }
+    if (!node["executable"]) throw ConfigError(path, where + ".executable", "missing");
+    const std::string exe = substitute_variables(
+        scalar(node["executable"], path, where + ".executable"), vars, path, where + ".executable");
+    process.executable = resolve_executable(exe, bin_dir);
+    if (process.executable.empty()) {
+      throw ConfigError(path, where + ".executable",
+                        "'" + exe + "' is not an executable file" +
+                            (exe.find('/') == std::string::npos
+                                 ? " in " + (bin_dir.empty() ? std::string("(no bin dir)") : bin_dir) +
+                                       " or PATH"
+                                 : std::string{}));
+    }
+    if (const YAML::Node args = node["args"]) {
+      if (!args.IsSequence()) {
+        throw ConfigError(path, where + ".args", "expected a list, got " + node_kind(args));
+      }
+      for (std::size_t a = 0; a < args.size(); ++a) {
+        const std::string key = where + ".args[" + std::to_string(a) + "]";
+        process.args.push_back(substitute_variables(scalar(args[a], path, key), vars, path, key));
+      }
+    }
+    if (const YAML::Node env = node["env"]) {
+      if (!env.IsMap()) {
+        throw ConfigError(path, where + ".env", "expected a map NAME: value, got " + node_kind(env));
+      }
+      for (const auto& kv : env) {
+        const std::string name = kv.first.as<std::string>();
+        const std::string key = where + ".env." + name;
+        if (name.empty() || name.find('=') != std::string::npos) {
+          throw ConfigError(path, key, "invalid environment variable name");
+        }
+        process.env.emplace_back(name,
+                                 substitute_variables(scalar(kv.second, path, key), vars, path, key));
+      }
+    }
+    if (node["exit_ends_launch"]) {
+      process.exit_ends_launch = boolean(node["exit_ends_launch"], path, where + ".exit_ends_launch");
+    }
+    if (node["start_delay"]) {
+      process.start_delay_s = seconds(node["start_delay"], path, where + ".start_delay");
+    }
+    spec.processes.push_back(std::move(process));
+  }
+  return spec;
+}
+
+}  // namespace skyarm::tools

@@ -1,0 +1,226 @@
+/// @file
+/// Text form of SkyArm messages (format in message_text.h).
+
+#include "tools/skyarm/message_text.h"
+
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace skyarm::tools {
+namespace {
+
+std::string number(double v) {
+  if (std::isnan(v)) return ".nan";
+  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+std::string list(const std::vector<double>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    if (i > 0) out += ", ";
+    out += number(v[i]);
+  }
+  return out + "]";
+}
+
+/// YAML double-quoted string (escapes quotes, backslashes and control characters).
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
+
+std::string input_seq(unsigned long long seq) {
+  return seq == msg::kNoInput ? "null" : std::to_string(seq);
+}
+
+class Text {
+ public:
+  Text& header(const msg::SampleHeader& h) {
+    out_ << "header:\n"
+         << "  seq: " << h.seq() << "\n"
+         << "  epoch: " << h.epoch() << "\n"
+         << "  sim_time: " << number(h.sim_time()) << "\n"
+         << "  publish_time_ns: " << h.publish_time_ns() << "  # "
+         << format_utc_ns(h.publish_time_ns()) << "\n"
+         << "  source_id: " << quoted(h.source_id().to_string()) << "\n"
+         << "  inputs: {state_seq: " << input_seq(h.state_seq())
+         << ", reference_seq: " << input_seq(h.reference_seq())
+         << ", estimate_seq: " << input_seq(h.estimate_seq())
+         << ", command_seq: " << input_seq(h.command_seq()) << "}\n";
+    return *this;
+  }
+  Text& vec(const char* key, const std::vector<double>& v) {
+    out_ << key << ": " << list(v) << "\n";
+    return *this;
+  }
+  Text& num(const char* key, double v) {
+    out_ << key << ": " << number(v) << "\n";
+    return *this;
+  }
+  Text& uint(const char* key, unsigned long long v) {
+    out_ << key << ": " << v << "\n";
+    return *this;
+  }
+  Text& seq(const char* key, unsigned long long v) {
+    out_ << key << ": " << input_seq(v) << "\n";
+    return *this;
+  }
+  Text& str(const char* key, const std::string& v) {
+    out_ << key << ": " << quoted(v) << "\n";
+    return *this;
+  }
+  Text& flag(const char* key, bool v) {
+    out_ << key << ": " << (v ? "true" : "false") << "\n";
+    return *this;
+  }
+  Text& raw(const char* key, const std::string& v) {
+    out_ << key << ": " << v << "\n";
+    return *this;
+  }
+  std::string done() const { return out_.str(); }
+
+ private:
+  std::ostringstream out_;
+};
+
+std::string plant_mode(msg::PlantMode m) {
+  switch (m) {
+    case msg::PLANT_NORMAL: return "PLANT_NORMAL";
+    case msg::PLANT_HOLDING: return "PLANT_HOLDING";
+    case msg::PLANT_SAFE: return "PLANT_SAFE";
+  }
+  return "UNKNOWN(" + std::to_string(static_cast<unsigned>(m)) + ")";
+}
+
+std::string sim_command(msg::SimCommand c) {
+  switch (c) {
+    case msg::SIM_RESET: return "SIM_RESET";
+    case msg::SIM_PAUSE: return "SIM_PAUSE";
+    case msg::SIM_RESUME: return "SIM_RESUME";
+    case msg::SIM_SHUTDOWN: return "SIM_SHUTDOWN";
+  }
+  return "UNKNOWN(" + std::to_string(static_cast<unsigned>(c)) + ")";
+}
+
+}  // namespace
+
+std::string format_utc_ns(long long ns) {
+  const long long sec = ns >= 0 ? ns / 1000000000LL : -((-ns + 999999999LL) / 1000000000LL);
+  const long long frac = ns - sec * 1000000000LL;
+  const std::time_t t = static_cast<std::time_t>(sec);
+  std::tm tm{};
+  if (gmtime_r(&t, &tm) == nullptr) return "invalid-time";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%09lldZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, frac);
+  return buf;
+}
+
+std::string to_text(const msg::PlantState& m) {
+  return Text()
+      .header(m.header())
+      .vec("eta", m.eta())
+      .vec("eta_dot", m.eta_dot())
+      .vec("eta_ddot", m.eta_ddot())
+      .vec("u_applied", m.u_applied())
+      .seq("applied_command_seq", m.applied_command_seq())
+      .str("applied_controller", m.applied_controller().to_string())
+      .num("applied_command_age", m.applied_command_age())
+      .flag("saturated", m.saturated())
+      .done();
+}
+
+std::string to_text(const msg::PlantTruth& m) {
+  return Text().header(m.header()).vec("delta", m.delta()).done();
+}
+
+std::string to_text(const msg::PlantStatus& m) {
+  return Text()
+      .header(m.header())
+      .raw("mode", plant_mode(m.mode()))
+      .uint("steps", m.steps())
+      .uint("commands_applied", m.commands_applied())
+      .uint("commands_rejected", m.commands_rejected())
+      .uint("command_deadline_misses", m.command_deadline_misses())
+      .num("loop_latency_p50", m.loop_latency_p50())
+      .num("loop_latency_p99", m.loop_latency_p99())
+      .num("loop_latency_max", m.loop_latency_max())
+      .done();
+}
+
+std::string to_text(const msg::Reference& m) {
+  return Text()
+      .header(m.header())
+      .vec("eta_d", m.eta_d())
+      .vec("eta_dot_d", m.eta_dot_d())
+      .vec("eta_ddot_d", m.eta_ddot_d())
+      .done();
+}
+
+std::string to_text(const msg::DisturbanceEstimate& m) {
+  return Text().header(m.header()).vec("delta_hat", m.delta_hat()).vec("s", m.s()).done();
+}
+
+std::string to_text(const msg::ObserverStatus& m) {
+  return Text()
+      .header(m.header())
+      .num("tc1", m.tc1())
+      .num("t0", m.t0())
+      .num("sigma", m.sigma())
+      .str("mode", m.mode().to_string())
+      .done();
+}
+
+std::string to_text(const msg::ControlCommand& m) {
+  return Text()
+      .header(m.header())
+      .vec("u", m.u())
+      .str("controller_id", m.controller_id().to_string())
+      .str("law", m.law().to_string())
+      .done();
+}
+
+std::string to_text(const msg::ControllerStatus& m) {
+  return Text()
+      .header(m.header())
+      .str("controller_id", m.controller_id().to_string())
+      .str("law", m.law().to_string())
+      .flag("active", m.active())
+      .raw("strength", std::to_string(m.strength()))
+      .num("rho", m.rho())
+      .num("surface_norm", m.surface_norm())
+      .num("tc2", m.tc2())
+      .num("tc3", m.tc3())
+      .num("t0", m.t0())
+      .vec("u", m.u())
+      .done();
+}
+
+std::string to_text(const msg::SimControl& m) {
+  return Text()
+      .header(m.header())
+      .raw("command", sim_command(m.command()))
+      .uint("new_epoch", m.new_epoch())
+      .done();
+}
+
+}  // namespace skyarm::tools
