@@ -191,63 +191,56 @@ void ToolParticipant::on_participant_discovery(dds::DomainParticipant*,
   waker_.notify();
 }
 
-void ToolParticipant::on_subscriber_discovery(dds::DomainParticipant*,
-                                              rtps::ReaderDiscoveryInfo&& info) {
-  const rtps::GUID_t& guid = info.info.guid();
+namespace {
+
+/// The fields a discovered reader or writer proxy has in common (both expose guid(),
+/// topicName(), typeName() and m_qos with these policies).
+template <typename Proxy>
+EndpointInfo endpoint_from(const Proxy& proxy, bool is_writer) {
+  EndpointInfo e;
+  e.is_writer = is_writer;
+  e.topic = proxy.topicName().to_string();
+  e.type = proxy.typeName().to_string();
+  const auto& q = proxy.m_qos;
+  e.reliability = q.m_reliability.kind;
+  e.durability = q.m_durability.kind;
+  e.ownership = q.m_ownership.kind;
+  e.deadline_s = seconds_or_infinite(q.m_deadline.period);
+  e.liveliness = liveliness_name(q.m_liveliness.kind);
+  e.lease_s = seconds_or_infinite(q.m_liveliness.lease_duration);
+  return e;
+}
+
+}  // namespace
+
+void ToolParticipant::update_endpoint(const rtps::GUID_t& guid, bool removed, EndpointInfo endpoint) {
   const std::string prefix = to_string(guid.guidPrefix);
   if (prefix == own_prefix_) return;
   const std::string key = prefix + "|" + to_string(guid);
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER) {
+    if (removed) {
       endpoints_.erase(key);
     } else {
-      EndpointInfo e;
-      e.is_writer = false;
-      e.topic = info.info.topicName().to_string();
-      e.type = info.info.typeName().to_string();
-      e.participant = participant_name_locked(prefix);
-      const auto& q = info.info.m_qos;
-      e.reliability = q.m_reliability.kind;
-      e.durability = q.m_durability.kind;
-      e.ownership = q.m_ownership.kind;
-      e.deadline_s = seconds_or_infinite(q.m_deadline.period);
-      e.liveliness = liveliness_name(q.m_liveliness.kind);
-      e.lease_s = seconds_or_infinite(q.m_liveliness.lease_duration);
-      endpoints_[key] = std::move(e);
+      endpoint.participant = participant_name_locked(prefix);
+      endpoints_[key] = std::move(endpoint);
     }
   }
   waker_.notify();
 }
 
+void ToolParticipant::on_subscriber_discovery(dds::DomainParticipant*,
+                                              rtps::ReaderDiscoveryInfo&& info) {
+  update_endpoint(info.info.guid(), info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER,
+                  endpoint_from(info.info, /*is_writer=*/false));
+}
+
 void ToolParticipant::on_publisher_discovery(dds::DomainParticipant*,
                                              rtps::WriterDiscoveryInfo&& info) {
-  const rtps::GUID_t& guid = info.info.guid();
-  const std::string prefix = to_string(guid.guidPrefix);
-  if (prefix == own_prefix_) return;
-  const std::string key = prefix + "|" + to_string(guid);
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER) {
-      endpoints_.erase(key);
-    } else {
-      EndpointInfo e;
-      e.is_writer = true;
-      e.topic = info.info.topicName().to_string();
-      e.type = info.info.typeName().to_string();
-      e.participant = participant_name_locked(prefix);
-      const auto& q = info.info.m_qos;
-      e.reliability = q.m_reliability.kind;
-      e.durability = q.m_durability.kind;
-      e.ownership = q.m_ownership.kind;
-      e.strength = q.m_ownershipStrength.value;
-      e.deadline_s = seconds_or_infinite(q.m_deadline.period);
-      e.liveliness = liveliness_name(q.m_liveliness.kind);
-      e.lease_s = seconds_or_infinite(q.m_liveliness.lease_duration);
-      endpoints_[key] = std::move(e);
-    }
-  }
-  waker_.notify();
+  EndpointInfo e = endpoint_from(info.info, /*is_writer=*/true);
+  e.strength = info.info.m_qos.m_ownershipStrength.value;
+  update_endpoint(info.info.guid(), info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER,
+                  std::move(e));
 }
 
 }  // namespace skyarm::tools

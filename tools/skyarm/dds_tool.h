@@ -104,6 +104,8 @@ class ToolParticipant : public eprosima::fastdds::dds::DomainParticipantListener
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override;
 
  private:
+  /// Adds, replaces or (removed) erases a discovered endpoint; ignores this tool's own.
+  void update_endpoint(const eprosima::fastrtps::rtps::GUID_t& guid, bool removed, EndpointInfo endpoint);
   std::string participant_name_locked(const std::string& prefix) const;
 
   DdsToolOptions options_;
