@@ -1,8 +1,10 @@
-# skyarm_add_test(<name> SOURCES <files> LIBS <targets> LABELS <unit|integration|e2e> [TIMEOUT s])
+# skyarm_add_test(<name> SOURCES <files> LIBS <targets> LABELS <unit|integration|e2e> [TIMEOUT s]
+#                 [RUN_SERIAL])
 # One executable per test file group; every GoogleTest case becomes a CTest test carrying the
-# labels, so `ctest -L unit` runs a slice.
+# labels, so `ctest -L unit` runs a slice. RUN_SERIAL: the cases run with no other test beside
+# them (realtime loops on a 2-core machine, whose results depend on the CPU they get).
 function(skyarm_add_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "RUN_SERIAL" "TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 300)
   endif()
@@ -11,8 +13,12 @@ function(skyarm_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     SKYARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SKYARM_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set(serial FALSE)
+  if(T_RUN_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${name}
-    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT}
+    PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${T_TIMEOUT} RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -17,7 +17,7 @@ add_dependencies(launch_file_test plant observer controller reference logger)
 skyarm_add_test(launcher_test SOURCES launcher_test.cpp LABELS integration TIMEOUT 120)
 add_dependencies(launcher_test skyarm)
 skyarm_add_test(distributed_realtime_test SOURCES distributed_realtime_test.cpp
-  LIBS nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 300)
+  LIBS nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 300 RUN_SERIAL)
 add_dependencies(distributed_realtime_test skyarm plant observer controller reference logger)
 
 skyarm_add_test(plant_faults_e2e_test
@@ -30,5 +30,5 @@ skyarm_add_test(message_text_test SOURCES message_text_test.cpp LIBS skyarm_dds_
 
 # Latency injection wired into the runtime (--netem / SKYARM_NETEM): the plant's loop latency
 # rises by the delay injected on the controller; a bad spec exits 2. Domain ids 70-79.
-skyarm_add_test(netem_loop_e2e_test SOURCES netem_loop_test.cpp LABELS e2e TIMEOUT 120)
+skyarm_add_test(netem_loop_e2e_test SOURCES netem_loop_test.cpp LABELS e2e TIMEOUT 120 RUN_SERIAL)
 add_dependencies(netem_loop_e2e_test plant observer controller reference)
