@@ -13,7 +13,7 @@ skyarm_packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libfastrtps-dev libfastcdr-dev fastddsgen
+  libfastrtps-dev libfastcdr-dev fastddsgen openjdk-17-jre-headless  # fastddsgen runs on java
   python3 python3-numpy python3-matplotlib
   libzstd-dev iproute2 openssl procps
 )
