@@ -9,8 +9,8 @@
 /// controller), the solves and the control laws.
 ///
 /// CPU time on this shared machine is noisy; instruction counts are repeatable:
-///   valgrind --tool=callgrind build-<name>/bin/bench_math_core \
-///       --benchmark_filter=BM_ModelEvaluate$ --benchmark_min_time=0.01
+///   valgrind --tool=callgrind build-<name>/bin/bench_math_core
+///       --benchmark_filter=BM_ModelEvaluate$ --benchmark_min_time=0.01   (one command line)
 
 #include <benchmark/benchmark.h>
 

@@ -27,20 +27,25 @@
 /// alone and Lambda on (phi, theta) alone; the unit tests compare it entry by entry with the
 /// literal per-body formula. The potential is U = g (m_total z + e_z^T R_b c).
 ///
-/// Where the coordinates enter (documented because the hot path exploits it):
+/// Since 2026-12-15 the hot path (Model::evaluate) uses this file in plain double only: arm_terms
+/// (with its per-link kinematics) for M and for the Newton-Euler pass that gives C eta_dot and G
+/// (model.cpp, fast_pass). The AutoDiff pass described below (differentiated_blocks) now serves
+/// the Christoffel reference, mass_matrix_partials() and the tests.
+///
+/// Where the coordinates enter (documented because the AutoDiff pass exploits it):
 /// - x, y, z never enter M (M_tt is constant; translation does not change any Jacobian).
 /// - psi enters M only through M_tr = Rz(psi) B(phi, theta, q), because R_b = Rz(psi) R',
 ///   Q does not depend on psi, and K does not depend on the attitude. Hence
 ///   dM_tr/dpsi = S(e_z) M_tr exactly, dM_rr/dpsi = 0: the AutoDiff pass carries derivatives
 ///   with respect to (phi, theta, q) only and dM/dpsi is obtained from that identity (the
 ///   tests check it against an AutoDiff pass with psi active).
-/// - K, c and sum m_i J_p_i depend on q alone: the hot path (model.cpp) computes them with
+/// - K, c and sum m_i J_p_i depend on q alone: the AutoDiff pass (model.cpp) computes them with
 ///   this file's arm_terms on a kNumJoints-wide AutoDiff derivative, keeps the attitude
 ///   factors in their own 2-lane (phi, theta) dual numbers, and forms the full
 ///   (2 + kNumJoints)-lane derivative only where the two meet (a product att(phi, theta) *
 ///   arm(q) has derivative [att' arm, att arm']). Derivatives stay exact; only zero lanes are
 ///   skipped.
-/// - The hot path builds M_tr's attitude columns as S(w)^T T, w = R_b c, T = R_b Q (the
+/// - model.cpp builds M_tr's attitude columns as S(w)^T T, w = R_b c, T = R_b Q (the
 ///   identity R S(c)^T = S(R c)^T R), which needs about half the products of the
 ///   Rz(psi) R' (S(c)^T Q) grouping below; the tests compare the two entry by entry.
 /// - U does not depend on psi (the third row of R_b is [-s(theta), c(theta)s(phi), c(theta)c(phi)]).
@@ -50,6 +55,7 @@
 /// [cos a, 0, -sin a], p_j = sum_{i<j} l_i e(a_i) + (l_j/2) e(a_j), J_w_j has e_y in the
 /// columns of joints 1..j. For two joints this is exactly algorithm.md §1.
 
+#include <array>
 #include <cmath>
 
 #include <Eigen/Core>
@@ -72,11 +78,9 @@ using AdScalar = Eigen::AutoDiffScalar<AdVector>;
 /// eta index of AutoDiff direction d: phi, theta, then the joints.
 constexpr int eta_index_of_direction(int d) { return d < 2 ? kAttitudeIndex + d : kJointIndex + d - 2; }
 
-/// sin and cos computed once (the AutoDiff overloads would each evaluate both).
-inline void sin_cos(double x, double* s, double* c) {
-  *s = std::sin(x);
-  *c = std::cos(x);
-}
+/// sin and cos computed once (the AutoDiff overloads would each evaluate both); doubles take
+/// glibc's sincos (one call for both), the AutoDiff overload libm.
+inline void sin_cos(double x, double* s, double* c) { ::sincos(x, s, c); }
 template <typename Derivative>
 void sin_cos(const Eigen::AutoDiffScalar<Derivative>& x, Eigen::AutoDiffScalar<Derivative>* s,
              Eigen::AutoDiffScalar<Derivative>* c) {
@@ -112,6 +116,11 @@ struct ArmTerms {
   Eigen::Matrix<T, kNumJoints, kNumJoints> k_qq;      ///< K_qq, upper triangle
   T c_x, c_z;                                         ///< first moment c = sum m_j p_j (c_y = 0)
   Eigen::Matrix<T, kNumJoints, 1> jm_x, jm_z;         ///< sum m_j J_p_j, rows x and z (y is 0)
+  // Per-link kinematics, kept for the Newton-Euler pass of the hot path (model.cpp):
+  std::array<T, kNumJoints> link_sin, link_cos;       ///< sin, cos of link j's absolute angle a_j
+  std::array<T, kNumJoints> link_px, link_pz;         ///< p_j, body frame (x, z; y is 0)
+  /// J_p_j, rows x and z: column i = d p_j / d q_i (zero for i > j).
+  std::array<Eigen::Matrix<T, kNumJoints, 1>, kNumJoints> link_jx, link_jz;
 };
 
 /// The arm's terms in the body frame: they depend on q only.
@@ -129,6 +138,7 @@ void arm_terms(const ModelParams& p, const Eigen::Matrix<T, kNumJoints, 1>& q, A
   T joint_x(0.0), joint_z(0.0);  // body-frame position of link j's proximal joint
   Eigen::Matrix<T, kNumJoints, 1> joint_jx = Eigen::Matrix<T, kNumJoints, 1>::Zero();  // its d/dq
   Eigen::Matrix<T, kNumJoints, 1> joint_jz = Eigen::Matrix<T, kNumJoints, 1>::Zero();
+  #pragma GCC unroll 4
   for (int j = 0; j < kNumJoints; ++j) {
     angle = angle + q(j);
     T sa, ca;
@@ -141,6 +151,7 @@ void arm_terms(const ModelParams& p, const Eigen::Matrix<T, kNumJoints, 1>& q, A
     const T px = joint_x + ca * (0.5 * l);
     const T pz = joint_z - sa * (0.5 * l);
     Eigen::Matrix<T, kNumJoints, 1> jx = joint_jx, jz = joint_jz;
+    #pragma GCC unroll 4
     for (int i = 0; i <= j; ++i) {
       jx(i) -= sa * (0.5 * l);
       jz(i) -= ca * (0.5 * l);
@@ -152,8 +163,10 @@ void arm_terms(const ModelParams& p, const Eigen::Matrix<T, kNumJoints, 1>& q, A
     k_zz += mpx * px;
     k_yy += mpx * px + mpz * pz;
     k_xz -= mpx * pz;
+    #pragma GCC unroll 4
     for (int i = 0; i <= j; ++i) {
       k_yq(i) += mpz * jx(i) - mpx * jz(i);
+      #pragma GCC unroll 4
       for (int k = i; k <= j; ++k) k_qq(i, k) += (jx(i) * jx(k) + jz(i) * jz(k)) * m;
     }
     // G^T H G with Ry(a) diag(h) Ry(a)^T = [[h_x c^2 + h_z s^2, 0, (h_z - h_x) c s], [0, h_y, 0], ..].
@@ -162,10 +175,19 @@ void arm_terms(const ModelParams& p, const Eigen::Matrix<T, kNumJoints, 1>& q, A
     k_zz += ss * h(0) + cc * h(2);
     k_xz += (ca * sa) * (h(2) - h(0));
     k_yy += h(1);
+    #pragma GCC unroll 4
     for (int i = 0; i <= j; ++i) {
       k_yq(i) += h(1);
+      #pragma GCC unroll 4
       for (int k = i; k <= j; ++k) k_qq(i, k) += h(1);
     }
+
+    arm->link_sin[j] = sa;
+    arm->link_cos[j] = ca;
+    arm->link_px[j] = px;
+    arm->link_pz[j] = pz;
+    arm->link_jx[j] = jx;
+    arm->link_jz[j] = jz;
 
     c_x += mpx;
     c_z += mpz;
@@ -175,6 +197,7 @@ void arm_terms(const ModelParams& p, const Eigen::Matrix<T, kNumJoints, 1>& q, A
     // Next joint: joint + l e(a), its Jacobian + l e'(a) on i <= j.
     joint_x += ca * l;
     joint_z -= sa * l;
+    #pragma GCC unroll 4
     for (int i = 0; i <= j; ++i) {
       joint_jx(i) -= sa * l;
       joint_jz(i) -= ca * l;
@@ -192,10 +215,11 @@ void arm_terms(const ModelParams& p, const Eigen::Matrix<T, kNumJoints, 1>& q, A
   arm->jm_z = jm_z;
 }
 
-/// M_tr, M_rr and e_z^T R_b c from the arm's terms and the attitude.
+/// M_tr, M_rr and e_z^T R_b c from the arm's terms and the sines and cosines of the attitude
+/// (the hot path computes them once and shares them with its Newton-Euler pass).
 template <typename T, typename Yaw>
-void inertia_blocks_from_arm(const ArmTerms<T>& arm, const T& phi, const T& theta, const Yaw& psi,
-                             InertiaBlocks<T>* out) {
+void inertia_blocks_from_arm_trig(const ArmTerms<T>& arm, const T& sphi, const T& cphi, const T& sth,
+                                  const T& cth, const Yaw& spsi, const Yaw& cpsi, InertiaBlocks<T>* out) {
   const T& k_xx = arm.k_xx;
   const T& k_yy = arm.k_yy;
   const T& k_zz = arm.k_zz;
@@ -207,11 +231,6 @@ void inertia_blocks_from_arm(const ArmTerms<T>& arm, const T& phi, const T& thet
   const auto& jm_x = arm.jm_x;
   const auto& jm_z = arm.jm_z;
 
-  T sphi, cphi, sth, cth;
-  Yaw spsi, cpsi;
-  sin_cos(phi, &sphi, &cphi);
-  sin_cos(theta, &sth, &cth);
-  sin_cos(psi, &spsi, &cpsi);
   const T sphi_cth = sphi * cth, cphi_cth = cphi * cth;
 
   // Q (omega_b^b = Q Phi_dot), algorithm.md §1, column by column:
@@ -288,6 +307,18 @@ void inertia_blocks_from_arm(const ArmTerms<T>& arm, const T& phi, const T& thet
 
   // e_z^T R_b c = -s(theta) c_x + c(theta) c(phi) c_z  (c_y = 0).
   out->arm_height_moment = cphi_cth * c_z - sth * c_x;
+}
+
+/// M_tr, M_rr and e_z^T R_b c from the arm's terms and the attitude.
+template <typename T, typename Yaw>
+void inertia_blocks_from_arm(const ArmTerms<T>& arm, const T& phi, const T& theta, const Yaw& psi,
+                             InertiaBlocks<T>* out) {
+  T sphi, cphi, sth, cth;
+  Yaw spsi, cpsi;
+  sin_cos(phi, &sphi, &cphi);
+  sin_cos(theta, &sth, &cth);
+  sin_cos(psi, &spsi, &cpsi);
+  inertia_blocks_from_arm_trig(arm, sphi, cphi, sth, cth, spsi, cpsi, out);
 }
 
 /// M_tr, M_rr and e_z^T R_b c at (phi, theta, psi, q), for any scalar type T. psi has its own

@@ -228,12 +228,6 @@ void differentiated_blocks(const ModelParams& p, const VectorN& eta, InertiaBloc
   out->arm_height_moment = to_ad(w[2]);
 }
 
-void plain_blocks(const ModelParams& p, const VectorN& eta, InertiaBlocks<double>* out) {
-  const Eigen::Matrix<double, kNumJoints, 1> q = eta.tail<kNumJoints>();
-  detail::inertia_blocks(p, eta(kAttitudeIndex), eta(kAttitudeIndex + 1), eta(kAttitudeIndex + 2), q,
-                         out);
-}
-
 template <typename T>
 double value_of(const T& x) {
   if constexpr (std::is_same_v<T, double>) {
@@ -259,13 +253,199 @@ void assemble_mass(double total_mass, const InertiaBlocks<T>& b, MatrixN* mass) 
   }
 }
 
-/// G = dU/deta with U = g (m_total z + e_z^T R_b c): z from the total mass, attitude and
-/// joints from the AutoDiff derivatives of the height moment; psi, x and y do not enter U.
-void assemble_gravity(const ModelParams& p, const InertiaBlocks<AdScalar>& b, VectorN* G) {
-  G->setZero();
-  (*G)(2) = p.gravity * detail::total_mass(p);
-  const AdVector& d = b.arm_height_moment.derivatives();
-  for (int k = 0; k < kAdDirections; ++k) (*G)(detail::eta_index_of_direction(k)) = p.gravity * d(k);
+/// The plain-double pass of the hot path, one set of sines and cosines for everything:
+/// M(eta) from the block formulas of inertia_blocks.h (values only), and C(eta, eta_dot) eta_dot
+/// and G(eta) by a Newton-Euler pass over the three bodies (Kane's form of the Euler-Lagrange
+/// equations): with J_v_k, J_w_k the per-body Jacobians of model.h,
+///
+///     C eta_dot = sum_k J_v_k^T m_k a_k + J_w_k^T (H_k alpha_k + w_k x H_k w_k),
+///     G         = sum_k J_v_k^T m_k g e_z,
+///
+/// where a_k = J_v_dot_k eta_dot and alpha_k = J_w_dot_k eta_dot are the velocity-product
+/// ("bias") accelerations, i.e. the body accelerations at this (eta, eta_dot) with eta_ddot = 0.
+/// This is the same vector as the Christoffel form M_dot eta_dot - 0.5 d/deta (eta_dot^T M
+/// eta_dot) (C eta_dot is unique even though C is not); the tests compare the two on random
+/// states. It is exact (no finite differences) and needs no derivative of M at all.
+///
+/// Everything is in the airframe's body frame: omega = Q Phi_dot, omega_dot = Q_dot Phi_dot
+/// (bias), p_j, J_p_j the link's centre of mass and its Jacobian (arm_terms), a_j = q_1 + .. + q_j,
+///
+///     b_j     = omega_dot x p_j + omega x (omega x p_j) + 2 omega x p_dot_j + p_ddot_j
+///               p_dot_j = J_p_j q_dot,  p_ddot_j = -sum_(i<j) l_i a_dot_i^2 e(a_i) - (l_j/2) a_dot_j^2 e(a_j)
+///     tau_j   = I_j (omega_dot + a_dot_j omega x e_y) + W_j x I_j W_j,  W_j = omega + a_dot_j e_y,
+///               I_j = Ry(a_j) H_j Ry(a_j)^T
+///     tau_b   = H_b omega_dot + omega x H_b omega
+///     f_omega = tau_b + sum_j (tau_j + p_j x m_j b_j),  f_q(i) = sum_(j>=i) (J_p_j(:, i) . m_j b_j + e_y . tau_j)
+///     C eta_dot = [R_b sum_j m_j b_j ; Q^T f_omega ; f_q]
+///
+/// and G = [m_total g e_z ; Q^T (c x g_b) ; (sum_j m_j J_p_j)^T g_b] with g_b = R_b^T g e_z and
+/// c = sum_j m_j p_j. Any output pointer may be null (not computed); `eta_dot` may be null when
+/// `coriolis` is.
+/// a x b (Eigen's cross() lives in the Geometry module; this is the plain formula).
+inline Eigen::Vector3d cross(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return Eigen::Vector3d(a(1) * b(2) - a(2) * b(1), a(2) * b(0) - a(0) * b(2), a(0) * b(1) - a(1) * b(0));
+}
+
+void fast_pass(const ModelParams& p, const VectorN& eta, const VectorN* eta_dot, MatrixN* mass,
+               VectorN* coriolis, VectorN* gravity) {
+  const Eigen::Matrix<double, kNumJoints, 1> q = eta.tail<kNumJoints>();
+  detail::ArmTerms<double> arm;
+  detail::arm_terms(p, q, &arm);
+  double sp, cp, st, ct, sy, cy;
+  detail::sin_cos(eta(kAttitudeIndex), &sp, &cp);
+  detail::sin_cos(eta(kAttitudeIndex + 1), &st, &ct);
+  detail::sin_cos(eta(kAttitudeIndex + 2), &sy, &cy);
+  const double sp_ct = sp * ct, cp_ct = cp * ct;
+  // Columns x and z of R_b = Rz(psi) Ry(theta) Rx(phi).
+  const double st_cp = st * cp, st_sp = st * sp;
+  const double ex0 = cy * ct, ex1 = sy * ct, ex2 = -st;
+  const double ez0 = st_cp * cy + sp * sy, ez1 = st_cp * sy - sp * cy, ez2 = cp_ct;
+  if (mass != nullptr) {
+    // inertia_blocks_from_arm's M_rr, term by term, and M_tr in the grouping S(w)^T T,
+    // w = R_b c, that differentiated_blocks documents (the tests compare both with the literal
+    // per-body sum).
+    MatrixN& M = *mass;
+    const double m_total = detail::total_mass(p);
+    M.topLeftCorner<3, 3>() = m_total * Eigen::Matrix3d::Identity();
+    const double A = arm.k_xx, B = arm.k_xz, D = arm.k_yy, E = arm.k_zz;
+    const double B_cp_ct = B * cp_ct;
+    double Mr[kRot][kRot];
+    Mr[0][0] = A;
+    Mr[0][1] = -(B * sp);
+    Mr[0][2] = B_cp_ct - A * st;
+    Mr[1][1] = D * (cp * cp) + E * (sp * sp);
+    Mr[1][2] = (D - E) * (cp * sp_ct) + B * (sp * st);
+    Mr[2][2] = A * (st * st) - 2.0 * (B_cp_ct * st) + D * (sp_ct * sp_ct) + E * (cp_ct * cp_ct);
+    for (int i = 0; i < kNumJoints; ++i) {
+      Mr[0][3 + i] = 0.0;
+      Mr[1][3 + i] = cp * arm.k_yq(i);
+      Mr[2][3 + i] = sp_ct * arm.k_yq(i);
+      for (int k = i; k < kNumJoints; ++k) Mr[3 + i][3 + k] = arm.k_qq(i, k);
+    }
+    for (int a = 0; a < kRot; ++a) {
+      M(3 + a, 3 + a) = Mr[a][a];
+      for (int c = a + 1; c < kRot; ++c) {
+        M(3 + a, 3 + c) = Mr[a][c];
+        M(3 + c, 3 + a) = Mr[a][c];
+      }
+    }
+    const double w0 = ex0 * arm.c_x + ez0 * arm.c_z, w1 = ex1 * arm.c_x + ez1 * arm.c_z,
+                 w2 = ex2 * arm.c_x + ez2 * arm.c_z;
+    double Mt[3][kRot];
+    Mt[0][0] = ex1 * w2 - ex2 * w1;  // t_phi x w, t_phi = R_b e_x
+    Mt[1][0] = ex2 * w0 - ex0 * w2;
+    Mt[2][0] = ex0 * w1 - ex1 * w0;
+    Mt[0][1] = w2 * cy;  // t_theta x w, t_theta = (-s(psi), c(psi), 0)
+    Mt[1][1] = w2 * sy;
+    Mt[2][1] = -(w1 * sy) - w0 * cy;
+    Mt[0][2] = -w1;  // e_z x w
+    Mt[1][2] = w0;
+    Mt[2][2] = 0.0;
+    for (int i = 0; i < kNumJoints; ++i) {
+      Mt[0][3 + i] = ex0 * arm.jm_x(i) + ez0 * arm.jm_z(i);
+      Mt[1][3 + i] = ex1 * arm.jm_x(i) + ez1 * arm.jm_z(i);
+      Mt[2][3 + i] = ex2 * arm.jm_x(i) + ez2 * arm.jm_z(i);
+    }
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < kRot; ++c) {
+        M(r, 3 + c) = Mt[r][c];
+        M(3 + c, r) = Mt[r][c];
+      }
+    }
+  }
+  // Q^T v for a body-frame vector v (Q's rows: (1, 0, -st), (0, cp, sp ct), (0, -sp, cp ct)).
+  auto q_transpose = [&](const Eigen::Vector3d& v, VectorN* out) {
+    (*out)(kAttitudeIndex) = v(0);
+    (*out)(kAttitudeIndex + 1) = cp * v(1) - sp * v(2);
+    (*out)(kAttitudeIndex + 2) = -st * v(0) + sp_ct * v(1) + cp_ct * v(2);
+  };
+  if (gravity != nullptr) {
+    // g_b = R_b^T g e_z = g (third row of R_b).
+    const Eigen::Vector3d g_b = p.gravity * Eigen::Vector3d(-st, sp_ct, cp_ct);
+    const Eigen::Vector3d c(arm.c_x, 0.0, arm.c_z);
+    gravity->setZero();
+    (*gravity)(2) = p.gravity * detail::total_mass(p);
+    q_transpose(cross(c, g_b), gravity);
+    for (int i = 0; i < kNumJoints; ++i) (*gravity)(kJointIndex + i) = arm.jm_x(i) * g_b(0) + arm.jm_z(i) * g_b(2);
+  }
+  if (coriolis == nullptr) return;
+
+  const VectorN& v = *eta_dot;
+  const double phi_d = v(kAttitudeIndex), theta_d = v(kAttitudeIndex + 1), psi_d = v(kAttitudeIndex + 2);
+  const Eigen::Vector3d omega(phi_d - st * psi_d, cp * theta_d + sp_ct * psi_d, -sp * theta_d + cp_ct * psi_d);
+  // Q_dot Phi_dot.
+  const Eigen::Vector3d omega_dot(-ct * theta_d * psi_d,
+                                  -sp * phi_d * theta_d + (cp_ct * phi_d - sp * st * theta_d) * psi_d,
+                                  -cp * phi_d * theta_d - (sp_ct * phi_d + cp * st * theta_d) * psi_d);
+  const Eigen::Vector3d& H_b = p.airframe_inertia;
+  Eigen::Vector3d f_omega = H_b.cwiseProduct(omega_dot) + cross(omega, H_b.cwiseProduct(omega));
+  Eigen::Vector3d f_trans = Eigen::Vector3d::Zero();
+  double f_q[kNumJoints] = {};
+
+  // The arm lies in the body x-z plane: p_j, p_dot_j, p_ddot_j and e(a_j) have no y component,
+  // and the link inertia in the body frame is [[i_xx, 0, i_xz], [0, h_y, 0], [i_xz, 0, i_zz]].
+  // The products below are the formulas above with those zeros left out (without -ffast-math
+  // the compiler must multiply by a literal 0.0).
+  const double wx = omega(0), wy = omega(1), wz = omega(2);
+  const double dx = omega_dot(0), dy = omega_dot(1), dz = omega_dot(2);
+  double angle_rate = 0.0;                  // a_dot_j
+  double joint_ax = 0.0, joint_az = 0.0;    // p_ddot of link j's proximal joint (x, z)
+  for (int j = 0; j < kNumJoints; ++j) {
+    angle_rate += v(kJointIndex + j);
+    const double l = p.link_length[j];
+    const double m = p.link_mass[j];
+    const double sa = arm.link_sin[j], ca = arm.link_cos[j];  // e(a_j) = (ca, 0, -sa)
+    const double rate_sq = angle_rate * angle_rate;
+
+    const double px = arm.link_px[j], pz = arm.link_pz[j];
+    double pdx = 0.0, pdz = 0.0;
+    for (int i = 0; i <= j; ++i) {
+      pdx += arm.link_jx[j](i) * v(kJointIndex + i);
+      pdz += arm.link_jz[j](i) * v(kJointIndex + i);
+    }
+    const double half = 0.5 * l * rate_sq;
+    const double pddx = joint_ax - half * ca, pddz = joint_az + half * sa;
+    joint_ax -= (l * rate_sq) * ca;
+    joint_az += (l * rate_sq) * sa;
+
+    // u = omega x p; b = omega_dot x p + omega x u + 2 omega x p_dot + p_ddot.
+    const double u0 = wy * pz, u1 = wz * px - wx * pz, u2 = -wy * px;
+    const double b0 = dy * pz + (wy * u2 - wz * u1) + 2.0 * (wy * pdz) + pddx;
+    const double b1 = (dz * px - dx * pz) + (wz * u0 - wx * u2) + 2.0 * (wz * pdx - wx * pdz);
+    const double b2 = -dy * px + (wx * u1 - wy * u0) + 2.0 * (-wy * pdx) + pddz;
+    const double F0 = m * b0, F1 = m * b1, F2 = m * b2;
+
+    // Link inertia in the body frame: Ry(a) diag(h) Ry(a)^T.
+    const Eigen::Vector3d& h = p.link_inertia[j];
+    const double cc = ca * ca, ss = sa * sa;
+    const double i_xx = h(0) * cc + h(2) * ss;
+    const double i_zz = h(0) * ss + h(2) * cc;
+    const double i_xz = (h(2) - h(0)) * (ca * sa);
+    // alpha_j = omega_dot + a_dot_j omega x e_y, omega x e_y = (-omega_z, 0, omega_x);
+    // W_j = omega + a_dot_j e_y; tau = I alpha + W x I W.
+    const double al0 = dx - angle_rate * wz, al1 = dy, al2 = dz + angle_rate * wx;
+    const double W0 = wx, W1 = wy + angle_rate, W2 = wz;
+    const double IW0 = i_xx * W0 + i_xz * W2, IW1 = h(1) * W1, IW2 = i_xz * W0 + i_zz * W2;
+    const double t0 = (i_xx * al0 + i_xz * al2) + (W1 * IW2 - W2 * IW1);
+    const double t1 = h(1) * al1 + (W2 * IW0 - W0 * IW2);
+    const double t2 = (i_xz * al0 + i_zz * al2) + (W0 * IW1 - W1 * IW0);
+
+    f_trans(0) += F0;
+    f_trans(1) += F1;
+    f_trans(2) += F2;
+    // tau + p x F, p x F = (-p_z F_y, p_z F_x - p_x F_z, p_x F_y).
+    f_omega(0) += t0 - pz * F1;
+    f_omega(1) += t1 + (pz * F0 - px * F2);
+    f_omega(2) += t2 + px * F1;
+    for (int i = 0; i <= j; ++i) f_q[i] += arm.link_jx[j](i) * F0 + arm.link_jz[j](i) * F2 + t1;
+  }
+  // R_b f_trans, R_b = [e_x-column, e_y-column, e_z-column].
+  const double ey0 = cy * st_sp - sy * cp, ey1 = sy * st_sp + cy * cp, ey2 = sp_ct;
+  (*coriolis)(0) = ex0 * f_trans(0) + ey0 * f_trans(1) + ez0 * f_trans(2);
+  (*coriolis)(1) = ex1 * f_trans(0) + ey1 * f_trans(1) + ez1 * f_trans(2);
+  (*coriolis)(2) = ex2 * f_trans(0) + ey2 * f_trans(1) + ez2 * f_trans(2);
+  q_transpose(f_omega, coriolis);
+  for (int i = 0; i < kNumJoints; ++i) (*coriolis)(kJointIndex + i) = f_q[i];
 }
 
 /// dM_tr/dpsi = S(e_z) M_tr (M_tr = Rz(psi) B): rows (-row_y, row_x, 0).
@@ -362,10 +542,8 @@ ModelParams ModelParams::scaled(double mass_scale, double inertia_scale) const {
 Model::Model(const ModelParams& params) : params_(params) { params_.validate(); }
 
 MatrixN Model::mass_matrix(const VectorN& eta) const {
-  InertiaBlocks<double> b;
-  plain_blocks(params_, eta, &b);
   MatrixN M;
-  assemble_mass(detail::total_mass(params_), b, &M);
+  fast_pass(params_, eta, nullptr, &M, nullptr, nullptr);
   return M;
 }
 
@@ -407,6 +585,12 @@ MatrixN Model::coriolis_matrix(const VectorN& eta, const VectorN& eta_dot) const
 }
 
 VectorN Model::coriolis_vector(const VectorN& eta, const VectorN& eta_dot) const {
+  VectorN out;
+  fast_pass(params_, eta, &eta_dot, nullptr, &out, nullptr);
+  return out;
+}
+
+VectorN Model::christoffel_coriolis_vector(const VectorN& eta, const VectorN& eta_dot) const {
   InertiaBlocks<AdScalar> b;
   differentiated_blocks(params_, eta, &b);
   VectorN out;
@@ -415,10 +599,8 @@ VectorN Model::coriolis_vector(const VectorN& eta, const VectorN& eta_dot) const
 }
 
 VectorN Model::gravity_vector(const VectorN& eta) const {
-  InertiaBlocks<AdScalar> b;
-  differentiated_blocks(params_, eta, &b);
   VectorN G;
-  assemble_gravity(params_, b, &G);
+  fast_pass(params_, eta, nullptr, nullptr, nullptr, &G);
   return G;
 }
 
@@ -428,46 +610,56 @@ double Model::kinetic_energy(const VectorN& eta, const VectorN& eta_dot) const {
 
 double Model::potential_energy(const VectorN& eta) const {
   InertiaBlocks<double> b;
-  plain_blocks(params_, eta, &b);
+  const Eigen::Matrix<double, kNumJoints, 1> q = eta.tail<kNumJoints>();
+  detail::inertia_blocks(params_, eta(kAttitudeIndex), eta(kAttitudeIndex + 1), eta(kAttitudeIndex + 2), q,
+                         &b);
   return params_.gravity * (detail::total_mass(params_) * eta(2) + b.arm_height_moment);
 }
 
 void Model::evaluate(const VectorN& eta, const VectorN& eta_dot, DynamicsTerms* out) const {
-  InertiaBlocks<AdScalar> b;
-  differentiated_blocks(params_, eta, &b);
-  assemble_mass(detail::total_mass(params_), b, &out->mass);
-  VectorN G;
-  assemble_gravity(params_, b, &G);
-  coriolis_from_blocks(b, eta_dot, &out->bias);
-  out->bias += G;
+  // One plain-double pass (M, C eta_dot, G); bias = C eta_dot + G as coriolis_vector() +
+  // gravity_vector() would give it, bit for bit.
+  VectorN coriolis, G;
+  fast_pass(params_, eta, &eta_dot, &out->mass, &coriolis, &G);
+  out->bias = coriolis + G;
   out->mass_solver.compute(out->mass);
 }
 
 void MassSolver::compute(const MatrixN& M) {
   constexpr int n = kRotDof;
   const double m = M(0, 0);
-  inv_m_ = 1.0 / m;
-  A_ = M.topRightCorner<3, n>();
+  const double inv_m = 1.0 / m;
+  inv_m_ = inv_m;
+#pragma GCC unroll 5
+  for (int i = 0; i < n; ++i)
+    for (int r = 0; r < 3; ++r) a_[i][r] = M(r, 3 + i);
   // Lower triangle of S = B - A^T A / m.
   double S[n][n];
+#pragma GCC unroll 5
   for (int i = 0; i < n; ++i) {
+#pragma GCC unroll 5
     for (int j = 0; j <= i; ++j) {
-      S[i][j] = M(3 + i, 3 + j) - inv_m_ * (A_(0, i) * A_(0, j) + A_(1, i) * A_(1, j) + A_(2, i) * A_(2, j));
+      S[i][j] = M(3 + i, 3 + j) - inv_m * (a_[i][0] * a_[j][0] + a_[i][1] * a_[j][1] + a_[i][2] * a_[j][2]);
     }
   }
   // S = L D L^T, column by column; W_ik = L_ik d_k.
   bool ok = m > 0.0;
   double W[n][n];
+#pragma GCC unroll 5
   for (int j = 0; j < n; ++j) {
     double dj = S[j][j];
-    for (int k = 0; k < j; ++k) dj -= W[j][k] * L_(j, k);
+#pragma GCC unroll 5
+    for (int k = 0; k < j; ++k) dj -= W[j][k] * l_[j][k];
     ok = ok && dj > 0.0;  // false for NaN too
-    inv_d_(j) = 1.0 / dj;
+    const double inv_dj = 1.0 / dj;
+    inv_d_[j] = inv_dj;
+#pragma GCC unroll 5
     for (int i = j + 1; i < n; ++i) {
       double w = S[i][j];
-      for (int k = 0; k < j; ++k) w -= W[i][k] * L_(j, k);
+#pragma GCC unroll 5
+      for (int k = 0; k < j; ++k) w -= W[i][k] * l_[j][k];
       W[i][j] = w;
-      L_(i, j) = w * inv_d_(j);
+      l_[i][j] = w * inv_dj;
     }
   }
   positive_definite_ = ok;
@@ -477,19 +669,25 @@ VectorN MassSolver::solve(const VectorN& b) const {
   constexpr int n = kRotDof;
   // y = b_r - A^T b_t / m, then L z = y, D w = z, L^T x_r = w.
   double x[n];
+#pragma GCC unroll 5
   for (int i = 0; i < n; ++i) {
-    double y = b(3 + i) - inv_m_ * (A_(0, i) * b(0) + A_(1, i) * b(1) + A_(2, i) * b(2));
-    for (int k = 0; k < i; ++k) y -= L_(i, k) * x[k];
+    double y = b(3 + i) - inv_m_ * (a_[i][0] * b(0) + a_[i][1] * b(1) + a_[i][2] * b(2));
+#pragma GCC unroll 5
+    for (int k = 0; k < i; ++k) y -= l_[i][k] * x[k];
     x[i] = y;
   }
-  for (int i = 0; i < n; ++i) x[i] *= inv_d_(i);
+  for (int i = 0; i < n; ++i) x[i] *= inv_d_[i];
+#pragma GCC unroll 5
   for (int i = n - 1; i >= 0; --i) {
-    for (int k = i + 1; k < n; ++k) x[i] -= L_(k, i) * x[k];
+#pragma GCC unroll 5
+    for (int k = i + 1; k < n; ++k) x[i] -= l_[k][i] * x[k];
   }
   VectorN out;
+#pragma GCC unroll 3
   for (int r = 0; r < 3; ++r) {
     double s = b(r);
-    for (int i = 0; i < n; ++i) s -= A_(r, i) * x[i];
+#pragma GCC unroll 5
+    for (int i = 0; i < n; ++i) s -= a_[i][r] * x[i];
     out(r) = inv_m_ * s;
   }
   for (int i = 0; i < n; ++i) out(3 + i) = x[i];

@@ -11,6 +11,12 @@
 /// symbols of M, with the partial derivatives of M computed exactly by forward-mode automatic
 /// differentiation (Eigen's AutoDiff module); G = dU/deta with U = g sum_k m_k z_k.
 ///
+/// The hot path (evaluate(), coriolis_vector(), gravity_vector()) needs only the vector
+/// C eta_dot, which is the same for every valid C; it computes it, exactly and without any
+/// derivative of M, by a Newton-Euler pass over the three bodies (docs/decisions.md). The
+/// Christoffel form stays as the reference (coriolis_matrix(), christoffel_coriolis_vector(),
+/// mass_matrix_partials()) and the tests hold the two together.
+///
 /// The class is a constant model (Pinocchio's Model); every evaluation works on fixed-size
 /// types and does not allocate.
 
@@ -69,10 +75,11 @@ class MassSolver {
   VectorN solve(const VectorN& b) const;
 
  private:
-  double inv_m_ = 1.0;                                  ///< 1 / m
-  Eigen::Matrix<double, 3, kRotDof> A_;                 ///< M_tr
-  Eigen::Matrix<double, kRotDof, kRotDof> L_;           ///< strictly lower part used
-  Eigen::Matrix<double, kRotDof, 1> inv_d_;             ///< 1 / D
+  // Plain arrays (the hot path: the compiler keeps the unrolled loops in registers).
+  double inv_m_ = 1.0;                 ///< 1 / m
+  double a_[kRotDof][3] = {};          ///< column i of M_tr
+  double l_[kRotDof][kRotDof] = {};    ///< L, strictly lower part used
+  double inv_d_[kRotDof] = {};         ///< 1 / D
   bool positive_definite_ = false;
 };
 
@@ -103,11 +110,18 @@ class Model {
   /// C_kj = sum_i 0.5 (dM_kj/deta_i + dM_ki/deta_j - dM_ij/deta_k) eta_dot_i.
   MatrixN coriolis_matrix(const VectorN& eta, const VectorN& eta_dot) const;
 
-  /// C(eta, eta_dot) eta_dot, computed without forming C:
-  /// M_dot eta_dot - 0.5 d/deta (eta_dot^T M eta_dot).
+  /// C(eta, eta_dot) eta_dot, computed without forming C and without derivatives of M, by a
+  /// Newton-Euler pass over the bodies: sum_k J_v_k^T m_k J_v_dot_k eta_dot +
+  /// J_w_k^T (H_k J_w_dot_k eta_dot + w_k x H_k w_k) (model.cpp, fast_pass). The hot path's form;
+  /// equal to christoffel_coriolis_vector() up to rounding (at most 7e-15 relative over 1e5 random states; tests bound it at 1e-12).
   VectorN coriolis_vector(const VectorN& eta, const VectorN& eta_dot) const;
 
-  /// G(eta) = dU/deta.
+  /// The reference form of C(eta, eta_dot) eta_dot from the Christoffel symbols of M:
+  /// M_dot eta_dot - 0.5 d/deta (eta_dot^T M eta_dot), with the exact AutoDiff partials of M.
+  /// For tests and diagnostics (about 2x the cost of coriolis_vector()).
+  VectorN christoffel_coriolis_vector(const VectorN& eta, const VectorN& eta_dot) const;
+
+  /// G(eta) = dU/deta = sum_k J_v_k^T m_k g e_z (same pass as coriolis_vector()).
   VectorN gravity_vector(const VectorN& eta) const;
 
   /// 0.5 eta_dot^T M eta_dot.
@@ -115,7 +129,8 @@ class Model {
   /// U = g sum_k m_k z_k (z of each body's centre of mass).
   double potential_energy(const VectorN& eta) const;
 
-  /// M, C eta_dot + G and the factor of M, in one pass (the hot path).
+  /// M, C eta_dot + G and the factor of M, in one plain-double pass (the hot path): the bias is
+  /// exactly coriolis_vector() + gravity_vector(), M exactly mass_matrix().
   void evaluate(const VectorN& eta, const VectorN& eta_dot, DynamicsTerms* out) const;
 
  private:

@@ -5,18 +5,71 @@
 #include <stdexcept>
 #include <utility>
 
+
 namespace skyarm::sim {
 
 Signal::Signal(const VectorN& constant, Terms terms)
-    : constant_(constant), terms_(std::move(terms)) {}
+    : constant_(constant), terms_(std::move(terms)) {
+  index_terms();
+}
 
 Signal Signal::constant(const VectorN& value) { return Signal(value, Terms{}); }
 
-VectorN Signal::value(double t) const {
-  VectorN out = constant_;
+void Signal::index_terms() {
   for (int i = 0; i < kDof; ++i) {
     for (const SignalTerm& term : terms_[i]) {
-      out[i] += term.amplitude * std::cos(term.omega * t + term.phase) * std::exp(-term.decay * t);
+      TermRef ref{term.amplitude, term.omega, term.decay, i, -1, -1};
+      for (std::size_t w = 0; w < waves_.size(); ++w) {
+        if (waves_[w].omega == term.omega && waves_[w].phase == term.phase) ref.wave = static_cast<int>(w);
+      }
+      if (ref.wave < 0) {
+        ref.wave = static_cast<int>(waves_.size());
+        waves_.push_back({term.omega, term.phase});
+      }
+      if (term.decay != 0.0) {
+        for (std::size_t d = 0; d < decays_.size(); ++d) {
+          if (decays_[d] == term.decay) ref.decay_index = static_cast<int>(d);
+        }
+        if (ref.decay_index < 0) {
+          ref.decay_index = static_cast<int>(decays_.size());
+          decays_.push_back(term.decay);
+        }
+      }
+      refs_.push_back(ref);
+    }
+  }
+}
+
+namespace {
+/// exp(-l t), 1 for a zero decay (exp(-0 t) = 1 exactly for finite t).
+inline double damping(double decay, double t) { return decay == 0.0 ? 1.0 : std::exp(-decay * t); }
+/// sin and cos of one argument (libm; sincos: one glibc call for both).
+inline double cosine(double x) { return std::cos(x); }
+inline void sine_cosine(double x, double* s, double* c) { ::sincos(x, s, c); }
+}  // namespace
+
+VectorN Signal::value(double t) const {
+  VectorN out = constant_;
+  if (!shared()) {
+    for (int i = 0; i < kDof; ++i) {
+      for (const SignalTerm& term : terms_[i]) {
+        out[i] += term.amplitude * cosine(term.omega * t + term.phase) * damping(term.decay, t);
+      }
+    }
+    return out;
+  }
+  double c[kMaxShared];
+  double e[kMaxShared];
+  const int nw = static_cast<int>(waves_.size());
+  const int nd = static_cast<int>(decays_.size());
+  for (int w = 0; w < nw; ++w) c[w] = cosine(waves_[w].omega * t + waves_[w].phase);
+  for (int d = 0; d < nd; ++d) e[d] = std::exp(-decays_[d] * t);
+  for (const TermRef& r : refs_) {
+    // a cos(.) exp(.), multiplied left to right as in the term-by-term formula.
+    if (r.decay_index < 0) {
+      out[r.coordinate] += r.amplitude * c[r.wave];
+    } else {
+      out[r.coordinate] += r.amplitude * c[r.wave] * e[r.decay_index];
     }
   }
   return out;
@@ -25,12 +78,28 @@ VectorN Signal::value(double t) const {
 // d/dt [a cos(wt+ph) e^-lt] = a e^-lt (-w sin(wt+ph) - l cos(wt+ph))
 VectorN Signal::first_derivative(double t) const {
   VectorN out = VectorN::Zero();
-  for (int i = 0; i < kDof; ++i) {
-    for (const SignalTerm& term : terms_[i]) {
-      const double arg = term.omega * t + term.phase;
-      out[i] += term.amplitude * std::exp(-term.decay * t) *
-                (-term.omega * std::sin(arg) - term.decay * std::cos(arg));
+  if (!shared()) {
+    for (int i = 0; i < kDof; ++i) {
+      for (const SignalTerm& term : terms_[i]) {
+        double sn, cs;
+        sine_cosine(term.omega * t + term.phase, &sn, &cs);
+        out[i] += term.amplitude * damping(term.decay, t) * (-term.omega * sn - term.decay * cs);
+      }
     }
+    return out;
+  }
+  double s[kMaxShared];
+  double c[kMaxShared];
+  double e[kMaxShared];
+  const int nw = static_cast<int>(waves_.size());
+  const int nd = static_cast<int>(decays_.size());
+  for (int w = 0; w < nw; ++w) {
+    sine_cosine(waves_[w].omega * t + waves_[w].phase, &s[w], &c[w]);
+  }
+  for (int d = 0; d < nd; ++d) e[d] = std::exp(-decays_[d] * t);
+  for (const TermRef& r : refs_) {
+    const double damp = r.decay_index < 0 ? 1.0 : e[r.decay_index];
+    out[r.coordinate] += r.amplitude * damp * (-r.omega * s[r.wave] - r.decay * c[r.wave]);
   }
   return out;
 }
@@ -38,14 +107,32 @@ VectorN Signal::first_derivative(double t) const {
 // d2/dt2 [a cos(wt+ph) e^-lt] = a e^-lt ((l^2 - w^2) cos(wt+ph) + 2 l w sin(wt+ph))
 VectorN Signal::second_derivative(double t) const {
   VectorN out = VectorN::Zero();
-  for (int i = 0; i < kDof; ++i) {
-    for (const SignalTerm& term : terms_[i]) {
-      const double arg = term.omega * t + term.phase;
-      const double w = term.omega;
-      const double l = term.decay;
-      out[i] += term.amplitude * std::exp(-l * t) *
-                ((l * l - w * w) * std::cos(arg) + 2.0 * l * w * std::sin(arg));
+  if (!shared()) {
+    for (int i = 0; i < kDof; ++i) {
+      for (const SignalTerm& term : terms_[i]) {
+        double sn, cs;
+        sine_cosine(term.omega * t + term.phase, &sn, &cs);
+        const double w = term.omega;
+        const double l = term.decay;
+        out[i] += term.amplitude * damping(l, t) * ((l * l - w * w) * cs + 2.0 * l * w * sn);
+      }
     }
+    return out;
+  }
+  double s[kMaxShared];
+  double c[kMaxShared];
+  double e[kMaxShared];
+  const int nw = static_cast<int>(waves_.size());
+  const int nd = static_cast<int>(decays_.size());
+  for (int w = 0; w < nw; ++w) {
+    sine_cosine(waves_[w].omega * t + waves_[w].phase, &s[w], &c[w]);
+  }
+  for (int d = 0; d < nd; ++d) e[d] = std::exp(-decays_[d] * t);
+  for (const TermRef& r : refs_) {
+    const double w = r.omega;
+    const double l = r.decay;
+    const double damp = r.decay_index < 0 ? 1.0 : e[r.decay_index];
+    out[r.coordinate] += r.amplitude * damp * ((l * l - w * w) * c[r.wave] + 2.0 * l * w * s[r.wave]);
   }
   return out;
 }

@@ -11,6 +11,14 @@
 ///
 /// Evaluation walks fixed storage and neither allocates nor throws, so a Signal can sit in the
 /// periodic step (it implements dynamics::TimeFunction for the plant).
+///
+/// Performance (the plant evaluates the disturbance 9 times per 1 ms period): the constructor
+/// indexes the distinct (omega, phase) pairs and the distinct non-zero decays over all
+/// coordinates, and an evaluation computes each cosine (sine) and each exponential once, on the
+/// stack, then sums the terms per coordinate in their original order. A zero decay contributes
+/// the factor exp(-0 t) = 1 exactly, so it is skipped. sin, cos and exp are libm's. The results are bit-identical to the term-by-term formula with those functions (same
+/// calls on the same arguments, same products and sums in the same order); signals with more
+/// distinct waves or decays than the stack buffers hold take that term-by-term loop.
 
 #include <array>
 #include <string>
@@ -59,14 +67,41 @@ class Signal : public dynamics::TimeFunction {
 
   const VectorN& constant_part() const { return constant_; }
   const Terms& terms() const { return terms_; }
+  /// Number of distinct (omega, phase) pairs and of distinct non-zero decays (performance
+  /// bookkeeping, exposed for the tests).
+  int distinct_waves() const { return static_cast<int>(waves_.size()); }
+  int distinct_decays() const { return static_cast<int>(decays_.size()); }
   bool is_constant() const;
 
   bool operator==(const Signal& other) const;
   bool operator!=(const Signal& other) const { return !(*this == other); }
 
  private:
+  /// Largest number of distinct waves / decays evaluated through the stack buffers.
+  static constexpr int kMaxShared = 32;
+  struct Wave {
+    double omega;
+    double phase;
+  };
+  /// One term by reference into waves_ and decays_ (decay -1: zero decay, factor 1).
+  struct TermRef {
+    double amplitude;
+    double omega;
+    double decay;
+    int coordinate;
+    int wave;
+    int decay_index;
+  };
+  void index_terms();
+  bool shared() const {
+    return static_cast<int>(waves_.size()) <= kMaxShared && static_cast<int>(decays_.size()) <= kMaxShared;
+  }
+
   VectorN constant_ = VectorN::Zero();
   Terms terms_;
+  std::vector<Wave> waves_;        ///< distinct (omega, phase)
+  std::vector<double> decays_;     ///< distinct non-zero decays
+  std::vector<TermRef> refs_;      ///< every term, coordinate by coordinate, in term order
 };
 
 inline bool operator==(const SignalTerm& a, const SignalTerm& b) {

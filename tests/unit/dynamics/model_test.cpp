@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <limits>
+#include <random>
 #include <stdexcept>
 #include <string>
 
@@ -219,11 +221,72 @@ TEST(Coriolis, GivenRandomStatesThenCoriolisVectorEqualsCoriolisMatrixTimesEtaDo
   }
 }
 
+TEST(Coriolis, GivenRandomStatesThenTheNewtonEulerFormEqualsTheChristoffelReference) {
+  // The hot path's C eta_dot (Newton-Euler over the bodies, no derivative of M) against the
+  // Christoffel form M_dot eta_dot - 0.5 d/deta (eta_dot^T M eta_dot) with the AutoDiff
+  // partials, coordinate by coordinate, over random states and also large rates.
+  const Model model{ModelParams{}};
+  StateSampler sampler(34);
+  double worst = 0.0;
+  for (int n = 0; n < 2 * kSamples; ++n) {
+    const VectorN eta = sampler.eta();
+    const VectorN eta_dot = (n % 2 == 0 ? 1.0 : 20.0) * sampler.eta_dot();
+    const VectorN reference = model.christoffel_coriolis_vector(eta, eta_dot);
+    const VectorN fast = model.coriolis_vector(eta, eta_dot);
+    const double scale = std::max(1e-300, reference.cwiseAbs().maxCoeff());
+    const double err = (fast - reference).cwiseAbs().maxCoeff() / scale;
+    worst = std::max(worst, err);
+    EXPECT_LT(err, 1e-12) << "eta = " << eta.transpose() << ", eta_dot = " << eta_dot.transpose();
+  }
+  // Far from either bound: the two forms differ by rounding only.
+  EXPECT_LT(worst, 1e-13);
+}
+
+TEST(Coriolis, GivenScaledParametersThenTheNewtonEulerFormEqualsTheChristoffelReference) {
+  // Model-error mode runs the hot path on scaled parameters; a link inertia with all three
+  // axes non-zero exercises the x-z coupling of the link inertia.
+  ModelParams params = ModelParams{}.scaled(1.7, 0.3);
+  params.link_inertia[0] = Eigen::Vector3d(0.002, 0.004, 0.003);
+  params.link_length[1] = 0.4;
+  const Model model(params);
+  StateSampler sampler(35);
+  for (int n = 0; n < kSamples; ++n) {
+    const VectorN eta = sampler.eta();
+    const VectorN eta_dot = sampler.eta_dot();
+    const VectorN reference = model.christoffel_coriolis_vector(eta, eta_dot);
+    const double scale = reference.cwiseAbs().maxCoeff();
+    EXPECT_LT((model.coriolis_vector(eta, eta_dot) - reference).cwiseAbs().maxCoeff() / scale, 1e-12);
+  }
+}
+
+TEST(Coriolis, GivenOneRateAtATimeThenTheNewtonEulerFormEqualsTheChristoffelReference) {
+  // Each rate alone (the pure centripetal terms, Christoffel symbols Gamma_kii) and each pair
+  // (the Coriolis cross terms Gamma_kij), so a wrong single term cannot hide in a sum.
+  const Model model{ModelParams{}};
+  StateSampler sampler(36);
+  for (int n = 0; n < 10; ++n) {
+    const VectorN eta = sampler.eta();
+    for (int i = 0; i < kDof; ++i) {
+      for (int j = i; j < kDof; ++j) {
+        VectorN eta_dot = VectorN::Zero();
+        eta_dot(i) = 1.3;
+        eta_dot(j) += -0.7;
+        const VectorN reference = model.christoffel_coriolis_vector(eta, eta_dot);
+        const VectorN fast = model.coriolis_vector(eta, eta_dot);
+        EXPECT_LT((fast - reference).cwiseAbs().maxCoeff() / std::max(1e-3, reference.cwiseAbs().maxCoeff()),
+                  1e-12)
+            << "rates " << kCoordinateNames[i] << ", " << kCoordinateNames[j];
+      }
+    }
+  }
+}
+
 TEST(Coriolis, GivenZeroRatesThenCoriolisVanishes) {
   const Model model{ModelParams{}};
   StateSampler sampler(33);
   const VectorN eta = sampler.eta();
   EXPECT_TRUE(model.coriolis_vector(eta, VectorN::Zero()).isZero(0.0));
+  EXPECT_TRUE(model.christoffel_coriolis_vector(eta, VectorN::Zero()).isZero(0.0));
   EXPECT_TRUE(model.coriolis_matrix(eta, VectorN::Zero()).isZero(0.0));
 }
 

@@ -294,14 +294,17 @@ TEST(PlantDeterminism, GivenIdenticalInputsThenTwoRunsAreBitIdentical) {
   const Model model{ModelParams{}};
   const SineFunction disturbance;
   PlantOptions options;
-  options.actuator_limit = VectorN::Constant(20.0);
+  // Saturating commands (|u| up to 3 against a limit of 2) from a tumbling state. The limit is
+  // small because the arm's links are light: at 20 N m the joints spin up to ~1000 rad/s and
+  // the trajectory blows up to NaN near t = 2 s (NaN != NaN would make the comparison vacuous).
+  options.actuator_limit = VectorN::Constant(2.0);
   auto run = [&]() {
     Plant plant(model, options, &disturbance, nullptr);
     plant.reset(tumbling_state());
     VectorN checksum = VectorN::Zero();
     for (int k = 0; k < 2000; ++k) {
       VectorN u;
-      for (int i = 0; i < kDof; ++i) u(i) = 30.0 * std::sin(0.01 * k + i);
+      for (int i = 0; i < kDof; ++i) u(i) = 3.0 * std::sin(0.01 * k + i);
       checksum += plant.step(u, 1e-3) + plant.measured_acceleration();
     }
     return std::make_pair(plant.state(), checksum);
@@ -309,7 +312,9 @@ TEST(PlantDeterminism, GivenIdenticalInputsThenTwoRunsAreBitIdentical) {
   const auto first = run();
   const auto second = run();
   EXPECT_EQ(first.first.t, second.first.t);
-  EXPECT_TRUE(first.first.eta == second.first.eta);
+  EXPECT_TRUE(first.first.eta.allFinite()) << first.first.eta.transpose();
+  EXPECT_TRUE(first.first.eta == second.first.eta) << first.first.eta.transpose() << "\n"
+                                                   << second.first.eta.transpose();
   EXPECT_TRUE(first.first.eta_dot == second.first.eta_dot);
   EXPECT_TRUE(first.second == second.second);
 }
