@@ -15,3 +15,12 @@ endif()
 if(SKYARM_WITH_DDS)
   include(netem_bench.cmake)
 endif()
+
+# MCAP engineer: the MCAP writer/reader cost.
+include(mcap_bench.cmake)
+
+# Recorder engineer: the bare-subscriber baseline of the recorder's CPU benchmark (recorder_bench.sh).
+if(SKYARM_WITH_DDS)
+  add_executable(bench_recorder_baseline recorder_bench.cpp)
+  target_link_libraries(bench_recorder_baseline PRIVATE skyarm_logger_node CLI11::CLI11)
+endif()

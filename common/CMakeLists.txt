@@ -4,6 +4,10 @@ add_subdirectory(control)
 # The in-process simulator and YAML configuration (yaml-cpp, no DDS).
 add_subdirectory(config)
 add_subdirectory(sim)
+# The guarantee monitor's checks (no DDS): components/monitor and skyarm recheck.
+add_subdirectory(monitor)
+# MCAP recording format (writer, reader, ros2msg schemas; libzstd, no DDS).
+add_subdirectory(mcap)
 if(SKYARM_WITH_DDS)
   add_subdirectory(runtime)
   add_subdirectory(convert)

@@ -11,6 +11,13 @@ foreach(component plant observer controller reference logger)
   add_executable(${component} ${component}/main.cpp)
   target_link_libraries(${component} PRIVATE skyarm_${component}_node)
 endforeach()
+# Recorder engineer: the logger records every topic to MCAP through pass-through types.
+target_sources(skyarm_logger_node PRIVATE logger/raw_topic.cpp logger/recorder_schemas.cpp)
+target_link_libraries(skyarm_logger_node PUBLIC skyarm_mcap skyarm_mcap_schemas)
+# Latency-sensitivity engineer: the controller's latency compensation (issue 4).
+target_sources(skyarm_controller_node PRIVATE controller/compensation.cpp)
 # The logger plots through the same script as `skyarm sim`.
 target_compile_definitions(skyarm_logger_node PRIVATE
   SKYARM_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_run.py")
+# The guarantee monitor (issue 4): components/monitor/CMakeLists.txt.
+add_subdirectory(monitor)

@@ -15,7 +15,8 @@ skyarm_packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen openjdk-17-jre-headless  # fastddsgen runs on java
   python3 python3-numpy python3-matplotlib
-  libzstd-dev iproute2 openssl procps
+  libzstd-dev libssl-dev iproute2 openssl procps
+  docker-compose  # tests/integration/docker_config_test.py: `docker-compose config` (no engine needed)
 )
 
 skyarm_install_packages() {
@@ -23,6 +24,9 @@ skyarm_install_packages() {
   for p in "${skyarm_packages[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
+  # tests/interop/mcap: an independent MCAP reader from the npm registry needs Node.js >= 18;
+  # Debian's nodejs (18) and npm unless a node is already on PATH.
+  if ! command -v node >/dev/null 2>&1; then missing+=(nodejs npm); fi
   [ ${#missing[@]} -eq 0 ] && return 0
   local sudo=""
   if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi

@@ -2,8 +2,11 @@
 # clocks and the periodic timer, signals, logging, component CLI and YAML config.
 add_library(skyarm_runtime STATIC
   participant.cpp startup.cpp clock.cpp stats.cpp shutdown.cpp logging.cpp yaml_config.cpp
-  app.cpp topics.cpp)
+  app.cpp topics.cpp
+  security.cpp)
 target_include_directories(skyarm_runtime PUBLIC ${PROJECT_SOURCE_DIR})
+find_package(OpenSSL REQUIRED)  # security.cpp: keystore checks (libcrypto)
+target_link_libraries(skyarm_runtime PRIVATE OpenSSL::Crypto)
 target_link_libraries(skyarm_runtime PUBLIC
   skyarm_msgs skyarm_config skyarm_netem spdlog::spdlog yaml-cpp CLI11::CLI11 Threads::Threads)
 target_compile_definitions(skyarm_runtime PRIVATE

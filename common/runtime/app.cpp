@@ -8,6 +8,7 @@
 #include "common/config/config_error.h"
 #include "common/netem/netem_config.h"
 #include "common/runtime/logging.h"
+#include "common/runtime/security.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 
@@ -24,6 +25,7 @@ ParticipantOptions CommonOptions::participant(const std::string& name) const {
   p.domain_id = domain;
   p.name = name;
   p.netem = netem;
+  p.security_dir = security;
   return p;
 }
 
@@ -82,6 +84,9 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
                  "delay=5ms,jitter=1ms,dist=normal,loss=0.02,dst=127.0.0.1:7413; fields delay, "
                  "jitter, dist, loss, dst, seed, reorder, limit, limit_bytes "
                  "(common/netem/netem_config.h)");
+  app.add_option("--security", o->security_flag,
+                 "DDS Security keystore directory (env SKYARM_SECURITY), made by `skyarm keystore "
+                 "create`; the identity is chosen by the participant name");
   app.add_flag("--check", o->check, "parse the flags, the config and the scenario, then exit 0");
 }
 
@@ -109,6 +114,10 @@ int run_component(int argc, char** argv, const std::string& component,
     const CLI::Option* netem_flag = app.get_option("--netem");
     common.netem = netem::select_netem_config(
         netem_flag->count() > 0 ? std::optional<std::string>(common.netem_spec) : std::nullopt);
+    const CLI::Option* security_flag = app.get_option("--security");
+    common.security = security::select_security_dir(
+        security_flag->count() > 0 ? std::optional<std::string>(common.security_flag) : std::nullopt);
+    if (common.security) security::preflight_keystore(*common.security);
     return body();
   } catch (const config::ConfigError& e) {
     spdlog::error("configuration: {}", e.what());

@@ -15,7 +15,12 @@
 /// other exception). Signal handling is installed before anything else.
 ///
 /// Common flags: --config, --profiles, --participant-profile, --domain, --mode,
-/// --startup-timeout, --log-level, --check, --scenario, --netem.
+/// --startup-timeout, --log-level, --check, --scenario, --netem, --security.
+///
+/// --security DIR (env SKYARM_SECURITY when the flag is absent): every participant of the
+/// process runs with DDS Security from the keystore DIR (`skyarm keystore create`), its identity
+/// chosen by the participant name. The keystore's shared files are checked before the body (so
+/// --check validates them too); a missing or bad file is a SecurityError naming it: exit 2.
 ///
 /// --netem SPEC (env SKYARM_NETEM when the flag is absent) turns latency injection on for
 /// every participant of the process (common/netem/netem_config.h has the grammar). The spec is
@@ -47,6 +52,11 @@ struct CommonOptions {
   /// Latency injection in force (from --netem, else SKYARM_NETEM), resolved by run_component
   /// before the body runs; nullopt = off. Copied into every participant().
   std::optional<netem::NetemConfig> netem;
+  std::string security_flag;      ///< --security as given (meaningful only if the flag was given)
+  /// DDS Security keystore in force (--security, else SKYARM_SECURITY; common/runtime/
+  /// security.h), checked by run_component before the body; nullopt = unsecured. Copied into
+  /// every participant().
+  std::optional<std::string> security;
 
   ClockMode clock_mode() const;
   /// ParticipantOptions for a participant named `name`.

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/netem/latency_injection.h"
+#include "common/runtime/security.h"
 
 namespace skyarm::runtime {
 
@@ -99,6 +100,18 @@ class Participant::DiscoveryListener : public dds::DomainParticipantListener {
     }
     owner_->discovery_waker_.notify();
   }
+  // Secured participants only: every remote participant's authentication result.
+  void onParticipantAuthentication(
+      dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantAuthenticationInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantAuthenticationInfo::AUTHENTICATION_STATUS;
+    std::ostringstream guid;
+    guid << info.guid.guidPrefix;
+    if (info.status == Status::AUTHORIZED_PARTICIPANT) {
+      spdlog::debug("security: participant {} authenticated", guid.str());
+    } else {
+      spdlog::warn("security: participant {} REJECTED (authentication or permissions failed)", guid.str());
+    }
+  }
 
  private:
   Participant* owner_;
@@ -124,6 +137,12 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
     netem::apply_latency_injection(qos, *options_.netem,
                                    [](const std::string& line) { spdlog::info("{}", line); });
   }
+  std::optional<security::KeystorePaths> keystore;  // DDS Security (security.h)
+  if (options_.security_dir) {
+    keystore = security::keystore_paths(*options_.security_dir, options_.name);
+    security::preflight_identity(*keystore);
+    security::apply_security(qos, *keystore);
+  }
   if (options_.customize_qos) options_.customize_qos(qos);
   listener_ = std::make_unique<DiscoveryListener>(this);
   // The participant listener handles no entity status (StatusMask::none): every writer and
@@ -132,7 +151,18 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
                                              listener_.get(), dds::StatusMask::none());
   if (!participant_) {
     throw DdsError("create_participant failed (domain " + std::to_string(options_.domain_id) +
-                   ", profile '" + options_.participant_profile + "')");
+                   ", profile '" + options_.participant_profile + "')" +
+                   (keystore ? ": the security plugins rejected keystore identity '" + keystore->identity +
+                                   "' in " + keystore->dir + " (see Fast DDS's messages above)"
+                             : std::string()));
+  }
+  if (keystore) {
+    try {
+      spdlog::info("{}", security::verify_security_active(*participant_, *keystore));
+    } catch (...) {
+      factory->delete_participant(participant_);
+      throw;
+    }
   }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT, nullptr,
                                               dds::StatusMask::none());
@@ -237,7 +267,9 @@ dds::DataWriter* create_writer(Participant& participant, const char* topic_name,
       participant.publisher()->create_datawriter(topic, qos, listener, dds::StatusMask::all());
   if (!w) {
     throw DdsError(std::string("create_datawriter failed: topic ") + topic_name + ", profile '" +
-                   profile + "' (inconsistent QoS in the profile?)");
+                   profile + "' (inconsistent QoS in the profile?" +
+                   (participant.options().security_dir ? " or the keystore's permissions do not allow "
+                                                         "this participant to publish it?)" : ")"));
   }
   return w;
 }
@@ -251,7 +283,9 @@ dds::DataReader* create_reader(Participant& participant, const char* topic_name,
       participant.subscriber()->create_datareader(topic, qos, listener, dds::StatusMask::all());
   if (!r) {
     throw DdsError(std::string("create_datareader failed: topic ") + topic_name + ", profile '" +
-                   profile + "' (inconsistent QoS in the profile?)");
+                   profile + "' (inconsistent QoS in the profile?" +
+                   (participant.options().security_dir ? " or the keystore's permissions do not allow "
+                                                         "this participant to subscribe to it?)" : ")"));
   }
   return r;
 }

@@ -71,6 +71,11 @@ struct ParticipantOptions {
   /// and every Writer/Reader it makes has data sharing off, so that same-host samples cannot
   /// bypass the transport. nullopt = the profile's transports, untouched.
   std::optional<netem::NetemConfig> netem;
+  /// DDS Security (issue 7, common/runtime/security.h): a keystore directory; the identity is
+  /// chosen by `name`. The constructor checks the keystore first (SecurityError naming the
+  /// file, exit 2) and that security is really active after creation (DdsError otherwise).
+  /// nullopt = unsecured.
+  std::optional<std::string> security_dir;
   /// Optional last word on the participant QoS loaded from the profile, before creation: the
   /// hook for things a profile cannot express, e.g. a latency-injecting transport decorator
   /// (issue 4) replacing the user transports. Not for QoS that belongs in the profiles file.

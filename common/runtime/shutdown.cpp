@@ -72,4 +72,18 @@ void detach_waker(Waker* waker) {
   w.erase(std::remove(w.begin(), w.end(), waker), w.end());
 }
 
+void arm_teardown_watchdog(int exit_code, std::chrono::milliseconds timeout) {
+  static std::atomic<bool> armed{false};
+  if (armed.exchange(true)) return;
+  std::thread([exit_code, timeout] {
+    std::this_thread::sleep_for(timeout);
+    std::fprintf(stderr,
+                 "[teardown] DDS entities not deleted within %lld ms (Fast DDS 2.9.1 teardown stall); "
+                 "exiting with code %d\n",
+                 static_cast<long long>(timeout.count()), exit_code);
+    std::fflush(stderr);
+    std::_Exit(exit_code);
+  }).detach();
+}
+
 }  // namespace skyarm::runtime

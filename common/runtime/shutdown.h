@@ -10,6 +10,8 @@
 /// work happens in signal context. A second signal while stopping exits immediately (code 1),
 /// so a wedged process can still be interrupted.
 
+#include <chrono>
+
 #include "common/runtime/waker.h"
 
 namespace skyarm::runtime {
@@ -25,6 +27,16 @@ void request_stop();
 
 /// The signal that caused the stop (0 if none, e.g. --duration).
 int stop_signal();
+
+/// Bounds the process's teardown. Fast DDS 2.9.1 can spin for minutes inside
+/// DataWriter deletion (the periodic heartbeat walking a large reliable history under the
+/// writer lock while the deleting thread waits for it; seen with the lockstep KEEP_ALL
+/// writers, most often secured, docs/decisions.md). Call it once the run's outcome is known
+/// and its outputs are written, just before the node (and its DDS entities) is destroyed: if
+/// the process has not ended within `timeout`, it prints one line to stderr and ends with
+/// `exit_code` (std::_Exit: no further teardown). A normal exit is not delayed.
+void arm_teardown_watchdog(int exit_code,
+                           std::chrono::milliseconds timeout = std::chrono::milliseconds(5000));
 
 /// Wakers to notify on stop. The waker must stay alive until detach_waker() (ScopedWakerAttach).
 void attach_waker(Waker* waker);

@@ -17,6 +17,8 @@
 /// | skyarm/controller/command    | ControlCommand      | command (EXCLUSIVE)     | lockstep_command |
 /// | skyarm/controller/status     | ControllerStatus    | telemetry               | lockstep         |
 /// | skyarm/sim/control           | SimControl          | status                  | status           |
+/// | skyarm/controller/switch     | SwitchRequest       | request                 | request          |
+/// | skyarm/monitor/alarm         | MonitorAlarm        | alarm                   | alarm            |
 ///
 /// Profile names are `<profile>_writer` / `<profile>_reader`. A recorder (the logger, `skyarm
 /// topic echo`) that must see every sample of a periodic topic uses `recorder_reader`
@@ -50,6 +52,8 @@ inline constexpr const char* kObserverStatus = "skyarm/observer/status";
 inline constexpr const char* kCommand = "skyarm/controller/command";
 inline constexpr const char* kControllerStatus = "skyarm/controller/status";
 inline constexpr const char* kSimControl = "skyarm/sim/control";
+inline constexpr const char* kSwitch = "skyarm/controller/switch";
+inline constexpr const char* kMonitorAlarm = "skyarm/monitor/alarm";
 }  // namespace topic
 
 namespace profile {
@@ -76,6 +80,14 @@ inline constexpr const char* kStatusReader = "status_reader";
 /// every control step so a recorder can rebuild rho and the surface norm step by step).
 inline constexpr const char* kTelemetryWriter = "telemetry_writer";
 inline constexpr const char* kTelemetryReader = "telemetry_reader";
+/// Reliable, VOLATILE, keep-last 16, 10 ms heartbeat: run-time requests (controller switch) that
+/// a process started later must not see.
+inline constexpr const char* kRequestWriter = "request_writer";
+inline constexpr const char* kRequestReader = "request_reader";
+/// Reliable, TRANSIENT_LOCAL, keep-last 64, 10 ms heartbeat: monitor alarms (a late joiner
+/// still gets the recent ones).
+inline constexpr const char* kAlarmWriter = "alarm_writer";
+inline constexpr const char* kAlarmReader = "alarm_reader";
 /// Best-effort, keep-last 1000, no deadline: sees every sample of a periodic topic.
 inline constexpr const char* kRecorderReader = "recorder_reader";
 /// recorder_reader + EXCLUSIVE ownership (ownership kinds must match): the owner's commands.
@@ -128,6 +140,8 @@ SKYARM_TOPIC(ObserverStatus, "skyarm/observer/status", "status", "status");
 SKYARM_TOPIC(ControlCommand, "skyarm/controller/command", "command", "lockstep_command");
 SKYARM_TOPIC(ControllerStatus, "skyarm/controller/status", "telemetry", "lockstep");
 SKYARM_TOPIC(SimControl, "skyarm/sim/control", "status", "status");
+SKYARM_TOPIC(SwitchRequest, "skyarm/controller/switch", "request", "request");
+SKYARM_TOPIC(MonitorAlarm, "skyarm/monitor/alarm", "alarm", "alarm");
 
 #undef SKYARM_TOPIC
 
@@ -153,7 +167,8 @@ inline constexpr TopicDescription kAllTopics[] = {
     describe<msg::PlantStatus>(),         describe<msg::Reference>(),
     describe<msg::DisturbanceEstimate>(), describe<msg::ObserverStatus>(),
     describe<msg::ControlCommand>(),      describe<msg::ControllerStatus>(),
-    describe<msg::SimControl>(),
+    describe<msg::SimControl>(),          describe<msg::SwitchRequest>(),
+    describe<msg::MonitorAlarm>(),
 };
 
 }  // namespace skyarm::runtime

@@ -19,11 +19,34 @@
 /// with the NOMINAL model (equals delta_inj(t_k) to rounding in paper mode).
 /// The run records k = 0..K with K = Scenario::num_periods(); the plant does not integrate
 /// after the last record, and the last record's `u` is the command that would be applied.
+///
+/// Input delays (issue 4, LoopDelays; all zero by default = the schedule above, bit for bit):
+///   - state delay d_s: at step k the controller sees the state of step s = max(0, k - d_s)
+///     (eta_s, eta_dot_s; before step d_s the first sample, as a sensor's first reading is held)
+///     and, with observer_delayed (the default: a sensor-to-ground delay slows every consumer of
+///     the state), the observer's output computed from that state (delta_hat_s, S_s). The
+///     observer itself runs on every state as it is measured: fed the delayed sequence it would
+///     compute exactly the same numbers d_s steps later. The reference is eta_d(t_k): a
+///     controller not told about latency compares its state with eta_d at its own time
+///     (algorithm.md §4), which is what the distributed controller does.
+///   - command delay d_c: the command computed at step k is applied over [t_(k+d_c),
+///     t_(k+d_c+1)]; the plant applies u = 0 over the first d_c periods (u_(-1) = 0). The
+///     observer gets the command actually applied (Plant::last_applied_command()), as the
+///     distributed observer reads u_applied from the plant's state.
+///   - compensation (control::LatencyCompensator): the command computed at k acts
+///     n = (k - s) + d_c periods after the state it was computed from; the controller predicts
+///     that state from (eta_s, eta_dot_s) with the nominal model, its delta_hat and the commands
+///     it already computed for steps s .. s+n-1 (its CommandHistory), and extrapolates
+///     eta_d(t_k) by d_c h with the reference's derivatives. Exact knowledge of n stands in for
+///     the distributed controller's measurement of it.
+/// The records hold the true state, the true reference eta_d(t_k) and the command as applied,
+/// so the metrics measure what the plant did.
 
 #include <memory>
 #include <vector>
 
 #include "common/control/controllers.h"
+#include "common/control/latency_compensation.h"
 #include "common/control/observer.h"
 #include "common/dynamics/model.h"
 #include "common/dynamics/plant.h"
@@ -47,11 +70,28 @@ struct StepRecord {
   bool saturated = false;               ///< the actuator limit clipped u_k
 };
 
+/// Input delays of the in-process loop, in control periods (see the file comment).
+struct LoopDelays {
+  int state_steps = 0;          ///< d_s >= 0
+  int command_steps = 0;        ///< d_c >= 0
+  bool observer_delayed = true; ///< the controller's delta_hat, S come from the delayed state
+  bool compensation = false;    ///< predict the state to the time the command acts
+  int compensation_substeps = 1;///< RK4 steps per period in the prediction, >= 1
+  /// Largest accepted delay (steps): 100000 (100 s at 1 ms; a larger value is a typo).
+  static constexpr int kMaxSteps = 100000;
+  bool any() const { return state_steps != 0 || command_steps != 0 || compensation; }
+  /// Throws std::invalid_argument naming the field, the value and the rule.
+  void validate() const;
+  /// A delay in seconds as a whole number of periods h: std::invalid_argument unless
+  /// seconds >= 0, finite and within 1e-6 h of a multiple of h. `what` names it in errors.
+  static int steps_of(double seconds, double h, const char* what);
+};
+
 class ClosedLoop {
  public:
-  /// Validates the scenario (std::invalid_argument) and builds plant, observer and controller,
-  /// then reset().
-  ClosedLoop(const Scenario& scenario, control::Law law);
+  /// Validates the scenario and the delays (std::invalid_argument) and builds plant, observer
+  /// and controller, then reset().
+  ClosedLoop(const Scenario& scenario, control::Law law, const LoopDelays& delays = {});
   ClosedLoop(const ClosedLoop&) = delete;  // the plant points into scenario_
   ClosedLoop& operator=(const ClosedLoop&) = delete;
 
@@ -78,6 +118,7 @@ class ClosedLoop {
   control::Observer& observer() { return observer_; }
   control::Controller& controller() { return *controller_; }
   const Signal& reference() const { return scenario_.reference; }
+  const LoopDelays& delays() const { return delays_; }
 
   /// delta = eta_ddot - M0^-1 (u_prev - C0 eta_dot - G0), the nominal-model total disturbance.
   VectorN true_total_disturbance(const VectorN& eta, const VectorN& eta_dot,
@@ -94,6 +135,20 @@ class ClosedLoop {
   std::unique_ptr<control::Controller> controller_;
   dynamics::DynamicsTerms terms_;
   long k_ = 0;
+
+  // Input delays (all unused when !delays_.any()).
+  StepRecord delayed_control(StepRecord rec, const control::ObserverOutput& est);
+  struct Seen {
+    VectorN eta = VectorN::Zero();
+    VectorN eta_dot = VectorN::Zero();
+    VectorN delta_hat = VectorN::Zero();
+    VectorN S = VectorN::Zero();
+  };
+  const LoopDelays delays_;
+  std::vector<Seen> seen_;              ///< ring of d_s + 1 measured samples
+  std::vector<VectorN> command_queue_;  ///< ring of d_c commands in flight
+  control::CommandHistory history_;     ///< the controller's commands by act step
+  std::unique_ptr<control::LatencyCompensator> compensator_;
 };
 
 struct RunResult {
@@ -102,7 +157,7 @@ struct RunResult {
   double wall_seconds = 0.0;        ///< time spent in the loop (steady clock)
 };
 
-/// One full run of `law` over the scenario.
-RunResult simulate(const Scenario& scenario, control::Law law);
+/// One full run of `law` over the scenario (with input delays, if any).
+RunResult simulate(const Scenario& scenario, control::Law law, const LoopDelays& delays = {});
 
 }  // namespace skyarm::sim

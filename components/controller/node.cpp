@@ -28,12 +28,20 @@ ControllerConfig ControllerConfig::load(const std::string& path) {
   c.law = *control::parse_law(law);
   ctl.string("id", &c.id);
   ctl.integer("strength", &c.strength, 0, 1 << 30);
+  ctl.boolean("shadow", &c.shadow);
   ctl.finish();
   auto rt = r.section("realtime");
   rt.number("estimate_wait", &c.estimate_wait, runtime::YamlReader::non_negative());
   rt.number("max_input_age", &c.max_input_age, runtime::YamlReader::positive());
   rt.number("peer_timeout", &c.peer_timeout, runtime::YamlReader::positive());
+  rt.number("stall_recovery", &c.stall_recovery, runtime::YamlReader::non_negative());
   rt.finish();
+  auto comp = r.section("compensation");  // latency compensation (compensation.h)
+  comp.boolean("enabled", &c.compensation.enabled);
+  comp.integer("substeps", &c.compensation.substeps, 1, 100);
+  comp.integer("max_horizon", &c.compensation.max_horizon, 0, 10000);
+  comp.integer("age_window", &c.compensation.age_window, 1, 10000);
+  comp.finish();
   r.finish();
   return c;
 }
@@ -46,6 +54,7 @@ struct ControllerNode::Impl {
   double h;
   dynamics::Model nominal;
   std::unique_ptr<control::Controller> controller;
+  ControllerCompensation compensation{cfg.compensation, nominal, h};  // latency compensation (off: the paper's law)
 
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
@@ -55,6 +64,7 @@ struct ControllerNode::Impl {
   Reader<msg::Reference> reference_reader;
   Reader<msg::ControllerStatus> peer_reader;
   Reader<msg::SimControl> control_reader;
+  Reader<msg::SwitchRequest> switch_reader;
   Writer<msg::ControlCommand> command_writer;
   Writer<msg::ControllerStatus> status_writer;
 
@@ -77,6 +87,21 @@ struct ControllerNode::Impl {
   bool acted_on_newest = true;
   std::map<std::string, std::pair<int, std::int64_t>> peers;  // id -> (strength, last seen ns)
 
+  // Hot swap (node.h "Hot swap").
+  int strength = 0;                            // current OWNERSHIP_STRENGTH of command_writer
+  std::vector<msg::SwitchRequest> requests;
+  std::uint64_t switch_request_id = msg::kNoInput;
+  std::uint32_t stalls = 0;
+  std::int64_t prev_top_ns = 0;                // loop-top time of the previous iteration
+  std::int64_t prev_wait_ns = 0;               // the wait it asked for after it (0: none)
+  std::int64_t recover_until_ns = 0;           // after a stall: silent until then
+  bool resync = false;                         // next step: advance rho by one h, not the gap
+  bool law_running = false;                    // no-shadow: the law runs only while strongest
+  bool owner = false;                          // the plant's newest state applied our command
+  double contract_t0 = 0.0;                    // status t0: arm or takeover time
+  double takeover_time = -1.0;
+  std::uint64_t switches = 0, takeovers = 0, demotions = 0, idle_steps = 0;
+
   std::uint64_t commands = 0, rejected = 0, stale_skips = 0, estimate_late = 0, write_failures = 0;
   RateLimitedLog reject_log{std::chrono::seconds(1)};
 
@@ -89,12 +114,15 @@ struct ControllerNode::Impl {
         reference_reader(participant, mode, &waker, ReaderMode::kLatest),
         peer_reader(participant, mode, &waker, ReaderMode::kLatest),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
+        switch_reader(participant, mode, &waker, ReaderMode::kQueue),
         command_writer(participant, mode, {}, c.strength, &waker),
         status_writer(participant, mode) {
     command_msg.controller_id(cfg.id);
     command_msg.law(control::to_string(cfg.law));
     status_msg.controller_id(cfg.id);
     status_msg.law(control::to_string(cfg.law));
+    strength = c.strength;
+    law_running = cfg.shadow;
   }
 
   void reject(const char* what, const std::string& why) {
@@ -141,12 +169,87 @@ struct ControllerNode::Impl {
     }
   }
 
-  bool is_active() const {
+  /// No controller with a higher strength published a status within peer_timeout (+ `extra_ns`).
+  bool strongest(std::int64_t extra_ns = 0) const {
     const std::int64_t now = runtime::monotonic_ns();
     for (const auto& [id, p] : peers) {
-      if (p.first > cfg.strength && now - p.second < static_cast<std::int64_t>(cfg.peer_timeout * 1e9)) return false;
+      if (p.first > strength && now - p.second < static_cast<std::int64_t>(cfg.peer_timeout * 1e9) + extra_ns) return false;
     }
     return true;
+  }
+
+  /// Active = the plant applies our commands (its newest state's applied_controller); before
+  /// the plant applied anything: the strongest live controller.
+  bool is_active() const {
+    const std::string applied = state_rx.sample.applied_controller().to_string();
+    if (have_state && !applied.empty() && applied != "safe_action") return owner;
+    return strongest();
+  }
+
+  /// Switch requests naming this controller: become the strongest (max known strength + 1).
+  void handle_switch_requests() {
+    requests.clear();
+    if (switch_reader.take_all(&requests) == 0) return;
+    for (const auto& r : requests) {
+      if (r.controller_id().to_string() != cfg.id) {
+        spdlog::info("switch request {}: '{}' is made the owner (this controller keeps strength {})",
+                     r.request_id(), r.controller_id().to_string(), strength);
+        continue;
+      }
+      switch_request_id = r.request_id();
+      ++switches;
+      int top = strength;
+      bool above_all = true;
+      for (const auto& [id, p] : peers) {
+        top = std::max(top, p.first);
+        if (p.first >= strength) above_all = false;
+      }
+      if (above_all) {
+        spdlog::info("switch request {}: already the strongest (strength {})", r.request_id(), strength);
+      } else if (top >= (1 << 30)) {
+        reject("switch request", "strength would exceed 2^30");
+      } else if (command_writer.set_strength(top + 1)) {
+        spdlog::info("switch request {} from '{}': strength {} -> {}", r.request_id(),
+                     r.header().source_id().to_string(), strength, top + 1);
+        strength = top + 1;
+      } else {
+        reject("switch request", "set_strength(" + std::to_string(top + 1) + ") failed");
+      }
+    }
+  }
+
+  /// The loop did not run for longer than it asked to wait plus max_input_age: this process was
+  /// stopped (SIGSTOP) or starved. Everything it holds is stale: drop it, stay silent for
+  /// stall_recovery, and if it owned the command stream, step below the strongest other live
+  /// controller (which took over at its DEADLINE) so that it does not take the aircraft back.
+  void on_stall(std::int64_t stalled_ns) {
+    // Before its first command (start-up: discovery, first samples) a slow loop holds nothing
+    // that could reach the plant: not a stall that matters.
+    if (commands == 0) return;
+    ++stalls;
+    const std::int64_t now = runtime::monotonic_ns();
+    recover_until_ns = now + static_cast<std::int64_t>(cfg.stall_recovery * 1e9);
+    // Demote only if the plant said it applied our commands (not the start-up strength guess).
+    const bool was_active = owner;
+    have_state = have_estimate = have_reference = false;
+    acted_on_newest = true;
+    owner = false;
+    resync = true;
+    int below = -1;
+    for (const auto& [id, p] : peers) {
+      if (now - p.second < static_cast<std::int64_t>(cfg.peer_timeout * 1e9) + stalled_ns) below = std::max(below, p.first);
+    }
+    spdlog::warn("stalled for {:.1f} ms (SIGSTOP or starvation): inputs dropped, silent for {:.0f} ms{}",
+                 stalled_ns * 1e-6, cfg.stall_recovery * 1e3, was_active ? " (it was the active controller)" : "");
+    if (was_active && below >= 0 && below <= strength) {
+      const int lowered = std::max(0, below - 1);
+      if (command_writer.set_strength(lowered)) {
+        ++demotions;
+        spdlog::warn("stale owner: strength {} -> {} (below the controller that took over; "
+                     "`skyarm switch {}` makes it active again)", strength, lowered, cfg.id);
+        strength = lowered;
+      }
+    }
   }
 
   /// Whether the inputs for the newest state are ready (see node.h).
@@ -177,12 +280,37 @@ struct ControllerNode::Impl {
       }
       if (estimate_rx.sample.header().state_seq() != k) ++estimate_late;
     }
+    update_owner();
+    if (!cfg.shadow) {
+      // Comparison case: the standby does not run its law; it starts it (fresh, re-armed) when
+      // it is the strongest live controller (after a switch request, or peer_timeout after the
+      // stronger one went silent).
+      const bool run = strongest();
+      if (run && !law_running) {
+        armed = false;
+        spdlog::info("no shadow: starting the law at t = {:.3f} s (strongest live controller)", state.t);
+      } else if (!run && law_running) {
+        spdlog::info("no shadow: a stronger controller is live; law stopped at t = {:.3f} s", state.t);
+      }
+      law_running = run;
+    }
+    if (!law_running) {
+      ++idle_steps;
+      last_k = k;
+      publish_status(nullptr, sh);
+      return;
+    }
     double step_h = h;
     if (!armed || sh.epoch() != epoch) {
       epoch = sh.epoch();
       controller->reset(state.t);
       armed = true;
+      contract_t0 = state.t;
+      resync = false;
       spdlog::info("armed at t0 = {:.3f} s (epoch {})", state.t, epoch);
+    } else if (resync && k > last_k) {
+      step_h = h;  // after a stall: continue the adaptation from where it was
+      resync = false;
     } else if (k > last_k + 1) {
       step_h = static_cast<double>(k - last_k) * h;
     } else if (k <= last_k) {
@@ -192,8 +320,11 @@ struct ControllerNode::Impl {
       return;
     }
     last_k = k;
-    const control::ControlInputs in = convert::control_inputs(state, reference, estimate);
+    const control::ControlInputs in =
+        compensation.inputs(state, k, sh.epoch(), state_rx.sample.applied_command_age(), reference,
+                            reference_rx.sample.header().sim_time(), estimate);
     const control::ControlOutput out = controller->step(in, step_h);
+    compensation.record_sent(out.u);  // the commands in flight, for the next predictions
     std::string error;
     if (!convert::check_finite(out.u, "u", &error)) {
       // Never publish a non-finite command; the plant would reject it anyway.
@@ -210,6 +341,11 @@ struct ControllerNode::Impl {
     hf.reference_seq = reference_rx.sample.header().seq();
     convert::fill_header(hf, &command_msg.header());
     convert::to_msg(out.u, &command_msg);
+    if (mode == ClockMode::kRealtime &&
+        runtime::monotonic_ns() - state_rx.receive_ns > static_cast<std::int64_t>(cfg.max_input_age * 1e9)) {
+      ++stale_skips;  // stalled between the age check above and here: never publish it
+      return;
+    }
     bool ok = command_writer.write(command_msg);
     while (!ok && mode == ClockMode::kLockstep && !runtime::stop_requested()) {
       spdlog::warn("command write blocked (a reliable reader is not acknowledging); retrying");
@@ -218,17 +354,56 @@ struct ControllerNode::Impl {
     if (!ok) ++write_failures;
     ++commands;
 
+    publish_status(&out, sh);
+  }
+
+  /// The plant's newest state says whose command it applied: a change to us is a takeover,
+  /// which re-arms the contract at the time the plant started applying our command (t - h).
+  /// rho and the rest of the law's state are kept (bumpless: node.h "Hot swap").
+  void update_owner() {
+    const bool now_owner = state_rx.sample.applied_controller().to_string() == cfg.id;
+    if (now_owner && !owner) {
+      ++takeovers;
+      takeover_time = std::max(0.0, state.t - h);
+      if (armed && law_running) {
+        contract_t0 = takeover_time;
+        spdlog::info("took over the command stream at t = {:.3f} s: contract re-armed (t0 = {:.3f} s{}), rho {:.4g} kept",
+                     state.t, contract_t0,
+                     control::to_string(cfg.law) == std::string("pt-aftsmc") ? ", promise by t0 + Tc2 + Tc3" : "",
+                     status_msg.rho());
+      }
+    }
+    owner = now_owner;
+  }
+
+  /// ControllerStatus for state `sh` (every step, also idle: peers and `skyarm switch` see it).
+  /// `out` null: the law did not run (no-shadow standby).
+  void publish_status(const control::ControlOutput* out, const msg::SampleHeader& sh) {
+    convert::HeaderFields hf;
+    hf.seq = status_writer.written();
+    hf.epoch = sh.epoch();
+    hf.sim_time = state.t;
+    hf.source_id = cfg.id;
+    hf.state_seq = sh.seq();
+    hf.estimate_seq = estimate_rx.sample.header().seq();
+    hf.reference_seq = reference_rx.sample.header().seq();
     convert::fill_header(hf, &status_msg.header());
-    status_msg.header().seq(commands - 1);
     status_msg.active(is_active());
-    status_msg.strength(cfg.strength);
-    status_msg.rho(out.rho);
-    status_msg.surface_norm(out.surface_norm);
+    status_msg.strength(strength);
+    if (out) {
+      status_msg.rho(out->rho);
+      status_msg.surface_norm(out->surface_norm);
+      convert::to_msg(out->u, &status_msg.u());
+    }
     const bool pt = cfg.law == control::Law::kPtAftsmc;
     status_msg.tc2(pt ? controller->params().Tc2 : 0.0);
     status_msg.tc3(pt ? controller->params().Tc3 : 0.0);
-    status_msg.t0(controller->t0());
-    convert::to_msg(out.u, &status_msg.u());
+    status_msg.t0(contract_t0);
+    status_msg.shadow(cfg.shadow);
+    status_msg.computing(out != nullptr);
+    status_msg.switch_request_id(switch_request_id);
+    status_msg.stalls(stalls);
+    status_msg.takeover_time(takeover_time);
     while (!status_writer.write(status_msg)) {
       if (mode == ClockMode::kRealtime || runtime::stop_requested()) break;
     }
@@ -243,22 +418,38 @@ struct ControllerNode::Impl {
     if (!wait.wait(common.startup_timeout, waker)) return 0;
     spdlog::info("{} ({}), strength {}, mode {}", cfg.id, control::to_string(cfg.law), cfg.strength,
                  runtime::to_string(mode));
+    const std::int64_t stall_ns = static_cast<std::int64_t>(cfg.max_input_age * 1e9);
+    // Idle waits are capped at max_input_age / 2, so that a stall longer than 1.5 x
+    // max_input_age is always seen as the loop not having run (node.h "Stalls").
+    const long idle_wait_us = std::max<long>(1000, static_cast<long>(cfg.max_input_age * 1e6 / 2));
     while (!runtime::stop_requested()) {
       const auto g = waker.generation();
+      const std::int64_t top = runtime::monotonic_ns();
+      if (mode == ClockMode::kRealtime && prev_top_ns > 0 && top - prev_top_ns - prev_wait_ns > stall_ns) {
+        on_stall(top - prev_top_ns - prev_wait_ns);
+      }
+      prev_top_ns = top;
+      prev_wait_ns = 0;
       if (control_reader.take_newer(&control_rx, &control_seen) &&
           control_rx.sample.command() == msg::SIM_SHUTDOWN) {
         spdlog::info("shutdown requested by '{}'", control_rx.sample.header().source_id().to_string());
         break;
       }
+      handle_switch_requests();
       poll_inputs();
-      if (ready()) {
+      if (mode == ClockMode::kRealtime && top < recover_until_ns) {
+        // Recovering from a stall: drain what piled up, act on nothing.
+        have_state = have_estimate = have_reference = false;
+        acted_on_newest = true;
+      } else if (ready()) {
         act();
         continue;
       }
       // Realtime: wake in time for the estimate_wait fallback.
       const auto timeout = (mode == ClockMode::kRealtime && have_state && !acted_on_newest)
                                ? std::chrono::microseconds(std::max<long>(50, static_cast<long>(cfg.estimate_wait * 1e6 / 4)))
-                               : std::chrono::microseconds(100000);
+                               : std::chrono::microseconds(mode == ClockMode::kRealtime ? idle_wait_us : 100000);
+      prev_wait_ns = timeout.count() * 1000;
       waker.wait_for_change(g, timeout);
     }
     return 0;
@@ -274,7 +465,10 @@ int ControllerNode::run() { return impl_->run(); }
 std::string ControllerNode::summary() const {
   const Impl& m = *impl_;
   return "commands " + std::to_string(m.commands) + " (write failures " + std::to_string(m.write_failures) +
-         "), inputs rejected " + std::to_string(m.rejected) + ", stale states skipped " +
+         "), " + (m.cfg.shadow ? "shadow" : "no shadow") + ", strength " + std::to_string(m.strength) +
+         ", switch requests " + std::to_string(m.switches) + ", takeovers " + std::to_string(m.takeovers) +
+         ", stalls " + std::to_string(m.stalls) + ", demotions " + std::to_string(m.demotions) +
+         ", idle steps " + std::to_string(m.idle_steps) + ", inputs rejected " + std::to_string(m.rejected) + ", stale states skipped " +
          std::to_string(m.stale_skips) + ", acted before the estimate " + std::to_string(m.estimate_late) +
          "; deadline misses: command (writer) " + std::to_string(m.command_writer.deadline_missed()) +
          ", state (reader) " + std::to_string(m.state_reader.deadline_missed()) + ", estimate (reader) " +

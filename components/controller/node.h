@@ -11,6 +11,7 @@
 ///              skyarm/controller/status     ControllerStatus    telemetry_reader | lockstep_reader
 ///                                           (the other controllers: who is stronger)
 ///              skyarm/sim/control           SimControl          status_reader (shutdown)
+///              skyarm/controller/switch     SwitchRequest       request_reader (`skyarm switch`)
 ///   publishes  skyarm/controller/command    ControlCommand      command_writer | lockstep_command_writer
 ///                                           (EXCLUSIVE ownership, OWNERSHIP_STRENGTH = --strength)
 ///              skyarm/controller/status     ControllerStatus    every step (law, active/standby,
@@ -30,12 +31,45 @@
 /// h * (k - k_prev). The contract re-arms (Controller::reset(t_k)) at the first state and
 /// whenever the state's epoch changes.
 ///
-/// Active or standby: it reports `active` unless a controller with a higher strength published
-/// a status within the last realtime.peer_timeout (EXCLUSIVE ownership makes the plant apply
-/// only the strongest live writer; a standby keeps computing and adapting: shadow mode).
+/// Hot swap (issue 5). Several controllers run side by side; the plant's command reader is
+/// EXCLUSIVE and applies the strongest live writer (OWNERSHIP_STRENGTH = --strength, DEADLINE
+/// 5 ms, MANUAL_BY_TOPIC liveliness: deploy/qos/skyarm_profiles.xml command_*).
+///   active/standby  `active` = the plant's newest state says it applied this controller's
+///     command (PlantState.applied_controller); before the plant applied anything: no controller
+///     with a higher strength published a status within realtime.peer_timeout.
+///   shadow mode (controller.shadow: true, the default) a standby runs its law on the same
+///     inputs, adapts rho, and WRITES its commands at its lower strength: EXCLUSIVE ownership
+///     filters them out at the plant, and they keep its liveliness and deadline alive, so it
+///     takes over by ownership alone, one command DEADLINE after the owner's last command
+///     (SIGKILL), or at once when it becomes the strongest (switch).
+///   --no-shadow (controller.shadow: false, the comparison case) a standby does not run its law
+///     and writes nothing; it starts it (Controller::reset: rho = rho0, t0 = now) when it is
+///     the strongest live controller, i.e. after a switch request, or realtime.peer_timeout
+///     after the stronger controller's status stopped (so its failover is slower than a
+///     deadline: a silent standby has no ownership presence).
+///   takeover  when the plant's state first shows this controller's command applied, the
+///     contract is re-armed at the time the plant started applying it (status t0 =
+///     takeover_time = t - h) WITHOUT Controller::reset: rho and the law's state are kept
+///     (bumpless); for PT-AFTSMC the promise is w = 0 by t0 + Tc2 + Tc3 from there.
+///   switch request  SwitchRequest naming this controller: strength = max(known strengths) + 1
+///     (Writer::set_strength; not changed if already strictly the strongest); the others keep
+///     theirs (strengths only grow, by one per switch). request_id is echoed in the status.
+///   stalls (realtime)  the loop measures its own progress: if two consecutive loop iterations
+///     are further apart than the wait it asked for plus realtime.max_input_age (idle waits are
+///     capped at max_input_age / 2), the process was stopped or starved (not counted before
+///     its first command: start-up holds nothing stale that could reach the plant). It drops every
+///     input it holds, stays silent for realtime.stall_recovery (what piled up in the sockets
+///     is drained, a strength change propagates), and, if the plant's newest state named it the
+///     applied controller and
+///     another controller is live, lowers its strength to one below the strongest other one
+///     (which took over at its DEADLINE): a SIGSTOPped owner therefore never takes the aircraft
+///     back on SIGCONT; `skyarm switch <id>` makes it active again. The next step advances rho
+///     by one period (not by the stall). A command is also never written if its state became
+///     older than max_input_age while it was being computed. The plant backs this up
+///     (stale.hold_after, epoch and order checks: components/plant/node.h).
 ///
 /// Parameters: the scenario's `controller` section (gains, Tc2, Tc3); deploy/config/controller.yaml;
-/// --law, --id, --strength.
+/// --law, --id, --strength, --no-shadow.
 
 #include <memory>
 #include <string>
@@ -43,6 +77,7 @@
 #include "common/control/controllers.h"
 #include "common/runtime/app.h"
 #include "common/sim/scenario.h"
+#include "components/controller/compensation.h"
 
 namespace skyarm::components {
 
@@ -53,6 +88,9 @@ struct ControllerConfig {
   double estimate_wait = 0.0005;  ///< realtime.estimate_wait, s
   double max_input_age = 0.02;    ///< realtime.max_input_age, s
   double peer_timeout = 0.1;      ///< realtime.peer_timeout, s
+  double stall_recovery = 0.1;    ///< realtime.stall_recovery, s of silence after a detected stall
+  bool shadow = true;             ///< controller.shadow (--no-shadow): a standby runs its law
+  CompensationConfig compensation;  ///< compensation.*: latency compensation (compensation.h), off by default
   static ControllerConfig load(const std::string& path);
 };
 

@@ -1,22 +1,28 @@
 #include "components/logger/node.h"
 
+#include <sys/utsname.h>
 #include <sys/wait.h>
 #include <spawn.h>
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <optional>
+#include <sstream>
+#include <thread>
 #include <vector>
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/config_error.h"
 #include "common/config/scenario_loader.h"
 #include "common/convert/convert.h"
 #include "common/dynamics/plant.h"
+#include "common/mcap/mcap.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
@@ -25,16 +31,16 @@
 #include "common/runtime/yaml_config.h"
 #include "common/sim/metrics.h"
 #include "common/sim/output.h"
+#include "components/logger/raw_topic.h"
+#include "components/logger/recorder_schemas.h"
 
 extern char** environ;
 
 namespace skyarm::components {
 
+namespace dds = eprosima::fastdds::dds;
 using dynamics::VectorN;
 using runtime::ClockMode;
-using runtime::Reader;
-using runtime::ReaderMode;
-using runtime::Received;
 
 LoggerConfig LoggerConfig::load(const std::string& path) {
   LoggerConfig c;
@@ -45,6 +51,10 @@ LoggerConfig LoggerConfig::load(const std::string& path) {
   s.integer("csv_stride", &c.csv_stride, 1, 1000000);
   s.number("drain_quiet", &c.drain_quiet, runtime::YamlReader::positive());
   s.string("source_id", &c.source_id);
+  s.string("mcap", &c.mcap);
+  s.string("mcap_compression", &c.mcap_compression, {"none", "zstd"});
+  s.number("flush_period", &c.flush_period, runtime::YamlReader::in_range(0.001, 1.0));
+  s.number("poll_period", &c.poll_period, runtime::YamlReader::positive());
   s.finish();
   r.finish();
   return c;
@@ -53,6 +63,127 @@ LoggerConfig LoggerConfig::load(const std::string& path) {
 namespace {
 
 constexpr const char* kPython = "/usr/bin/python3";
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// The reader profile the recorder uses for a topic (see topics.h): realtime periodic,
+/// reference and telemetry topics through recorder_reader (deep best-effort history), the
+/// command topic through the EXCLUSIVE recorder_command_reader; lockstep topics through their
+/// own lossless lockstep profiles (lockstep_recorder_command_reader for commands); status,
+/// request and alarm topics through their own reliable transient-local/volatile readers.
+std::string recorder_profile(const runtime::TopicDescription& t, ClockMode mode) {
+  const std::string own = mode == ClockMode::kLockstep ? t.lockstep_reader : t.realtime_reader;
+  if (own == runtime::profile::kCommandReader) return runtime::profile::kRecorderCommandReader;
+  if (own == runtime::profile::kLockstepCommandReader) return runtime::profile::kLockstepRecorderCommandReader;
+  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kReferenceReader ||
+      own == runtime::profile::kTelemetryReader) {
+    return runtime::profile::kRecorderReader;
+  }
+  return own;
+}
+
+std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+  if (t.seconds() < 0) return 0;
+  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ull + t.nanosec();
+}
+
+/// One topic's raw DataReader: the samples' bytes as received, per-writer sequence accounting.
+class RawChannel : public dds::DataReaderListener {
+ public:
+  struct WriterSeq {
+    std::uint64_t first = 0, last = 0, received = 0;
+    std::uint64_t out_of_order = 0;
+  };
+
+  RawChannel(runtime::Participant& participant, const runtime::TopicDescription& topic, std::string profile,
+             std::uint16_t channel_id)
+      : participant_(participant), topic_(topic), profile_(std::move(profile)), channel_id_(channel_id) {
+    reader_ = runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
+  }
+  ~RawChannel() override { runtime::detail::delete_reader(participant_, reader_); }
+
+  /// Takes every queued valid sample, calling f(sample, info) for each. Returns how many.
+  template <class F>
+  std::size_t take(F&& f) {
+    std::size_t n = 0;
+    dds::SampleInfo info;
+    while (reader_->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      account(info);
+      f(sample_, info);
+      ++n;
+    }
+    received_ += n;
+    return n;
+  }
+
+  const runtime::TopicDescription& topic() const { return topic_; }
+  const std::string& profile() const { return profile_; }
+  std::uint16_t channel_id() const { return channel_id_; }
+  int matched() const { return counters_.matched.load(); }
+  std::uint64_t received() const { return received_; }
+  std::uint64_t dds_lost() const { return counters_.samples_lost.load(); }
+  std::uint64_t dds_rejected() const { return counters_.samples_rejected.load(); }
+  const std::map<eprosima::fastrtps::rtps::GUID_t, WriterSeq>& writers() const { return writers_; }
+  /// Samples the writers published between the first and the last one received that never
+  /// arrived (RTPS sequence numbers are consecutive per writer).
+  std::uint64_t lost() const {
+    std::uint64_t n = 0;
+    for (const auto& [guid, w] : writers_) {
+      const std::uint64_t span = w.last - w.first + 1;
+      if (span > w.received) n += span - w.received;
+    }
+    return n;
+  }
+  /// Samples each writer published before the first one received (joined late, or a
+  /// transient-local history shorter than what was written before the match).
+  std::uint64_t before_first() const {
+    std::uint64_t n = 0;
+    for (const auto& [guid, w] : writers_) n += w.first > 0 ? w.first - 1 : 0;
+    return n;
+  }
+
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
+    runtime::detail::on_reader_matched(&counters_, s);
+  }
+  void on_sample_lost(dds::DataReader*, const dds::SampleLostStatus& s) override {
+    counters_.samples_lost += static_cast<std::uint64_t>(s.total_count_change);
+  }
+  void on_sample_rejected(dds::DataReader*, const dds::SampleRejectedStatus& s) override {
+    counters_.samples_rejected += static_cast<std::uint64_t>(s.total_count_change);
+  }
+
+ private:
+  void account(const dds::SampleInfo& info) {
+    const std::uint64_t seq = info.sample_identity.sequence_number().to64long();
+    WriterSeq& w = writers_[info.sample_identity.writer_guid()];
+    if (w.received == 0) {
+      w.first = w.last = seq;
+    } else if (seq > w.last) {
+      w.last = seq;
+    } else {
+      ++w.out_of_order;
+      if (seq < w.first) w.first = seq;
+    }
+    ++w.received;
+  }
+
+  runtime::Participant& participant_;
+  const runtime::TopicDescription& topic_;
+  std::string profile_;
+  std::uint16_t channel_id_;
+  runtime::ReaderCounters counters_;
+  dds::DataReader* reader_ = nullptr;
+  RawSample sample_;
+  std::uint64_t received_ = 0;
+  std::map<eprosima::fastrtps::rtps::GUID_t, WriterSeq> writers_;
+};
 
 /// What one step's samples left for the record (indexed by state seq k).
 struct Slot {
@@ -118,24 +249,28 @@ struct LoggerNode::Impl {
   dynamics::Model true_model;
   dynamics::Plant limiter;  // only for saturate(): the plant's actuator limit
 
+  // Opened before any DDS entity: an unwritable path fails before the run starts.
+  std::unique_ptr<mcap::Writer> mcap;
+  bool mcap_failed = false;
+  std::string mcap_error;
+  std::uint64_t mcap_written = 0;
+
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
   runtime::Participant participant;
-  Reader<msg::PlantState> state_reader;
-  Reader<msg::PlantTruth> truth_reader;
-  Reader<msg::DisturbanceEstimate> estimate_reader;
-  Reader<msg::Reference> reference_reader;
-  Reader<msg::ControlCommand> command_reader;
-  Reader<msg::ControllerStatus> status_reader;
-  Reader<msg::SimControl> control_reader;
+  std::vector<std::unique_ptr<RawChannel>> channels;  // kAllTopics order
+  RawChannel* state_channel = nullptr;
+  mcap::Message message;  // reused: its data keeps its capacity
 
   std::vector<Slot> slots;
   std::vector<ReferenceSample> references;
   std::uint32_t epoch = 0;
   bool epoch_known = false;
-  std::uint64_t rejected = 0, restarts = 0;
+  std::uint64_t rejected = 0, restarts = 0, undecodable = 0;
   std::uint64_t n_state = 0, n_truth = 0, n_estimate = 0, n_reference = 0, n_command = 0, n_status = 0;
   std::int64_t first_ns = 0, last_ns = 0;
+  bool shutdown = false;
+  std::map<std::string, std::map<std::string, std::string>> controllers;  // id -> law, strength
 
   // Filled by build().
   std::map<std::string, std::uint64_t> missing;
@@ -144,18 +279,87 @@ struct LoggerNode::Impl {
   /// state the controller's reference was; lockstep: 0).
   runtime::LatencyHistogram reference_lead;
 
+  static std::unique_ptr<mcap::Writer> open_mcap(const LoggerConfig& c) {
+    if (c.mcap.empty()) return nullptr;
+    mcap::WriterOptions o;
+    o.library = "skyarm logger";
+    o.compression = c.mcap_compression == "zstd" ? mcap::Compression::kZstd : mcap::Compression::kNone;
+    o.flush_period = c.flush_period;
+    std::error_code ec;
+    const std::filesystem::path parent = std::filesystem::path(c.mcap).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent, ec);
+    try {
+      return std::make_unique<mcap::Writer>(c.mcap, o);
+    } catch (const mcap::McapError& e) {
+      throw config::ConfigError(c.mcap, "--mcap (logger.mcap)", std::string("cannot record here: ") + e.what());
+    }
+  }
+
   Impl(const LoggerConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), true_model(s.true_model_params()),
-        limiter(true_model, s.plant, nullptr, nullptr), participant(o.participant(cfg.source_id)),
-        state_reader(participant, mode, &waker, ReaderMode::kQueue, profile(runtime::profile::kRecorderReader)),
-        truth_reader(participant, mode, &waker, ReaderMode::kQueue, profile(runtime::profile::kRecorderReader)),
-        estimate_reader(participant, mode, &waker, ReaderMode::kQueue, profile(runtime::profile::kRecorderReader)),
-        reference_reader(participant, mode, &waker, ReaderMode::kQueue, profile(runtime::profile::kRecorderReader)),
-        command_reader(participant, mode, &waker, ReaderMode::kQueue,
-                       mode == ClockMode::kLockstep ? runtime::profile::kLockstepRecorderCommandReader
-                                                    : runtime::profile::kRecorderCommandReader),
-        status_reader(participant, mode, &waker, ReaderMode::kQueue, profile(runtime::profile::kRecorderReader)),
-        control_reader(participant, mode, &waker, ReaderMode::kLatest) {}
+        limiter(true_model, s.plant, nullptr, nullptr), mcap(open_mcap(c)), participant(o.participant(cfg.source_id)) {
+    for (const auto& t : runtime::kAllTopics) {
+      const std::string profile = recorder_profile(t, mode);
+      std::uint16_t channel_id = 0;
+      if (mcap) {
+        const RecorderSchema schema = recorder_schema(t);
+        const std::uint16_t schema_id = mcap->add_schema(schema.name, schema.encoding, schema.data);
+        channel_id = mcap->add_channel(schema_id, t.name, "cdr",
+                                       {{"dds_type", t.type_name}, {"qos_profile", profile}, {"mode", runtime::to_string(mode)}});
+      }
+      channels.push_back(std::make_unique<RawChannel>(participant, t, profile, channel_id));
+      if (std::string(t.name) == runtime::topic::kPlantState) state_channel = channels.back().get();
+    }
+    if (mcap) write_run_configuration();
+  }
+
+  /// The run's configuration (issue 6): metadata "skyarm.run" and "skyarm.controller", and
+  /// the scenario, QoS profiles and logger configuration files as attachments.
+  void write_run_configuration() {
+    const std::uint64_t now = static_cast<std::uint64_t>(runtime::wall_ns());
+    const char* env_netem = std::getenv("SKYARM_NETEM");
+    std::string netem = "none";
+    if (!common.netem_spec.empty()) {
+      netem = common.netem_spec + " (--netem)";
+    } else if (env_netem && *env_netem) {
+      netem = std::string(env_netem) + " (SKYARM_NETEM)";
+    }
+    utsname u{};
+    const std::string host = uname(&u) == 0 ? u.nodename : "";
+    mcap->add_metadata("skyarm.run", {{"mode", runtime::to_string(mode)},
+                                      {"domain", std::to_string(common.domain)},
+                                      {"participant_profile", common.participant_profile},
+                                      {"profiles_file", common.profiles},
+                                      {"scenario_file", common.scenario},
+                                      {"scenario_name", scenario.name},
+                                      {"logger_config", common.config},
+                                      {"netem", netem},
+                                      {"command_line", cfg.command_line},
+                                      {"host", host},
+                                      {"start_time_ns", std::to_string(now)},
+                                      {"control_period", std::to_string(scenario.control_period)}});
+    const auto& p = scenario.controller;
+    auto num = [](double v) {
+      char b[32];
+      std::snprintf(b, sizeof b, "%.17g", v);
+      return std::string(b);
+    };
+    mcap->add_metadata("skyarm.controller", {{"lambda1", num(p.lambda1)}, {"lambda2", num(p.lambda2)},
+                                             {"m", num(p.m)}, {"n", num(p.n)}, {"p", num(p.p)}, {"q", num(p.q)},
+                                             {"c1", num(p.c1)}, {"c2", num(p.c2)}, {"c3", num(p.c3)},
+                                             {"Tc2", num(p.Tc2)}, {"Tc3", num(p.Tc3)}, {"m2", num(p.m2)},
+                                             {"n2", num(p.n2)}, {"p2", num(p.p2)}, {"q2", num(p.q2)},
+                                             {"nu", num(p.nu)}, {"phi", num(p.phi)}, {"eps_s", num(p.eps_s)},
+                                             {"source", "scenario controller section (scenario.yaml attachment)"}});
+    // The resolved scenario (what `skyarm replay` loads) and the files as given.
+    mcap->add_attachment("scenario.yaml", "application/yaml", config::emit_scenario_yaml(scenario), now, now);
+    const std::string scenario_src = read_file(common.scenario);
+    if (!scenario_src.empty()) mcap->add_attachment("scenario.source.yaml", "application/yaml", scenario_src, now, now);
+    const std::string profiles = read_file(common.profiles);
+    if (!profiles.empty()) mcap->add_attachment("qos_profiles.xml", "application/xml", profiles, now, now);
+    const std::string logger_cfg = read_file(common.config);
+    if (!logger_cfg.empty()) mcap->add_attachment("logger.yaml", "application/yaml", logger_cfg, now, now);
+  }
 
   /// Realtime: the recorder profile; lockstep: the topic's own (lossless) lockstep profile.
   std::string profile(const char* recorder) const { return mode == ClockMode::kLockstep ? std::string() : recorder; }
@@ -178,83 +382,148 @@ struct LoggerNode::Impl {
     return false;  // a late sample of an older epoch
   }
 
-  /// Takes every queued sample. Returns how many.
+  void record(const RawChannel& ch, const RawSample& s, const dds::SampleInfo& info) {
+    if (!mcap || mcap_failed) return;
+    message.channel_id = ch.channel_id();
+    message.sequence = static_cast<std::uint32_t>(info.sample_identity.sequence_number().to64long());
+    std::uint64_t log_time = to_ns(info.reception_timestamp);
+    if (log_time == 0) log_time = static_cast<std::uint64_t>(runtime::wall_ns());
+    message.log_time = log_time;
+    message.publish_time = to_ns(info.source_timestamp);
+    message.data.assign(s.bytes);
+    try {
+      mcap->write(message);
+      ++mcap_written;
+    } catch (const mcap::McapError& e) {
+      fail_mcap(e.what());
+    }
+  }
+
+  void fail_mcap(const std::string& what) {
+    mcap_failed = true;
+    mcap_error = what;
+    spdlog::error("recording to {} failed: {} ({} messages written before stay readable); stopping", cfg.mcap,
+                  what, mcap_written);
+  }
+
+  template <class T>
+  bool decode_or_count(const RawSample& s, T* out, const char* topic) {
+    if (decode(s.bytes, out)) return true;
+    ++undecodable;
+    spdlog::warn("{}: a sample of {} bytes does not decode as {}; recorded, not used", topic, s.bytes.size(),
+                 runtime::Topic<T>::kTypeName);
+    return false;
+  }
+
+  void on_sample(const msg::PlantState& s) {
+    std::string error;
+    if (!accept_epoch(s.header().epoch())) return;
+    Slot& slot = at(slots, s.header().seq());
+    if (!convert::from_msg(s, &slot.state, &error)) {
+      ++rejected;
+      spdlog::warn("state {}: {}", s.header().seq(), error);
+      return;
+    }
+    slot.has_state = true;
+    slot.saturated = s.saturated();
+    slot.applied_controller = s.applied_controller().to_string();
+    ++n_state;
+  }
+  void on_sample(const msg::PlantTruth& s) {
+    std::string error;
+    if (!accept_epoch(s.header().epoch())) return;
+    Slot& slot = at(slots, s.header().seq());
+    if (convert::from_msg(s, &slot.delta, &error)) {
+      slot.has_truth = true;
+      ++n_truth;
+    } else {
+      ++rejected;
+    }
+  }
+  void on_sample(const msg::DisturbanceEstimate& s) {
+    std::string error;
+    if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) return;
+    Slot& slot = at(slots, s.header().state_seq());
+    if (convert::from_msg(s, &slot.estimate, &error)) {
+      slot.has_estimate = true;
+      ++n_estimate;
+    } else {
+      ++rejected;
+    }
+  }
+  void on_sample(const msg::Reference& s) {
+    std::string error;
+    if (!accept_epoch(s.header().epoch())) return;
+    convert::ReferenceData d;
+    if (convert::from_msg(s, &d, &error)) {
+      ReferenceSample& r = at(references, s.header().seq());
+      r.valid = true;
+      r.t = s.header().sim_time();
+      r.eta_d = d.eta_d;
+      r.eta_dot_d = d.eta_dot_d;
+      ++n_reference;
+    } else {
+      ++rejected;
+    }
+  }
+  void on_sample(const msg::ControllerStatus& s) {
+    auto& c = controllers[s.controller_id().to_string()];
+    if (c.empty()) {
+      c["law"] = s.law().to_string();
+      c["strength"] = std::to_string(s.strength());
+    }
+    if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) return;
+    at(slots, s.header().state_seq())
+        .statuses.push_back({s.controller_id().to_string(), s.law().to_string(), s.rho(), s.surface_norm(), s.t0(),
+                             s.header().reference_seq()});
+    ++n_status;
+  }
+  void on_sample(const msg::ControlCommand& s) {
+    std::string error;
+    if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) return;
+    VectorN u;
+    if (convert::from_msg(s, &u, &error)) {
+      at(slots, s.header().state_seq()).commands.push_back({s.controller_id().to_string(), u});
+      ++n_command;
+    } else {
+      ++rejected;
+    }
+  }
+  void on_sample(const msg::SimControl& s) {
+    if (s.command() == msg::SIM_SHUTDOWN && !shutdown) {
+      spdlog::info("shutdown requested by '{}'", s.header().source_id().to_string());
+      shutdown = true;
+    }
+  }
+
+  template <class T>
+  void use(const RawSample& s) {
+    T m;
+    if (decode_or_count(s, &m, runtime::Topic<T>::kName)) on_sample(m);
+  }
+
+  /// Takes every queued sample of every topic: records its bytes, then feeds the CSV rebuild.
   std::size_t drain() {
     std::size_t n = 0;
-    std::string error;
-    std::vector<msg::PlantState> states;
-    n += state_reader.take_all(&states);
-    for (auto& s : states) {
-      if (!accept_epoch(s.header().epoch())) continue;
-      Slot& slot = at(slots, s.header().seq());
-      if (!convert::from_msg(s, &slot.state, &error)) {
-        ++rejected;
-        spdlog::warn("state {}: {}", s.header().seq(), error);
-        continue;
-      }
-      slot.has_state = true;
-      slot.saturated = s.saturated();
-      slot.applied_controller = s.applied_controller().to_string();
-      ++n_state;
+    for (auto& ch : channels) {
+      const std::string name = ch->topic().name;
+      n += ch->take([&](const RawSample& s, const dds::SampleInfo& info) {
+        record(*ch, s, info);
+        using namespace runtime;
+        if (name == Topic<msg::PlantState>::kName) use<msg::PlantState>(s);
+        else if (name == Topic<msg::PlantTruth>::kName) use<msg::PlantTruth>(s);
+        else if (name == Topic<msg::DisturbanceEstimate>::kName) use<msg::DisturbanceEstimate>(s);
+        else if (name == Topic<msg::Reference>::kName) use<msg::Reference>(s);
+        else if (name == Topic<msg::ControllerStatus>::kName) use<msg::ControllerStatus>(s);
+        else if (name == Topic<msg::ControlCommand>::kName) use<msg::ControlCommand>(s);
+        else if (name == Topic<msg::SimControl>::kName) use<msg::SimControl>(s);
+      });
     }
-    std::vector<msg::PlantTruth> truths;
-    n += truth_reader.take_all(&truths);
-    for (auto& s : truths) {
-      if (!accept_epoch(s.header().epoch())) continue;
-      Slot& slot = at(slots, s.header().seq());
-      if (convert::from_msg(s, &slot.delta, &error)) {
-        slot.has_truth = true;
-        ++n_truth;
-      } else {
-        ++rejected;
-      }
-    }
-    std::vector<msg::DisturbanceEstimate> estimates;
-    n += estimate_reader.take_all(&estimates);
-    for (auto& s : estimates) {
-      if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) continue;
-      Slot& slot = at(slots, s.header().state_seq());
-      if (convert::from_msg(s, &slot.estimate, &error)) {
-        slot.has_estimate = true;
-        ++n_estimate;
-      } else {
-        ++rejected;
-      }
-    }
-    std::vector<msg::Reference> refs;
-    n += reference_reader.take_all(&refs);
-    for (auto& s : refs) {
-      if (!accept_epoch(s.header().epoch())) continue;
-      convert::ReferenceData d;
-      if (convert::from_msg(s, &d, &error)) {
-        ReferenceSample& r = at(references, s.header().seq());
-        r.valid = true;
-        r.t = s.header().sim_time();
-        r.eta_d = d.eta_d;
-        r.eta_dot_d = d.eta_dot_d;
-        ++n_reference;
-      } else {
-        ++rejected;
-      }
-    }
-    std::vector<msg::ControllerStatus> statuses;
-    n += status_reader.take_all(&statuses);
-    for (auto& s : statuses) {
-      if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) continue;
-      at(slots, s.header().state_seq())
-          .statuses.push_back({s.controller_id().to_string(), s.law().to_string(), s.rho(), s.surface_norm(), s.t0(), s.header().reference_seq()});
-      ++n_status;
-    }
-    std::vector<msg::ControlCommand> commands;
-    n += command_reader.take_all(&commands);
-    for (auto& s : commands) {
-      if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) continue;
-      VectorN u;
-      if (convert::from_msg(s, &u, &error)) {
-        at(slots, s.header().state_seq()).commands.push_back({s.controller_id().to_string(), u});
-        ++n_command;
-      } else {
-        ++rejected;
+    if (mcap && !mcap_failed) {
+      try {
+        mcap->flush_if_due();
+      } catch (const mcap::McapError& e) {
+        fail_mcap(e.what());
       }
     }
     if (n > 0) {
@@ -262,6 +531,35 @@ struct LoggerNode::Impl {
       if (first_ns == 0) first_ns = last_ns;
     }
     return n;
+  }
+
+  /// Per-topic accounting for summary.json and the summary line.
+  nlohmann::json recording_json() const {
+    nlohmann::json topics = nlohmann::json::object();
+    std::uint64_t lost = 0, received = 0;
+    for (const auto& ch : channels) {
+      nlohmann::json t;
+      t["type"] = ch->topic().type_name;
+      t["profile"] = ch->profile();
+      t["received"] = ch->received();
+      t["writers"] = ch->writers().size();
+      t["lost"] = ch->lost();
+      t["dds_lost"] = ch->dds_lost();
+      t["dds_rejected"] = ch->dds_rejected();
+      t["before_first"] = ch->before_first();
+      topics[ch->topic().name] = t;
+      lost += ch->lost();
+      received += ch->received();
+    }
+    nlohmann::json j;
+    j["mcap"] = cfg.mcap;
+    j["messages_written"] = mcap_written;
+    j["received"] = received;
+    j["lost"] = lost;
+    j["undecodable"] = undecodable;
+    if (mcap_failed) j["error"] = mcap_error;
+    j["topics"] = topics;
+    return j;
   }
 
   /// Builds the simulator's records from the slots (see node.h). Fills `missing`.
@@ -404,6 +702,7 @@ struct LoggerNode::Impl {
     dist["recording_restarts"] = restarts;
     dist["reference_lead_s"] = {{"p50", reference_lead.p50()}, {"p99", reference_lead.p99()},
                                 {"max", reference_lead.max()}, {"steps_behind_state", reference_lead.invalid()}};
+    dist["recording"] = recording_json();
     summary["distributed"] = dist;
     sim::write_json(cfg.out_dir + "/summary.json", summary);
     spdlog::info("wrote {} records to {} and {}/summary.json", records.size(), csv, cfg.out_dir);
@@ -426,30 +725,62 @@ struct LoggerNode::Impl {
     return 0;
   }
 
+  /// Closes the MCAP file (summary, footer). False if that failed.
+  bool close_mcap() {
+    if (!mcap) return true;
+    if (!mcap_failed) {
+      try {
+        if (!controllers.empty()) {
+          std::map<std::string, std::string> m;
+          for (const auto& [id, c] : controllers) m[id] = c.at("law") + ", strength " + c.at("strength");
+          mcap->add_metadata("skyarm.controllers", m);
+        }
+        mcap->close();
+        spdlog::info("recorded {} messages on {} topics to {}", mcap_written, channels.size(), cfg.mcap);
+        return true;
+      } catch (const mcap::McapError& e) {
+        fail_mcap(e.what());
+      }
+    }
+    return false;
+  }
+
   int run() {
     runtime::StartupWait wait(participant);
-    wait.require_writer_for(state_reader, "the plant");
-    if (!wait.wait(common.startup_timeout, waker)) return write_outputs();
-    Received<msg::SimControl> control_rx;
-    std::uint64_t control_seen = 0;
-    bool shutdown = false;
-    while (!runtime::stop_requested() && !shutdown) {
+    wait.require("a writer of skyarm/plant/state (the plant)", [this] { return state_channel->matched(); });
+    if (!wait.wait(common.startup_timeout, waker)) return finish();
+    const auto poll = std::chrono::nanoseconds(static_cast<std::int64_t>(cfg.poll_period * 1e9));
+    // Polled, not woken per sample: a 1 kHz loop publishes ~6 samples per ms, and one wake-up
+    // per poll period takes them all (the readers' histories are deep enough for many periods).
+    while (!runtime::stop_requested() && !shutdown && !mcap_failed) {
       const auto g = waker.generation();
-      if (control_reader.take_newer(&control_rx, &control_seen) &&
-          control_rx.sample.command() == msg::SIM_SHUTDOWN) {
-        spdlog::info("shutdown requested by '{}'", control_rx.sample.header().source_id().to_string());
-        shutdown = true;
-      }
-      if (drain() == 0 && !shutdown) waker.wait_for_change(g, std::chrono::milliseconds(50));
+      if (drain() == 0 && !shutdown) waker.wait_for_change(g, poll);
     }
     // Samples in flight on other topics: take until quiet.
     std::int64_t quiet_since = runtime::monotonic_ns();
-    while (runtime::monotonic_ns() - quiet_since < static_cast<std::int64_t>(cfg.drain_quiet * 1e9)) {
+    while (!mcap_failed &&
+           runtime::monotonic_ns() - quiet_since < static_cast<std::int64_t>(cfg.drain_quiet * 1e9)) {
       const auto g = waker.generation();
       if (drain() > 0) quiet_since = runtime::monotonic_ns();
-      waker.wait_for_change(g, std::chrono::milliseconds(20));
+      waker.wait_for_change(g, std::chrono::milliseconds(5));
     }
-    return write_outputs();
+    return finish();
+  }
+
+  int finish() {
+    const bool closed = close_mcap();
+    int rc = 1;
+    try {
+      rc = write_outputs();
+    } catch (const std::exception& e) {
+      spdlog::error("{}", e.what());
+      rc = 1;
+    }
+    if (!closed) {
+      spdlog::error("the recording {} is incomplete: {}", cfg.mcap, mcap_error);
+      return 1;
+    }
+    return rc;
   }
 };
 
@@ -460,10 +791,24 @@ int LoggerNode::run() { return impl_->run(); }
 
 std::string LoggerNode::summary() const {
   const Impl& m = *impl_;
-  return "samples: state " + std::to_string(m.n_state) + ", truth " + std::to_string(m.n_truth) + ", estimate " +
-         std::to_string(m.n_estimate) + ", reference " + std::to_string(m.n_reference) + ", command " +
-         std::to_string(m.n_command) + ", controller status " + std::to_string(m.n_status) + "; rejected " +
-         std::to_string(m.rejected);
+  std::string s = "samples: state " + std::to_string(m.n_state) + ", truth " + std::to_string(m.n_truth) +
+                  ", estimate " + std::to_string(m.n_estimate) + ", reference " + std::to_string(m.n_reference) +
+                  ", command " + std::to_string(m.n_command) + ", controller status " + std::to_string(m.n_status) +
+                  "; rejected " + std::to_string(m.rejected);
+  std::uint64_t lost = 0, received = 0;
+  std::string per_topic;
+  for (const auto& ch : m.channels) {
+    lost += ch->lost();
+    received += ch->received();
+    if (ch->lost() > 0 || ch->dds_lost() > 0) {
+      per_topic += std::string(" ") + ch->topic().name + " lost " + std::to_string(ch->lost()) + " (dds " +
+                   std::to_string(ch->dds_lost()) + ")";
+    }
+  }
+  s += "; recorded " + std::to_string(received) + " samples on " + std::to_string(m.channels.size()) +
+       " topics, lost " + std::to_string(lost) + (per_topic.empty() ? "" : ":" + per_topic);
+  if (m.mcap) s += "; mcap " + m.cfg.mcap + " (" + std::to_string(m.mcap_written) + " messages)";
+  return s;
 }
 
 }  // namespace skyarm::components

@@ -4,6 +4,7 @@
 
 #include "common/config/scenario_loader.h"
 #include "common/runtime/app.h"
+#include "common/runtime/shutdown.h"
 #include "components/plant/node.h"
 
 int main(int argc, char** argv) {
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
           components::PlantNode node(cfg, scenario, common);
           const int rc = node.run();
           spdlog::info("summary: {}", node.summary());
+          runtime::arm_teardown_watchdog(rc);
           return rc;
         };
       });

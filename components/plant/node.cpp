@@ -49,6 +49,9 @@ PlantConfig PlantConfig::load(const std::string& path) {
   auto lockstep = r.section("lockstep");
   lockstep.number("command_timeout", &c.command_timeout, runtime::YamlReader::positive());
   lockstep.finish();
+  auto hotswap = r.section("hotswap");
+  hotswap.number("request_window", &c.request_window, runtime::YamlReader::positive());
+  hotswap.finish();
   r.finish();
   return c;
 }
@@ -88,6 +91,7 @@ struct PlantNode::Impl {
   Writer<msg::SimControl> control_writer;
   Reader<msg::ControlCommand> command_reader;
   Reader<msg::SimControl> control_reader;
+  Reader<msg::SwitchRequest> switch_reader;
 
   // Loop state.
   long k = 0;
@@ -132,6 +136,37 @@ struct PlantNode::Impl {
   std::uint64_t timer_skipped = 0;
   std::string timer_lateness;
 
+  // Owner changes (node.h "Owner changes"). A fresh command = a newly taken good command, at
+  // the tick that first applies it.
+  struct SwitchRequestSeen {
+    std::uint64_t id = msg::kNoInput;
+    std::string controller;
+    std::int64_t publish_wall_ns = 0;
+    std::int64_t receive_ns = 0;  // monotonic
+  };
+  std::vector<msg::SwitchRequest> switch_scratch;
+  SwitchRequestSeen last_request;
+  bool fresh_pending = false;           // take_command() took a new good command this tick
+  std::string fresh_controller;         // owner of the last fresh applied command
+  VectorN fresh_u = VectorN::Zero();
+  std::int64_t fresh_ns = 0;            // tick time it was applied (monotonic)
+  std::int64_t fresh_receive_ns = 0;    // when it was received
+  long fresh_k = -1;                    // plant step it was applied at
+  std::int64_t max_gap_ns = 0;
+  long max_gap_steps = 0;
+  std::int64_t max_owner_gap_ns = 0;   // the same, between one owner's consecutive commands
+  long max_owner_gap_steps = 0;
+  runtime::LatencyHistogram step_change;  // ||u_k - u_(k-1)||, same owner (units of u, not s)
+  struct OwnerChange {
+    std::string from, to;
+    double t = 0.0;                     // sim time of the first applied command of `to`
+    std::uint64_t request_id = msg::kNoInput;
+    double switch_time = 0.0, gap = 0.0, jump = 0.0;
+    long gap_steps = 0;
+  };
+  std::vector<OwnerChange> changes;
+  std::uint64_t owner_changes = 0;
+
   Impl(const PlantConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c),
         scenario(s),
@@ -152,7 +187,8 @@ struct PlantNode::Impl {
         status_writer(participant, mode),
         control_writer(participant, mode),
         command_reader(participant, mode, &waker, ReaderMode::kLatest),
-        control_reader(participant, mode, &waker, ReaderMode::kLatest) {
+        control_reader(participant, mode, &waker, ReaderMode::kLatest),
+        switch_reader(participant, mode, nullptr, ReaderMode::kQueue) {
     if (mode == ClockMode::kRealtime && last_k < 0 && cfg.duration != 0.0) last_k = s.num_periods();
     reset_plant();
   }
@@ -171,6 +207,10 @@ struct PlantNode::Impl {
     applied_seq = msg::kNoInput;
     applied_controller.clear();
     applied_age = 0.0;
+    fresh_pending = false;
+    fresh_controller.clear();
+    fresh_ns = fresh_receive_ns = 0;
+    fresh_k = -1;
   }
 
   double t_of(long step) const { return static_cast<double>(step) * h; }
@@ -283,7 +323,75 @@ struct PlantNode::Impl {
     u_good_state_seq = hdr.state_seq();
     u_good_controller = cmd_rx.sample.controller_id().to_string();
     u_good_receive_ns = cmd_rx.receive_ns;
+    fresh_pending = true;
     return true;
+  }
+
+  /// Keeps the newest switch request (the plant only times the handover it asks for).
+  void poll_switch_requests() {
+    switch_scratch.clear();
+    if (switch_reader.take_all(&switch_scratch) == 0) return;
+    const msg::SwitchRequest& r = switch_scratch.back();
+    last_request.id = r.request_id();
+    last_request.controller = r.controller_id().to_string();
+    last_request.publish_wall_ns = r.header().publish_time_ns();
+    last_request.receive_ns = runtime::monotonic_ns();
+    spdlog::info("switch request {} from '{}': make '{}' the owner", last_request.id,
+                 r.header().source_id().to_string(), last_request.controller);
+  }
+
+  /// Called at the tick that applies a fresh command (`now`: the tick's monotonic time, k: the
+  /// step it is applied over). Measures gaps, step changes and owner changes.
+  void on_fresh_applied(std::int64_t now) {
+    fresh_pending = false;
+    if (fresh_k >= 0) {
+      const std::int64_t gap = now - fresh_ns;
+      const long gap_steps = k - fresh_k;
+      max_gap_ns = std::max(max_gap_ns, gap);
+      max_gap_steps = std::max(max_gap_steps, gap_steps);
+      if (u_good_controller == fresh_controller) {
+        step_change.add((u_good - fresh_u).norm());
+        max_owner_gap_ns = std::max(max_owner_gap_ns, gap);
+        max_owner_gap_steps = std::max(max_owner_gap_steps, gap_steps);
+      } else {
+        OwnerChange c;
+        c.from = fresh_controller;
+        c.to = u_good_controller;
+        c.t = t_of(k);
+        c.gap = gap * 1e-9;
+        c.gap_steps = gap_steps;
+        c.jump = (u_good - fresh_u).norm();
+        const bool requested = last_request.id != msg::kNoInput && last_request.controller == c.to &&
+                               now - last_request.receive_ns <= static_cast<std::int64_t>(cfg.request_window * 1e9);
+        if (requested) {
+          c.request_id = last_request.id;
+          c.switch_time = (runtime::wall_ns() - last_request.publish_wall_ns) * 1e-9;
+          last_request = SwitchRequestSeen{};
+        } else {
+          c.switch_time = (now - fresh_receive_ns) * 1e-9;
+        }
+        ++owner_changes;
+        spdlog::info("owner change {}: '{}' -> '{}' at t = {:.3f} s ({}): switch time {:.3f} ms, gap {:.3f} ms "
+                     "({} steps), jump {:.4g} (step change so far p50 {:.4g}, p99 {:.4g})",
+                     owner_changes, c.from, c.to, c.t,
+                     requested ? "request " + std::to_string(c.request_id) : std::string("failover"),
+                     c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump, step_change.p50(), step_change.p99());
+        if (changes.size() < 1000) changes.push_back(c);
+        status_msg.last_switch_from(c.from);
+        status_msg.last_switch_to(c.to);
+        status_msg.last_switch_request_id(c.request_id);
+        status_msg.last_switch_time(c.switch_time);
+        status_msg.last_switch_gap(c.gap);
+        status_msg.last_switch_jump(c.jump);
+        fresh_controller = u_good_controller;
+        publish_status();
+      }
+    }
+    fresh_controller = u_good_controller;
+    fresh_u = u_good;
+    fresh_ns = now;
+    fresh_receive_ns = u_good_receive_ns;
+    fresh_k = k;
   }
 
   void set_mode(msg::PlantMode m) {
@@ -321,6 +429,12 @@ struct PlantNode::Impl {
     status_msg.loop_latency_p50(loop_latency.p50());
     status_msg.loop_latency_p99(loop_latency.p99());
     status_msg.loop_latency_max(loop_latency.max());
+    status_msg.owner(applied_controller);
+    status_msg.owner_changes(owner_changes);
+    status_msg.commands_rejected_stale(rejected_stale);
+    status_msg.step_change_p50(step_change.p50());
+    status_msg.step_change_p99(step_change.p99());
+    status_msg.max_command_gap(max_gap_ns * 1e-9);
     status_writer.write(status_msg);
     last_status_ns = runtime::monotonic_ns();
   }
@@ -446,6 +560,7 @@ struct PlantNode::Impl {
       }
     }
     spdlog::info("loop closed: first command from '{}'", u_good_controller);
+    fresh_pending = true;  // the first command: starts the gap and owner bookkeeping
     runtime::PeriodicTimer timer(period_ns);
     timer.start();
     run_start_ns = timer.start_ns();
@@ -464,6 +579,7 @@ struct PlantNode::Impl {
         maybe_status();
         continue;
       }
+      poll_switch_requests();
       take_command();
       const std::int64_t now = runtime::monotonic_ns();
       const std::int64_t silence = now - u_good_receive_ns;
@@ -487,6 +603,7 @@ struct PlantNode::Impl {
       if (plant_mode != msg::PLANT_SAFE) {
         command_age.add(age);
         ++applied;
+        if (fresh_pending) on_fresh_applied(now);
         integrate(u, u_good_seq, u_good_controller, age);
       } else {
         integrate(u, msg::kNoInput, "safe_action", 0.0);
@@ -541,6 +658,25 @@ std::string PlantNode::summary() const {
                 static_cast<unsigned long long>(m.state_writer.deadline_missed()));
   std::string s = buf;
   s += "; loop latency " + m.loop_latency.summary_ms();
+  if (m.mode == ClockMode::kRealtime) {
+    std::snprintf(buf, sizeof buf,
+                  "; owner changes %llu, longest command gap %.3f ms (%ld steps; between one owner's "
+                  "commands %.3f ms (%ld steps)), command step change p50 %.4g p99 %.4g max %.4g",
+                  static_cast<unsigned long long>(m.owner_changes), m.max_gap_ns * 1e-6, m.max_gap_steps,
+                  m.max_owner_gap_ns * 1e-6, m.max_owner_gap_steps,
+                  m.step_change.p50(), m.step_change.p99(), m.step_change.max());
+    s += buf;
+    for (std::size_t i = 0; i < m.changes.size(); ++i) {
+      const auto& c = m.changes[i];
+      std::snprintf(buf, sizeof buf,
+                    "; switch %zu '%s' -> '%s' at t = %.3f s (%s): time %.3f ms, gap %.3f ms (%ld steps), jump %.4g",
+                    i + 1, c.from.c_str(), c.to.c_str(), c.t,
+                    c.request_id == msg::kNoInput ? "failover"
+                                                  : ("request " + std::to_string(c.request_id)).c_str(),
+                    c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump);
+      s += buf;
+    }
+  }
   if (m.mode == ClockMode::kRealtime) {
     s += "; applied command age " + m.command_age.summary_ms();
     s += "; timer lateness " + m.timer_lateness + ", skipped ticks " + std::to_string(m.timer_skipped);

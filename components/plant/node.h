@@ -11,6 +11,7 @@
 ///              skyarm/sim/control    SimControl   status_writer (SIM_SHUTDOWN at the end of a run)
 ///   reads      skyarm/controller/command  ControlCommand  command_reader | lockstep_command_reader
 ///              skyarm/sim/control    SimControl   status_reader (pause, resume, reset, shutdown)
+///              skyarm/controller/switch  SwitchRequest  request_reader (only to time the handover)
 ///
 /// Step k (algorithm.md §6), t_k = k h: publish state k = (eta_k, eta_dot_k, measured
 /// eta_ddot_k under u_(k-1), u_applied = u_(k-1)) with header.seq = k, and truth k
@@ -43,6 +44,30 @@
 /// state_seq = k received (a ring of publish times indexed by seq). The applied command's age
 /// (tick time - publish time of the state it was computed from) is in every state message.
 ///
+/// Owner changes (issue 5, realtime). Several controllers write the command topic; EXCLUSIVE
+/// ownership (strength, deadline, MANUAL_BY_TOPIC liveliness, KEEP_LAST 1: the QoS profile)
+/// delivers only the strongest live writer's commands, so the plant applies whatever arrives and
+/// watches whose it is. A *fresh applied command* is a newly taken good command at the tick that
+/// first applies it (re-applying the held command is not one). At every fresh applied command:
+///   gap          tick time since the previous fresh applied command (also in plant steps);
+///                the run's longest is max_command_gap.
+///   step change  ||u_k - u_(k-1)|| when both are the same owner's: p50/p99 in PlantStatus.
+///   owner change when its controller_id differs from the previous one's (counted only after
+///                the loop closed): jump = ||u_new - u_old||, gap as above, and the switch time
+///                - requested: the newest SwitchRequest (skyarm/controller/switch) named the new
+///                  owner and arrived within hotswap.request_window: wall clock now minus the
+///                  request's header.publish_time_ns (exact on one host; across hosts it
+///                  includes the clock offset);
+///                - failover (anything else): plant clock from receiving the old owner's last
+///                  command to applying the new owner's first (a SIGKILLed owner: kill ->
+///                  takeover, to within the one period between its last command and the kill).
+///                Logged ("owner change N: ..."), in the summary ("switch N ...") and published
+///                at once in PlantStatus (last_switch_*; owner, owner_changes).
+/// Stale guard: a resumed (SIGSTOPped) controller regains ownership silently in Fast DDS 2.9;
+/// commands it computed from states published more than stale.hold_after ago are rejected
+/// (counted: commands_rejected_stale); the controller itself also stays silent after a stall
+/// (components/controller/node.h).
+///
 /// Parameters: deploy/config/plant.yaml (see PlantConfig), scenario YAML, common flags.
 
 #include <array>
@@ -69,6 +94,7 @@ struct PlantConfig {
   int min_state_readers = 1;      ///< startup: readers of the state topic to wait for
   double command_timeout = 10.0;  ///< lockstep.command_timeout, s of wall time
   std::string source_id = "plant";
+  double request_window = 5.0;    ///< hotswap.request_window, s: a SwitchRequest explains an owner change this long
 
   /// Reads deploy/config/plant.yaml. Throws config::ConfigError naming file and key.
   static PlantConfig load(const std::string& path);

@@ -3,6 +3,7 @@
 
 #include "common/config/scenario_loader.h"
 #include "common/runtime/app.h"
+#include "common/runtime/shutdown.h"
 #include "components/reference/node.h"
 
 int main(int argc, char** argv) {
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
           components::ReferenceNode node(cfg, scenario, common);
           const int rc = node.run();
           spdlog::info("summary: {}", node.summary());
+          runtime::arm_teardown_watchdog(rc);
           return rc;
         };
       });

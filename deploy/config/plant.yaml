@@ -12,3 +12,5 @@ safe:
   damping: [4, 4, 4, 2, 2, 2, 0.05, 0.05]  # K_d per coordinate (N s/m, N m s/rad), >= 0
 lockstep:
   command_timeout: 10        # s of wall time to wait for the command of one step before exiting 1
+hotswap:
+  request_window: 5          # s: an owner change to the controller a SwitchRequest named within this time is timed from the request

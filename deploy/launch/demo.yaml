@@ -7,7 +7,8 @@
 #       [--set law=aftsmc] [--set participant_profile=skyarm_participant_udp]
 #
 # The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger then
-# writes its outputs and its exit ends the launch (the others are stopped). Ctrl-C stops
+# writes its outputs (and the MCAP recording of every topic, <out>/run.mcap) and its exit ends
+# the launch (the others are stopped). Ctrl-C stops
 # everything (the logger still writes what it recorded).
 name: demo
 grace_period: 5
@@ -29,8 +30,17 @@ processes:
     args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
-           --log-level, "${log_level}", --out, "${out}"]
+           --log-level, "${log_level}", --out, "${out}", --mcap, "${out}/run.mcap"]
     exit_ends_launch: true
+  # The guarantee monitor (components/monitor/node.h): deadline misses, link latency, the
+  # observer's and PT-AFTSMC's promises; alarms on skyarm/monitor/alarm; it exits on the
+  # plant's SIM_SHUTDOWN and writes its report.
+  - name: monitor
+    executable: monitor
+    args: [--mode, "${mode}", --domain, "${domain}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
+           --report, "${out}/monitor_report.json"]
   - name: reference
     executable: reference
     args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",

@@ -27,8 +27,18 @@ processes:
     args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
-           --log-level, "${log_level}", --out, "${out}", --exact-csv, "${out}/${law}.exact.csv"]
+           --log-level, "${log_level}", --out, "${out}", --exact-csv, "${out}/${law}.exact.csv",
+           --mcap, "${out}/run.mcap"]
     exit_ends_launch: true
+  # The guarantee monitor (components/monitor/node.h): deadline misses, link latency, the
+  # observer's and PT-AFTSMC's promises; alarms on skyarm/monitor/alarm; it exits on the
+  # plant's SIM_SHUTDOWN and writes its report.
+  - name: monitor
+    executable: monitor
+    args: [--mode, "${mode}", --domain, "${domain}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
+           --report, "${out}/monitor_report.json"]
   - name: reference
     executable: reference
     args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",

@@ -108,7 +108,7 @@
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
       </qos>
     </data_reader>
-    <!-- Realtime reference at 1 kHz: reliable keep-last 1 (never blocks), transient-local so a late controller gets the current reference, 10 ms heartbeat. No deadline: the reference is not a liveness signal. -->
+    <!-- Realtime reference at 1 kHz: reliable keep-last 1 (never blocks), transient-local so a late controller gets the current reference, 10 ms heartbeat. DEADLINE 5 ms like the periodic topics (the reference runs its own 1 kHz timer): the guarantee monitor counts its misses (issue 4). -->
     <data_writer profile_name="reference_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -116,11 +116,12 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
     </data_writer>
-    <!-- Its reader. -->
+    <!-- Its reader (offered deadline = requested). -->
     <data_reader profile_name="reference_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -128,6 +129,50 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+      </qos>
+    </data_reader>
+    <!-- The guarantee monitor's realtime readers (components/monitor): the same DEADLINE as the
+         writers (5 ms, so a miss is 5 ms of silence) and data-sharing OFF. The monitor's
+         listener copies every sample out as it arrives (it measures per-sample latency), so a
+         small history suffices; data-sharing would make it read from the writer's keep-last-1
+         pool and lose the samples the writer overwrites first. -->
+    <data_reader profile_name="monitor_periodic_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- Reference: reliable (the writer repairs losses), volatile (no replay of old samples). -->
+    <data_reader profile_name="monitor_reference_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- Commands: EXCLUSIVE like the writers (a SHARED reader would not match), so the monitor
+         sees the owner only; KEEP_LAST 1 (upstream #5182); the command reader's liveliness. -->
+    <data_reader profile_name="monitor_command_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
     <!-- Status, contracts and sim control: reliable, transient-local (late joiners see the latest), keep-last 8, 10 ms heartbeat. -->
@@ -153,6 +198,50 @@
       </qos>
     </data_reader>
     <!-- Per-step telemetry (controller status every control step): best-effort, keep-last 1, no deadline. -->
+    <!-- Run-time requests (skyarm/controller/switch): reliable but VOLATILE, so a controller
+         started later never acts on an old request. -->
+    <data_writer profile_name="request_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_reader profile_name="request_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+      </qos>
+    </data_reader>
+    <!-- Monitor alarms (skyarm/monitor/alarm): reliable, transient-local, so a late-joining
+         tool still reads the recent alarms. -->
+    <data_writer profile_name="alarm_writer">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+      </qos>
+      <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
+    </data_writer>
+    <data_reader profile_name="alarm_reader">
+      <topic>
+        <historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos>
+      </topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+      </qos>
+    </data_reader>
     <data_writer profile_name="telemetry_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

@@ -32,3 +32,34 @@ skyarm_add_test(message_text_test SOURCES message_text_test.cpp LIBS skyarm_dds_
 # rises by the delay injected on the controller; a bad spec exits 2. Domain ids 70-79.
 skyarm_add_test(netem_loop_e2e_test SOURCES netem_loop_test.cpp LABELS e2e TIMEOUT 120 RUN_SERIAL)
 add_dependencies(netem_loop_e2e_test plant observer controller reference)
+
+# Several hosts on one machine (issue 7): deploy/netns/skyarm-netns.sh, network namespaces + veth.
+skyarm_add_test(multihost_e2e_test SOURCES multihost_test.cpp LIBS nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 120 RUN_SERIAL)
+add_dependencies(multihost_e2e_test plant observer controller reference logger monitor)
+# Hot swap (issue 5): switch, SIGKILL failover, SIGSTOP/SIGCONT, bumpless vs no-shadow.
+skyarm_add_test(hotswap_e2e_test SOURCES hotswap_test.cpp LIBS skyarm_runtime skyarm_config skyarm_sim
+  LABELS e2e TIMEOUT 300 RUN_SERIAL)
+add_dependencies(hotswap_e2e_test skyarm plant observer controller reference)
+
+# Security engineer (issue 7): secured lockstep loop, intruders against a realtime plant, bad
+# credentials refuse to start. Keystores from `skyarm keystore create`; the intruder case runs
+# a realtime plant (RUN_SERIAL). About 1-2 min.
+find_package(OpenSSL REQUIRED)
+skyarm_add_test(security_e2e_test SOURCES security_test.cpp
+  LIBS skyarm_runtime skyarm_sim skyarm_config OpenSSL::Crypto LABELS e2e TIMEOUT 300 RUN_SERIAL)
+add_dependencies(security_e2e_test skyarm plant observer controller reference logger)
+# Guarantee monitor (issue 4): promises held / broken by latency, SIGSTOP deadline alarms, start watchdog.
+skyarm_add_test(monitor_e2e_test SOURCES monitor_test.cpp LIBS skyarm_runtime nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 180 RUN_SERIAL)
+add_dependencies(monitor_e2e_test plant observer controller reference monitor)
+add_dependencies(launch_file_test monitor)  # the shipped launch files start the monitor
+# The compose file's networks (two bridges, the router, routes, initial peers) emulated with namespaces: the loop runs across them.
+add_test(NAME docker_compose_netns_e2e COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/docker/compose-netns.py --build ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/compose-netns --duration 4 --netem delay=2ms --domain auto)
+set_tests_properties(docker_compose_netns_e2e PROPERTIES LABELS e2e TIMEOUT 120 RUN_SERIAL TRUE SKIP_RETURN_CODE 3)
+# Latency sweep (issue 4): `skyarm sweep`, two short realtime runs on the round trip.
+skyarm_add_test(sweep_e2e_test SOURCES sweep_test.cpp LABELS e2e TIMEOUT 150 RUN_SERIAL)
+add_dependencies(sweep_e2e_test skyarm plant observer controller reference logger monitor)
+
+# Recorder engineer: MCAP recording, play, controller replay, crash safety (lockstep runs).
+skyarm_add_test(recorder_e2e_test SOURCES recorder_test.cpp
+  LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 600)
+add_dependencies(recorder_e2e_test skyarm plant observer controller reference logger)

@@ -280,7 +280,7 @@ TEST(DistributedRealtime, BadLaunchFileExitsTwoAndStartsNothing) {
   const auto status = launch.wait(30);
   ASSERT_TRUE(status) << launch.all();
   EXPECT_EQ(exit_code(*status), 2) << launch.all();
-  EXPECT_NE(launch.err().find("processes[3].executable: 'controler' is not an executable file"),
+  EXPECT_NE(launch.err().find("executable: 'controler' is not an executable file"),
             std::string::npos)
       << launch.all();
   EXPECT_EQ(launch.err().find("started"), std::string::npos) << launch.all();

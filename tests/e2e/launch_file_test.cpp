@@ -80,7 +80,7 @@ TEST(LoadLaunchFile, ShippedLaunchFilesLoad) {
     // Components resolve against the build's bin dir.
     const LaunchSpec spec =
         load_launch_file(file, {{"bin", std::string(SKYARM_BINARY_DIR) + "/bin"}, {"out", "/tmp/x"}});
-    EXPECT_EQ(spec.processes.size(), 5u) << name;
+    EXPECT_EQ(spec.processes.size(), 6u) << name;  // + the guarantee monitor (issue 4)
     bool ends = false;
     for (const auto& p : spec.processes) ends = ends || p.exit_ends_launch;
     EXPECT_TRUE(ends) << name << ": something must end the launch";

@@ -64,6 +64,18 @@ void fill(msg::PlantStatus& m, std::uint64_t seq) {
   m.loop_latency_p50(1e-4);
   m.loop_latency_p99(2e-4);
   m.loop_latency_max(3e-3);
+  m.owner("controller/pt-aftsmc");
+  m.owner_changes(2);
+  m.commands_rejected_stale(4);
+  m.last_switch_from("controller/ftsmc");
+  m.last_switch_to("controller/pt-aftsmc");
+  m.last_switch_request_id(5);
+  m.last_switch_time(2.5e-3);
+  m.last_switch_gap(1.5e-3);
+  m.last_switch_jump(0.75);
+  m.step_change_p50(0.05);
+  m.step_change_p99(0.5);
+  m.max_command_gap(4e-3);
 }
 void fill(msg::Reference& m, std::uint64_t seq) {
   fill(m.header(), seq);
@@ -101,11 +113,33 @@ void fill(msg::ControllerStatus& m, std::uint64_t seq) {
   m.tc3(2);
   m.t0(0.1);
   m.u(ramp(12));
+  m.shadow(true);
+  m.computing(true);
+  m.switch_request_id(6);
+  m.stalls(1);
+  m.takeover_time(3.25);
 }
 void fill(msg::SimControl& m, std::uint64_t seq) {
   fill(m.header(), seq);
   m.command(msg::SIM_PAUSE);
   m.new_epoch(9);
+}
+void fill(msg::SwitchRequest& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.request_id(77);
+  m.controller_id("controller/pt-aftsmc");
+}
+void fill(msg::MonitorAlarm& m, std::uint64_t seq) {
+  fill(m.header(), seq);
+  m.alarm_id(3);
+  m.kind(msg::ALARM_PROMISE_BROKEN);
+  m.cause(msg::CAUSE_LATENCY);
+  m.subject("controller/pt-aftsmc");
+  m.writer("plant");
+  m.value(0.2);
+  m.bound(0.01);
+  m.t_check(10.0);
+  m.detail("tracking error 0.2 > 0.01 at t0 + Tc2 + Tc3");
 }
 
 template <class T>
@@ -150,7 +184,7 @@ class RoundTrip : public ::testing::Test {};
 using MessageTypes =
     ::testing::Types<msg::PlantState, msg::PlantTruth, msg::PlantStatus, msg::Reference,
                      msg::DisturbanceEstimate, msg::ObserverStatus, msg::ControlCommand,
-                     msg::ControllerStatus, msg::SimControl>;
+                     msg::ControllerStatus, msg::SimControl, msg::SwitchRequest, msg::MonitorAlarm>;
 TYPED_TEST_SUITE(RoundTrip, MessageTypes);
 
 TYPED_TEST(RoundTrip, RealtimeProfilesDeliverAnEqualSample) { expect_round_trip<TypeParam>(ClockMode::kRealtime); }

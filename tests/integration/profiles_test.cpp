@@ -100,6 +100,32 @@ TEST_F(Profiles, RecordersDoNotUseDataSharingSoTheyKeepTheirOwnDeepHistory) {
   }
 }
 
+// The guarantee monitor (components/monitor) requests a DEADLINE on state, truth, estimate,
+// reference and command: each of its readers must match the writer profile of its topic (offered
+// deadline <= requested, equal ownership kinds, reliability and durability no stronger than
+// offered), and the reference now offers a deadline too.
+TEST_F(Profiles, MonitorReadersMatchTheirWritersAndRequestTheFiveMillisecondDeadline) {
+  for (auto [w, r] : {std::pair{"periodic_writer", "monitor_periodic_reader"},
+                      std::pair{"reference_writer", "monitor_reference_reader"},
+                      std::pair{"command_writer", "monitor_command_reader"},
+                      std::pair{"reference_writer", "reference_reader"}}) {
+    SCOPED_TRACE(std::string(w) + " / " + r);
+    const dds::DataWriterQos wq = p_.writer_qos(w);
+    const dds::DataReaderQos rq = p_.reader_qos(r);
+    EXPECT_DOUBLE_EQ(seconds(wq.deadline().period), 0.005);
+    EXPECT_DOUBLE_EQ(seconds(rq.deadline().period), 0.005);
+    EXPECT_GE(wq.reliability().kind, rq.reliability().kind);
+    EXPECT_GE(wq.durability().kind, rq.durability().kind);
+    EXPECT_EQ(wq.ownership().kind, rq.ownership().kind);
+    EXPECT_LE(seconds(wq.liveliness().lease_duration), seconds(rq.liveliness().lease_duration));
+    if (std::string(r).rfind("monitor_", 0) == 0) EXPECT_EQ(rq.data_sharing().kind(), dds::OFF);
+  }
+  EXPECT_EQ(p_.reader_qos("monitor_command_reader").history().depth, 1);  // upstream #5182
+  const auto alarm = p_.writer_qos("alarm_writer");
+  EXPECT_EQ(alarm.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(alarm.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+}
+
 TEST(ProfileErrors, AMissingProfileOrFileIsAProfileErrorNamingIt) {
   Participant p(testing::test_participant(testing::unique_domain(), "errors"));
   try {

@@ -1,3 +1,6 @@
 add_subdirectory(dynamics)
 add_subdirectory(control)
 add_subdirectory(sim)
+add_subdirectory(mcap)
+add_subdirectory(monitor)
+add_subdirectory(security)

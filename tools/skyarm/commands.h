@@ -11,10 +11,20 @@ namespace skyarm::tools {
 
 /// `skyarm sim`: the in-process simulator (no DDS).
 void register_sim_commands(CLI::App& app, int* exit_code);
+/// `skyarm info`, `skyarm export` (DDS builds): MCAP recordings (info_command.cpp).
+void register_mcap_commands(CLI::App& app, int* exit_code);
 
 #ifdef SKYARM_WITH_DDS
 /// `skyarm launch`, `skyarm topic list|echo|hz`, ...
 void register_dds_commands(CLI::App& app, int* exit_code);
+/// `skyarm keystore create`: DDS Security keystore (keystore_command.cpp).
+void register_keystore_commands(CLI::App& app, int* exit_code);
+/// `skyarm play`, `skyarm replay`, `skyarm recheck`: recordings (record_commands.cpp).
+void register_record_commands(CLI::App& app, int* exit_code);
+/// `skyarm switch <controller-id>`: hot swap (switch_command.cpp).
+void register_switch_commands(CLI::App& app, int* exit_code);
+/// `skyarm sweep`: latency sweep of the distributed loop (sweep_command.cpp, sweep.h).
+void register_sweep_commands(CLI::App& app, int* exit_code);
 #endif
 
 }  // namespace skyarm::tools

@@ -9,14 +9,22 @@
 
 #include "common/config/config_error.h"
 #include "tools/skyarm/commands.h"
+#ifdef SKYARM_WITH_DDS
+#include "common/runtime/participant.h"
+#endif
 
 int main(int argc, char** argv) {
   CLI::App app{"SkyArm: predefined-time control of an aerial manipulator"};
   app.require_subcommand(1);
   int exit_code = 0;
   skyarm::tools::register_sim_commands(app, &exit_code);
+  skyarm::tools::register_mcap_commands(app, &exit_code);
 #ifdef SKYARM_WITH_DDS
   skyarm::tools::register_dds_commands(app, &exit_code);
+  skyarm::tools::register_keystore_commands(app, &exit_code);
+  skyarm::tools::register_record_commands(app, &exit_code);
+  skyarm::tools::register_switch_commands(app, &exit_code);
+  skyarm::tools::register_sweep_commands(app, &exit_code);
 #endif
   try {
     app.parse(argc, argv);
@@ -28,6 +36,11 @@ int main(int argc, char** argv) {
   } catch (const skyarm::config::ConfigError& e) {
     std::cerr << "skyarm: " << e.what() << "\n";
     return 2;
+#ifdef SKYARM_WITH_DDS
+  } catch (const skyarm::runtime::ProfileError& e) {
+    std::cerr << "skyarm: " << e.what() << "\n";
+    return 2;
+#endif
   } catch (const std::invalid_argument& e) {
     std::cerr << "skyarm: invalid input: " << e.what() << "\n";
     return 2;

@@ -164,6 +164,18 @@ std::string to_text(const msg::PlantStatus& m) {
       .num("loop_latency_p50", m.loop_latency_p50())
       .num("loop_latency_p99", m.loop_latency_p99())
       .num("loop_latency_max", m.loop_latency_max())
+      .str("owner", m.owner().to_string())
+      .uint("owner_changes", m.owner_changes())
+      .uint("commands_rejected_stale", m.commands_rejected_stale())
+      .str("last_switch_from", m.last_switch_from().to_string())
+      .str("last_switch_to", m.last_switch_to().to_string())
+      .uint("last_switch_request_id", m.last_switch_request_id())
+      .num("last_switch_time", m.last_switch_time())
+      .num("last_switch_gap", m.last_switch_gap())
+      .num("last_switch_jump", m.last_switch_jump())
+      .num("step_change_p50", m.step_change_p50())
+      .num("step_change_p99", m.step_change_p99())
+      .num("max_command_gap", m.max_command_gap())
       .done();
 }
 
@@ -212,6 +224,11 @@ std::string to_text(const msg::ControllerStatus& m) {
       .num("tc3", m.tc3())
       .num("t0", m.t0())
       .vec("u", m.u())
+      .flag("shadow", m.shadow())
+      .flag("computing", m.computing())
+      .uint("switch_request_id", m.switch_request_id())
+      .uint("stalls", m.stalls())
+      .num("takeover_time", m.takeover_time())
       .done();
 }
 
@@ -220,6 +237,52 @@ std::string to_text(const msg::SimControl& m) {
       .header(m.header())
       .raw("command", sim_command(m.command()))
       .uint("new_epoch", m.new_epoch())
+      .done();
+}
+
+std::string to_text(const msg::SwitchRequest& m) {
+  return Text()
+      .header(m.header())
+      .uint("request_id", m.request_id())
+      .str("controller_id", m.controller_id().to_string())
+      .done();
+}
+
+namespace {
+const char* alarm_kind(msg::AlarmKind k) {
+  switch (k) {
+    case msg::ALARM_DEADLINE_MISS: return "DEADLINE_MISS";
+    case msg::ALARM_START_TIMEOUT: return "START_TIMEOUT";
+    case msg::ALARM_PROMISE_BROKEN: return "PROMISE_BROKEN";
+    case msg::ALARM_CLEARED: return "CLEARED";
+  }
+  return "UNKNOWN";
+}
+const char* alarm_cause(msg::AlarmCause c) {
+  switch (c) {
+    case msg::CAUSE_NONE: return "NONE";
+    case msg::CAUSE_LATENCY: return "LATENCY";
+    case msg::CAUSE_DISTURBANCE_RATE: return "DISTURBANCE_RATE";
+    case msg::CAUSE_SATURATION: return "SATURATION";
+    case msg::CAUSE_NOT_STARTED: return "NOT_STARTED";
+    case msg::CAUSE_OTHER: return "OTHER";
+  }
+  return "UNKNOWN";
+}
+}  // namespace
+
+std::string to_text(const msg::MonitorAlarm& m) {
+  return Text()
+      .header(m.header())
+      .uint("alarm_id", m.alarm_id())
+      .raw("kind", alarm_kind(m.kind()))
+      .raw("cause", alarm_cause(m.cause()))
+      .str("subject", m.subject().to_string())
+      .str("writer", m.writer().to_string())
+      .num("value", m.value())
+      .num("bound", m.bound())
+      .num("t_check", m.t_check())
+      .str("detail", m.detail().to_string())
       .done();
 }
 

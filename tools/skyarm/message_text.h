@@ -23,6 +23,8 @@ std::string to_text(const msg::ObserverStatus& m);
 std::string to_text(const msg::ControlCommand& m);
 std::string to_text(const msg::ControllerStatus& m);
 std::string to_text(const msg::SimControl& m);
+std::string to_text(const msg::SwitchRequest& m);
+std::string to_text(const msg::MonitorAlarm& m);
 
 /// `2026-12-14T05:32:33.123456789Z`.
 std::string format_utc_ns(long long ns_since_epoch);

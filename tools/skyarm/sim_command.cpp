@@ -6,12 +6,19 @@
 ///     <out>/fig*.png       the paper's Figures 2-5 and tracking-error plots (tools/plot/plot_run.py)
 /// and prints a table of settling times and guarantee verdicts.
 ///
+/// Input delays (issue 4): --delay-state D, --delay-command D (durations with a unit, whole
+/// control periods), --delay-observer true|false, --compensation; see common/sim/closed_loop.h.
+/// They are flags, not scenario keys: a delay belongs to the loop, not to the aircraft, and the
+/// scenario file stays the one the distributed components read. With any of them the run also
+/// writes <out>/delays.yaml.
+///
 /// Exit codes: 0 ok (a violated guarantee is a finding, reported, not a failure of the tool),
 /// 2 bad input (flags, scenario file), 1 runtime failure (cannot write, plotting failed).
 
 #include <sys/wait.h>
 #include <spawn.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -50,7 +57,31 @@ struct SimOptions {
   std::optional<double> duration;
   bool no_plots = false;
   int csv_stride = 1;
+  // Input delays (issue 4; common/sim/closed_loop.h LoopDelays), durations with a unit.
+  std::string delay_state = "0ms";
+  std::string delay_command = "0ms";
+  bool delay_observer = true;
+  bool compensation = false;
 };
+
+/// "5ms", "0.5ms", "250us", "0.005s", "1000000ns" -> seconds. A bare number is rejected (the
+/// unit is the usual typo), as in the --netem grammar.
+double parse_duration(const std::string& text, const char* flag) {
+  static const std::pair<const char*, double> kUnits[] = {{"ns", 1e-9}, {"us", 1e-6}, {"ms", 1e-3}, {"s", 1.0}};
+  for (const auto& [unit, scale] : kUnits) {
+    const std::size_t n = std::strlen(unit);
+    if (text.size() > n && text.compare(text.size() - n, n, unit) == 0) {
+      const std::string number = text.substr(0, text.size() - n);
+      if (number.find_first_not_of("0123456789.") == std::string::npos &&
+          std::count(number.begin(), number.end(), '.') <= 1 && number != ".") {
+        return std::stod(number) * scale;
+      }
+      break;
+    }
+  }
+  throw std::invalid_argument(std::string(flag) + " '" + text +
+                              "': must be a non-negative duration with a unit (ns, us, ms, s), e.g. 5ms");
+}
 
 std::string format_time(const std::optional<double>& t) {
   if (!t) return "not settled";
@@ -135,6 +166,13 @@ int run_sim(const SimOptions& opt) {
     }
   }
   for (const std::string& w : scenario.warnings()) std::cerr << "skyarm sim: warning: " << w << "\n";
+  sim::LoopDelays delays;
+  const double h = scenario.control_period;
+  delays.state_steps = sim::LoopDelays::steps_of(parse_duration(opt.delay_state, "--delay-state"), h, "--delay-state");
+  delays.command_steps =
+      sim::LoopDelays::steps_of(parse_duration(opt.delay_command, "--delay-command"), h, "--delay-command");
+  delays.observer_delayed = opt.delay_observer;
+  delays.compensation = opt.compensation;
 
   std::error_code ec;
   std::filesystem::create_directories(opt.out_dir, ec);
@@ -147,11 +185,23 @@ int run_sim(const SimOptions& opt) {
     file << yaml;
     if (!file) throw std::runtime_error("cannot write " + path);
   }
+  if (delays.any()) {
+    // The delays are not scenario keys (a property of the loop, not of the aircraft): record them.
+    const std::string path = opt.out_dir + "/delays.yaml";
+    std::ofstream file(path);
+    file << "# skyarm sim input delays (common/sim/closed_loop.h LoopDelays)\n"
+         << "state_delay_steps: " << delays.state_steps << "\n"
+         << "command_delay_steps: " << delays.command_steps << "\n"
+         << "control_period: " << h << "\n"
+         << "observer_delayed: " << (delays.observer_delayed ? "true" : "false") << "\n"
+         << "latency_compensation: " << (delays.compensation ? "true" : "false") << "\n";
+    if (!file) throw std::runtime_error("cannot write " + path);
+  }
 
   std::vector<sim::RunMetrics> metrics;
   std::vector<double> rtf;
   for (control::Law law : laws) {
-    const sim::RunResult run = sim::simulate(scenario, law);
+    const sim::RunResult run = sim::simulate(scenario, law, delays);
     metrics.push_back(sim::compute_metrics(run.records, scenario, law));
     rtf.push_back(run.wall_seconds > 0.0 ? scenario.duration / run.wall_seconds : INFINITY);
     sim::write_csv(opt.out_dir + "/" + control::to_string(law) + ".csv", run.records, opt.csv_stride);
@@ -166,6 +216,13 @@ int run_sim(const SimOptions& opt) {
               scenario.controller.compensation == control::Compensation::kEstimatePlusResidual
                   ? "estimate_plus_residual"
                   : "estimate");
+  if (delays.any()) {
+    std::printf("input delays: state %d periods (%.3g ms, observer %s), command %d periods (%.3g ms), "
+                "latency compensation %s\n",
+                delays.state_steps, delays.state_steps * h * 1e3,
+                delays.observer_delayed ? "delayed too" : "fresh", delays.command_steps,
+                delays.command_steps * h * 1e3, delays.compensation ? "on" : "off");
+  }
   std::printf("%-10s %-14s %-14s %-12s %-12s %-10s %s\n", "law", "tracking", "observer",
               "peak|u|", "chattering", "x realtime", "guarantees");
   for (std::size_t i = 0; i < metrics.size(); ++i) {
@@ -213,6 +270,18 @@ void register_sim_commands(CLI::App& app, int* exit_code) {
   sim->add_option("--csv-stride", opt->csv_stride, "Write every N-th sample to the CSVs")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  sim->add_option("--delay-state", opt->delay_state,
+                  "The controller sees the state this late (a duration, e.g. 5ms; whole periods)")
+      ->capture_default_str();
+  sim->add_option("--delay-command", opt->delay_command,
+                  "The command acts this late (a duration, e.g. 5ms; whole periods)")
+      ->capture_default_str();
+  sim->add_option("--delay-observer", opt->delay_observer,
+                  "With --delay-state: the controller's estimate comes from the delayed state too")
+      ->capture_default_str();
+  sim->add_flag("--compensation", opt->compensation,
+                "Latency compensation: predict the state to the time the command acts "
+                "(common/control/latency_compensation.h)");
   sim->callback([opt, exit_code]() { *exit_code = run_sim(*opt); });
 }
 

@@ -460,6 +460,8 @@ int with_topic_type(const std::string& topic, F&& f) {
   if (n == runtime::Topic<ControlCommand>::kName) return f(ControlCommand{});
   if (n == runtime::Topic<ControllerStatus>::kName) return f(ControllerStatus{});
   if (n == runtime::Topic<SimControl>::kName) return f(SimControl{});
+  if (n == runtime::Topic<SwitchRequest>::kName) return f(SwitchRequest{});
+  if (n == runtime::Topic<MonitorAlarm>::kName) return f(MonitorAlarm{});
   throw std::invalid_argument("unknown topic '" + topic + "' (SkyArm topics: " + known_topics() + ")");
 }
 

@@ -8,3 +8,4 @@ skyarm_add_test(control_controllers_test SOURCES controllers_test.cpp LIBS skyar
 skyarm_add_test(control_observer_test SOURCES observer_test.cpp LIBS skyarm_control LABELS unit)
 skyarm_add_test(control_no_allocation_test SOURCES no_allocation_test.cpp LIBS skyarm_control
                 LABELS unit)
+skyarm_add_test(control_latency_compensation_test SOURCES latency_compensation_test.cpp LIBS skyarm_control LABELS unit)

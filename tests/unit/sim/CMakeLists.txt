@@ -9,3 +9,5 @@ skyarm_add_test(sim_cli_test SOURCES cli_test.cpp
   LIBS skyarm_config LABELS unit TIMEOUT 120)
 # The CLI test runs the real binary.
 add_dependencies(sim_cli_test skyarm)
+skyarm_add_test(sim_closed_loop_delay_test SOURCES closed_loop_delay_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 300)
+skyarm_add_test(sim_sweep_test SOURCES sweep_test.cpp ${PROJECT_SOURCE_DIR}/tools/skyarm/sweep.cpp LIBS nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)

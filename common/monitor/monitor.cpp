@@ -1,0 +1,751 @@
+#include "common/monitor/monitor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace skyarm::monitor {
+
+namespace {
+
+constexpr const char* kPeriodicTopics[] = {kStateTopic, kTruthTopic, kEstimateTopic, kReferenceTopic,
+                                           kCommandTopic};
+/// Links always present in the report (count 0 when nothing was measured).
+constexpr const char* kReportLinks[] = {"state",     "truth",           "estimate",          "command",
+                                        "reference", "state_to_command", "state_to_estimate", "plant_loop"};
+
+bool is_periodic(const std::string& topic) {
+  for (const char* t : kPeriodicTopics)
+    if (topic == t) return true;
+  return false;
+}
+
+double s_of(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
+
+std::string fmt(const char* format, double a, double b = 0.0, double c = 0.0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, format, a, b, c);
+  return buf;
+}
+
+/// ||a - b||, or NaN if the sizes differ or are 0.
+double distance(const std::vector<double>& a, const std::vector<double>& b) {
+  if (a.size() != b.size() || a.empty()) return std::nan("");
+  double sum = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) sum += (a[i] - b[i]) * (a[i] - b[i]);
+  return std::sqrt(sum);
+}
+
+double norm(const std::vector<double>& a) {
+  if (a.empty()) return std::nan("");
+  double sum = 0.0;
+  for (double v : a) sum += v * v;
+  return std::sqrt(sum);
+}
+
+}  // namespace
+
+const char* to_string(Verdict v) {
+  switch (v) {
+    case Verdict::kHeld: return "held";
+    case Verdict::kBroken: return "broken";
+    case Verdict::kPending: return "pending";
+    case Verdict::kNotChecked: return "not_checked";
+  }
+  return "?";
+}
+
+const char* to_string(Cause c) {
+  switch (c) {
+    case Cause::kNone: return "none";
+    case Cause::kLatency: return "latency";
+    case Cause::kDisturbanceRate: return "disturbance_rate";
+    case Cause::kSaturation: return "saturation";
+    case Cause::kNotStarted: return "not_started";
+    case Cause::kOther: return "other";
+  }
+  return "?";
+}
+
+const char* to_string(AlarmKind k) {
+  switch (k) {
+    case AlarmKind::kDeadlineMiss: return "deadline_miss";
+    case AlarmKind::kStartTimeout: return "start_timeout";
+    case AlarmKind::kPromiseBroken: return "promise_broken";
+    case AlarmKind::kCleared: return "cleared";
+  }
+  return "?";
+}
+
+void MonitorConfig::validate() const {
+  auto need = [](bool ok, const char* field, double value, const char* rule) {
+    if (!ok) {
+      throw std::invalid_argument(std::string("monitor config: ") + field + " = " + fmt("%g", value) +
+                                  ": " + rule);
+    }
+  };
+  need(observer_tolerance > 0 && std::isfinite(observer_tolerance), "observer_tolerance", observer_tolerance, "must be > 0");
+  need(tracking_tolerance > 0 && std::isfinite(tracking_tolerance), "tracking_tolerance", tracking_tolerance, "must be > 0");
+  need(observer_persistence_s >= 0, "observer_persistence_s", observer_persistence_s, "must be >= 0");
+  need(tracking_persistence_s >= 0, "tracking_persistence_s", tracking_persistence_s, "must be >= 0");
+  need(latency_budget_s > 0, "latency_budget_s", latency_budget_s, "must be > 0");
+  need(latency_quantile >= 0 && latency_quantile <= 1, "latency_quantile", latency_quantile, "must be in [0, 1]");
+  need(window_s > 0, "window_s", window_s, "must be > 0");
+  need(window_misses >= 1, "window_misses", window_misses, "must be >= 1");
+  need(start_timeout_s > 0, "start_timeout_s", start_timeout_s, "must be > 0");
+  need(deadline_period_s > 0, "deadline_period_s", deadline_period_s, "must be > 0");
+  need(clear_after_s >= 0, "clear_after_s", clear_after_s, "must be >= 0");
+  need(max_reference_gap_s > 0, "max_reference_gap_s", max_reference_gap_s, "must be > 0");
+  need(max_rate_dt_s > 0, "max_rate_dt_s", max_rate_dt_s, "must be > 0");
+  for (const auto& t : required_topics) {
+    if (!is_periodic(t)) {
+      throw std::invalid_argument("monitor config: required_topics: '" + t +
+                                  "' is not a periodic topic (state, truth, estimate, reference, command)");
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+
+double Monitor::Filter::push(double t, double v, double span) {
+  while (!q.empty() && q.back().second >= v) q.pop_back();
+  q.emplace_back(t, v);
+  while (q.size() > 1 && q.front().first < t - span) q.pop_front();
+  return q.front().second;
+}
+
+Monitor::Monitor(const MonitorConfig& config, std::int64_t start_wall_ns)
+    : config_(config), start_ns_(start_wall_ns), last_wall_ns_(start_wall_ns),
+      state_publish_ns_(kRing, 0), state_publish_seq_(kRing, kNoInput), truth_delta_(kRing),
+      truth_seq_(kRing, kNoInput) {
+  config_.validate();
+  const double span = config_.window_s + std::max(config_.observer_persistence_s, config_.tracking_persistence_s) + 1.0;
+  miss_window_.set_span(span);
+  rate_window_.set_span(span);
+  saturation_window_.set_span(span);
+  for (const char* link : kReportLinks) {
+    latency_[link];
+    latency_window_[link].set_span(span);
+  }
+}
+
+void Monitor::raise(Alarm a) {
+  if (a.kind != AlarmKind::kCleared) a.alarm_id = next_alarm_id_++;
+  alarms_.push_back(std::move(a));
+}
+
+std::vector<Alarm> Monitor::take_new_alarms() {
+  std::vector<Alarm> out(alarms_.begin() + static_cast<std::ptrdiff_t>(alarms_taken_), alarms_.end());
+  alarms_taken_ = alarms_.size();
+  return out;
+}
+
+void Monitor::add_latency(const std::string& link, double seconds, std::int64_t wall_ns) {
+  latency_[link].add(seconds);
+  latency_window_[link].push(s_of(wall_ns), seconds);
+}
+
+void Monitor::clear_episode(const std::string& topic, const std::string& writer, WriterAccount& wa,
+                            std::int64_t wall_ns, const char* why) {
+  Alarm a;
+  a.kind = AlarmKind::kCleared;
+  a.alarm_id = *wa.open_alarm;
+  a.subject = topic;
+  a.writer = writer;
+  a.value = static_cast<double>(wa.episode_misses);
+  a.bound = config_.deadline_period_s;
+  a.t_check = latest_sim_time_;
+  a.wall_ns = wall_ns;
+  a.detail = "samples from '" + writer + "' on " + topic + " " + why + " after " +
+             std::to_string(wa.episode_misses) + " deadline miss(es)";
+  raise(a);
+  wa.open_alarm.reset();
+  wa.episode_misses = 0;
+  wa.recovering = false;
+}
+
+void Monitor::add_miss(TopicAccount& ta, const std::string& topic, const std::string& writer,
+                       std::uint64_t count, std::int64_t wall_ns) {
+  if (count == 0) return;
+  ta.misses += count;
+  WriterAccount& wa = ta.writers[writer];
+  wa.misses += count;
+  wa.last_miss_ns = wall_ns;
+  miss_window_.push(s_of(wall_ns), static_cast<double>(count));
+  // A miss after the writer resumed is a new silence (one reported late, from before the
+  // resumption, still belongs to the old one).
+  if (wa.open_alarm && wa.recovering && wall_ns >= wa.recovering_since_ns) {
+    clear_episode(topic, writer, wa, wall_ns, "flowed again briefly");
+  }
+  wa.episode_misses += count;
+  if (!wa.open_alarm) {
+    Alarm a;
+    a.kind = AlarmKind::kDeadlineMiss;
+    a.cause = Cause::kLatency;
+    a.subject = topic;
+    a.writer = writer;
+    a.value = static_cast<double>(wa.episode_misses);
+    a.bound = config_.deadline_period_s;
+    a.t_check = latest_sim_time_;
+    a.wall_ns = wall_ns;
+    const double silent_ms = wa.last_sample_ns ? (s_of(wall_ns - wa.last_sample_ns)) * 1e3 : 0.0;
+    a.detail = "no sample from '" + writer + "' on " + topic + " for " + fmt("%.1f", silent_ms) +
+               " ms (deadline " + fmt("%.1f", config_.deadline_period_s * 1e3) + " ms)";
+    raise(a);
+    wa.open_alarm = alarms_.back().alarm_id;
+  }
+}
+
+void Monitor::record_deadline_missed(const std::string& topic, std::uint64_t count, std::int64_t wall_ns) {
+  if (config_.infer_deadline_misses) return;
+  last_wall_ns_ = std::max(last_wall_ns_, wall_ns);
+  TopicAccount& ta = topics_[topic];
+  add_miss(ta, topic, ta.last_writer.empty() ? std::string("(none yet)") : ta.last_writer, count, wall_ns);
+}
+
+void Monitor::sample_seen(const std::string& topic, const Meta& m) {
+  const std::int64_t wall = wall_of(m);
+  last_wall_ns_ = std::max(last_wall_ns_, wall);
+  TopicAccount& ta = topics_[topic];
+  if (config_.infer_deadline_misses && is_periodic(topic) && ta.last_sample_ns != 0) {
+    const double gap = s_of(wall - ta.last_sample_ns);
+    const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
+    if (k > ta.gap_misses_counted) add_miss(ta, topic, ta.last_writer, k - ta.gap_misses_counted, wall);
+  }
+  ta.gap_misses_counted = 0;
+  ta.last_sample_ns = wall;
+  ++ta.samples;
+  if (ta.first_sample_ns == 0) ta.first_sample_ns = wall;
+  ta.last_writer = m.source_id;
+  ta.last_sim_time = m.sim_time;
+  WriterAccount& wa = ta.writers[m.source_id];
+  wa.last_sample_ns = wall;
+  if (wa.open_alarm && !wa.recovering) {
+    wa.recovering = true;
+    wa.recovering_since_ns = wall;
+  }
+  if (ta.start_alarm) {
+    Alarm a;
+    a.kind = AlarmKind::kCleared;
+    a.alarm_id = *ta.start_alarm;
+    a.subject = topic;
+    a.writer = m.source_id;
+    a.value = s_of(wall - start_ns_);
+    a.bound = config_.start_timeout_s;
+    a.t_check = m.sim_time;
+    a.wall_ns = wall;
+    a.detail = "first sample on " + topic + " from '" + m.source_id + "' " + fmt("%.2f", a.value) +
+               " s after the start";
+    raise(a);
+    ta.start_alarm.reset();
+    started_late_.push_back(topic);
+  }
+}
+
+void Monitor::tick(std::int64_t wall_ns) {
+  last_wall_ns_ = std::max(last_wall_ns_, wall_ns);
+  const std::int64_t now = last_wall_ns_;
+  if (!watchdog_fired_ && s_of(now - start_ns_) >= config_.start_timeout_s) {
+    watchdog_fired_ = true;
+    for (const auto& topic : config_.required_topics) {
+      TopicAccount& ta = topics_[topic];
+      if (ta.samples > 0) continue;
+      watchdog_missing_.push_back(topic);
+      Alarm a;
+      a.kind = AlarmKind::kStartTimeout;
+      a.cause = Cause::kNotStarted;
+      a.subject = topic;
+      a.value = s_of(now - start_ns_);
+      a.bound = config_.start_timeout_s;
+      a.t_check = latest_sim_time_;
+      a.wall_ns = now;
+      a.detail = "no publisher of " + topic + " produced a first sample within " +
+                 fmt("%.1f", config_.start_timeout_s) + " s";
+      raise(a);
+      ta.start_alarm = alarms_.back().alarm_id;
+    }
+  }
+  for (auto& [topic, ta] : topics_) {
+    if (config_.infer_deadline_misses && is_periodic(topic) && ta.last_sample_ns != 0) {
+      const double gap = s_of(now - ta.last_sample_ns);
+      const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
+      if (k > ta.gap_misses_counted) {
+        add_miss(ta, topic, ta.last_writer, k - ta.gap_misses_counted, now);
+        ta.gap_misses_counted = k;
+      }
+    }
+    for (auto& [writer, wa] : ta.writers) {
+      if (!wa.open_alarm || !wa.recovering) continue;
+      if (s_of(now - wa.recovering_since_ns) < config_.clear_after_s) continue;
+      clear_episode(topic, writer, wa, now, "flowing again");
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Epochs and promise records.
+
+bool Monitor::accept_epoch(std::uint32_t epoch) {
+  if (!epoch_) {
+    epoch_ = epoch;
+    return true;
+  }
+  if (epoch < *epoch_) {
+    ++stale_epoch_samples_;
+    return false;
+  }
+  if (epoch > *epoch_) {
+    close(observer_, true);
+    close(controller_, true);
+    epoch_ = epoch;
+    std::fill(state_publish_seq_.begin(), state_publish_seq_.end(), kNoInput);
+    std::fill(truth_seq_.begin(), truth_seq_.end(), kNoInput);
+    last_truth_.reset();
+    truth_seen_in_epoch_ = false;
+    newest_truth_seq_ = 0;
+    unmatched_estimates_ += pending_estimates_.size();
+    pending_estimates_.clear();
+    references_.clear();
+    rate_window_.clear();
+    saturation_window_.clear();
+    observer_contract_.reset();
+    active_contract_.reset();
+  }
+  return true;
+}
+
+std::size_t Monitor::open_promise(Promise p) {
+  promises_.push_back(std::move(p));
+  return promises_.size() - 1;
+}
+
+void Monitor::close(Open& open, bool superseded) {
+  if (!open.index) return;
+  const std::size_t idx = *open.index;
+  Promise& p = promises_[idx];
+  open.index.reset();
+  open.filter.clear();
+  const bool churn = superseded && p.verdict != Verdict::kBroken && p.applicable &&
+                     latest_sim_time_ - p.armed_at < config_.window_s;
+  if (superseded && (p.last_check_time < 0.0 || churn)) {
+    // Re-armed before anything was checked (e.g. a status just before arming): no record.
+    promises_.erase(promises_.begin() + static_cast<std::ptrdiff_t>(idx));
+    for (Open* o : {&observer_, &controller_})
+      if (o->index && *o->index > idx) --*o->index;
+    return;
+  }
+  p.superseded = superseded;
+  std::string why;
+  if (p.verdict == Verdict::kBroken) {
+    // latched
+  } else if (!p.applicable) {
+    p.verdict = Verdict::kNotChecked;
+  } else if (p.checks_after_deadline > 0) {
+    p.verdict = Verdict::kHeld;
+  } else if (latest_sim_time_ < p.deadline) {
+    p.verdict = Verdict::kPending;
+    why = superseded ? "re-armed before its deadline" : "the run ended before its deadline";
+  } else {
+    // The run went past the deadline and nothing could be checked (the observer fell silent,
+    // the references stopped, ...): the promise was not kept.
+    p.verdict = Verdict::kBroken;
+    std::string cause_why;
+    p.cause = attribute(latest_sim_time_, last_wall_ns_, 0.0, &cause_why);
+    why = (p.kind == "observer" ? std::string("no matched estimate after the deadline")
+                                : std::string("no state with a reference within max_reference_gap_s after the deadline")) +
+          " (run until t = " + fmt("%.3f", latest_sim_time_) + " s); " + cause_why;
+    Alarm a;
+    a.kind = AlarmKind::kPromiseBroken;
+    a.cause = p.cause;
+    a.subject = p.subject;
+    a.writer = p.kind == "observer" ? observer_writer_ : p.subject;
+    a.value = 0.0;
+    a.bound = p.tolerance;
+    a.t_check = latest_sim_time_;
+    a.wall_ns = last_wall_ns_;
+    a.detail = why;
+    raise(a);
+  }
+  std::string d = p.detail;
+  if (p.applicable && p.checks_after_deadline > 0) {
+    d += (d.empty() ? "" : "; ") + std::to_string(p.checks_after_deadline) + " checks after the deadline, raw p50 " +
+         fmt("%.3g", p.raw_after_deadline.p50()) + ", p99 " + fmt("%.3g", p.raw_after_deadline.p99()) + ", max " +
+         fmt("%.3g", p.raw_max_after_deadline);
+    if (p.kind == "observer") d += std::string(", from ") + (p.source.empty() ? "truth" : p.source);
+  }
+  if (!why.empty()) d += (d.empty() ? "" : "; ") + why;
+  if (superseded && why.empty()) d += (d.empty() ? "" : "; ") + std::string("closed by a re-arm");
+  p.detail = d;
+}
+
+void Monitor::check(Open& open, double t, double value, std::int64_t wall_ns, double persistence) {
+  if (!open.index || !std::isfinite(t)) return;
+  if (!std::isfinite(value)) value = kNonFinite;  // a diverged state or estimate: as bad as it gets
+  Promise& p = promises_[*open.index];
+  p.last_check_time = std::max(p.last_check_time, t);
+  const double filtered = open.filter.push(t, value, persistence);
+  if (t < p.deadline) return;
+  ++p.checks_after_deadline;
+  p.raw_max_after_deadline = std::max(p.raw_max_after_deadline, value);
+  p.raw_after_deadline.add(value);
+  p.worst_after_deadline = std::max(p.worst_after_deadline.value_or(0.0), filtered);
+  if (filtered <= p.tolerance || p.verdict == Verdict::kBroken) return;
+  p.verdict = Verdict::kBroken;
+  std::string why;
+  p.cause = attribute(t, wall_ns, persistence, &why);
+  p.detail = (p.kind == "observer" ? std::string("||delta - delta_hat||") : std::string("||eta - eta_d||")) +
+             " = " + fmt("%.4g", filtered) + " > " + fmt("%.4g", p.tolerance) + " at t = " + fmt("%.3f", t) +
+             " s (deadline " + fmt("%.3f", p.deadline) + " s); " + why;
+  Alarm a;
+  a.kind = AlarmKind::kPromiseBroken;
+  a.cause = p.cause;
+  a.subject = p.subject;
+  a.writer = p.kind == "observer" ? observer_writer_ : p.subject;
+  a.value = filtered;
+  a.bound = p.tolerance;
+  a.t_check = t;
+  a.wall_ns = wall_ns;
+  a.detail = p.detail;
+  raise(a);
+}
+
+Cause Monitor::attribute(double t, std::int64_t wall_ns, double persistence, std::string* why) const {
+  const double span = config_.window_s + persistence;
+  const double wall = s_of(wall_ns);
+  for (const auto& [link, series] : latency_window_) {
+    const auto s = series.summarize(wall - span, wall, config_.latency_quantile);
+    if (s.count > 0 && s.quantile > config_.latency_budget_s) {
+      *why = "cause latency: " + link + " latency q" + fmt("%.2f", config_.latency_quantile) + " = " +
+             fmt("%.2f", s.quantile * 1e3) + " ms over the window > budget " +
+             fmt("%.2f", config_.latency_budget_s * 1e3) + " ms";
+      return Cause::kLatency;
+    }
+  }
+  const auto misses = miss_window_.summarize(wall - span, wall, 1.0);
+  if (misses.sum >= config_.window_misses) {
+    *why = "cause latency: " + fmt("%.0f", misses.sum) + " deadline miss(es) in the " + fmt("%.2f", span) +
+           " s window";
+    return Cause::kLatency;
+  }
+  if (observer_contract_) {
+    const auto r = rate_window_.summarize(t - span, t, 1.0);
+    if (r.count > 0 && r.max > observer_contract_->sigma) {
+      *why = "cause disturbance_rate: max ||d delta/dt|| = " + fmt("%.3g", r.max) + " > sigma = " +
+             fmt("%.3g", observer_contract_->sigma) + " in the window";
+      return Cause::kDisturbanceRate;
+    }
+  }
+  const auto sat = saturation_window_.summarize(t - span, t, 1.0);
+  if (sat.count > 0) {
+    *why = "cause saturation: " + std::to_string(sat.count) + " saturated state(s) in the window";
+    return Cause::kSaturation;
+  }
+  *why = "cause other: latency within budget, no deadline miss, disturbance rate within sigma, no saturation";
+  return Cause::kOther;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Samples.
+
+void Monitor::on_state(const StateSample& s) {
+  sample_seen(kStateTopic, s.meta);
+  if (!accept_epoch(s.meta.epoch)) return;
+  const std::int64_t wall = wall_of(s.meta);
+  if (s.meta.receive_ns != 0) add_latency("state", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  const std::size_t slot = static_cast<std::size_t>(s.meta.seq % kRing);
+  state_publish_ns_[slot] = s.meta.publish_ns;
+  state_publish_seq_[slot] = s.meta.seq;
+  latest_sim_time_ = std::max(latest_sim_time_, s.meta.sim_time);
+  if (s.saturated) saturation_window_.push(s.meta.sim_time, 1.0);
+  if (!controller_.index || !promises_[*controller_.index].applicable) return;
+  // Nearest reference sample by sim time, carried to t by its derivatives.
+  const ReferenceSample* best = nullptr;
+  double best_gap = config_.max_reference_gap_s;
+  for (auto it = references_.rbegin(); it != references_.rend(); ++it) {
+    const double gap = std::abs(it->meta.sim_time - s.meta.sim_time);
+    if (gap <= best_gap) {
+      best_gap = gap;
+      best = &*it;
+    } else if (it->meta.sim_time < s.meta.sim_time - config_.max_reference_gap_s) {
+      break;
+    }
+  }
+  if (!best || best->eta_d.size() != s.eta.size() || s.eta.empty()) {
+    ++unmatched_states_;
+    return;
+  }
+  const double dt = s.meta.sim_time - best->meta.sim_time;
+  double sum = 0.0;
+  for (std::size_t i = 0; i < s.eta.size(); ++i) {
+    double d = best->eta_d[i];
+    if (best->eta_dot_d.size() == s.eta.size()) d += best->eta_dot_d[i] * dt;
+    if (best->eta_ddot_d.size() == s.eta.size()) d += 0.5 * best->eta_ddot_d[i] * dt * dt;
+    sum += (s.eta[i] - d) * (s.eta[i] - d);
+  }
+  check(controller_, s.meta.sim_time, std::sqrt(sum), wall, config_.tracking_persistence_s);
+}
+
+void Monitor::on_truth(const TruthSample& s) {
+  sample_seen(kTruthTopic, s.meta);
+  if (!accept_epoch(s.meta.epoch)) return;
+  const std::int64_t wall = wall_of(s.meta);
+  if (s.meta.receive_ns != 0) add_latency("truth", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  const std::size_t slot = static_cast<std::size_t>(s.meta.seq % kRing);
+  truth_delta_[slot] = s.delta;
+  truth_seq_[slot] = s.meta.seq;
+  if (last_truth_) {
+    const double dt = s.meta.sim_time - last_truth_->meta.sim_time;
+    const double d = distance(s.delta, last_truth_->delta);
+    if (dt > 0 && dt <= config_.max_rate_dt_s && std::isfinite(d)) rate_window_.push(s.meta.sim_time, d / dt);
+  }
+  last_truth_ = s;
+  truth_seen_in_epoch_ = true;
+  newest_truth_seq_ = std::max(newest_truth_seq_, s.meta.seq);
+  // Estimates that arrived before their truth.
+  std::vector<EstimateSample> still;
+  for (auto& e : pending_estimates_) {
+    if (e.meta.state_seq == s.meta.seq) {
+      check_estimate(e, s.delta);
+    } else if (e.meta.state_seq < s.meta.seq) {
+      ++unmatched_estimates_;  // its truth was lost (best-effort) or overwritten
+    } else {
+      still.push_back(std::move(e));
+    }
+  }
+  pending_estimates_.swap(still);
+}
+
+void Monitor::check_estimate(const EstimateSample& e, const std::vector<double>& delta) {
+  if (!observer_.index) return;
+  const double err = distance(delta, e.delta_hat);
+  if (delta.size() != e.delta_hat.size() || delta.empty()) {
+    ++unmatched_estimates_;
+    return;
+  }
+  Promise& p = promises_[*observer_.index];
+  p.source = "truth";  // (an estimate that came before the epoch's first truth used S)
+  check(observer_, e.meta.sim_time, err, wall_of(e.meta), config_.observer_persistence_s);
+}
+
+void Monitor::on_estimate(const EstimateSample& s) {
+  sample_seen(kEstimateTopic, s.meta);
+  if (!accept_epoch(s.meta.epoch)) return;
+  const std::int64_t wall = wall_of(s.meta);
+  if (s.meta.receive_ns != 0) add_latency("estimate", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  if (s.meta.state_seq != kNoInput) {
+    const std::size_t slot = static_cast<std::size_t>(s.meta.state_seq % kRing);
+    if (state_publish_seq_[slot] == s.meta.state_seq) {
+      add_latency("state_to_estimate", s_of(s.meta.publish_ns - state_publish_ns_[slot]), wall);
+    }
+  }
+  observer_writer_ = s.meta.source_id;
+  if (!observer_.index) return;
+  if (!truth_seen_in_epoch_) {
+    // No truth topic (a real aircraft): the observer's own residual S.
+    Promise& p = promises_[*observer_.index];
+    if (p.source.empty()) p.source = "S";
+    check(observer_, s.meta.sim_time, norm(s.s), wall, config_.observer_persistence_s);
+    return;
+  }
+  if (s.meta.state_seq == kNoInput) {
+    ++unmatched_estimates_;
+    return;
+  }
+  const std::size_t slot = static_cast<std::size_t>(s.meta.state_seq % kRing);
+  if (truth_seq_[slot] == s.meta.state_seq) {
+    check_estimate(s, truth_delta_[slot]);
+  } else if (s.meta.state_seq > newest_truth_seq_ && pending_estimates_.size() < kMaxPending) {
+    pending_estimates_.push_back(s);
+  } else {
+    ++unmatched_estimates_;
+  }
+}
+
+void Monitor::on_reference(const ReferenceSample& s) {
+  sample_seen(kReferenceTopic, s.meta);
+  if (!accept_epoch(s.meta.epoch)) return;
+  const std::int64_t wall = wall_of(s.meta);
+  if (s.meta.receive_ns != 0) add_latency("reference", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  if (!references_.empty() && s.meta.sim_time < references_.back().meta.sim_time) return;  // out of order
+  references_.push_back(s);
+  while (!references_.empty() && references_.front().meta.sim_time < s.meta.sim_time - kReferenceKeep_s)
+    references_.pop_front();
+}
+
+void Monitor::on_command(const CommandSample& s) {
+  sample_seen(kCommandTopic, s.meta);
+  if (!accept_epoch(s.meta.epoch)) return;
+  const std::int64_t wall = wall_of(s.meta);
+  if (s.meta.receive_ns != 0) add_latency("command", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  if (s.meta.state_seq != kNoInput) {
+    const std::size_t slot = static_cast<std::size_t>(s.meta.state_seq % kRing);
+    if (state_publish_seq_[slot] == s.meta.state_seq) {
+      add_latency("state_to_command", s_of(s.meta.publish_ns - state_publish_ns_[slot]), wall);
+    }
+  }
+}
+
+void Monitor::on_observer_contract(const ObserverContract& c) {
+  last_wall_ns_ = std::max(last_wall_ns_, wall_of(c.meta));
+  if (c.meta.state_seq == kNoInput) return;  // published before the observer armed
+  if (!accept_epoch(c.meta.epoch)) return;
+  const bool same = observer_contract_ && observer_.index && observer_contract_->t0 == c.t0 &&
+                    observer_contract_->tc1 == c.tc1 && observer_contract_->meta.epoch == c.meta.epoch;
+  observer_contract_ = c;
+  if (same) return;
+  close(observer_, true);
+  Promise p;
+  p.subject = "observer";
+  p.kind = "observer";
+  p.epoch = c.meta.epoch;
+  p.t0 = c.t0;
+  p.deadline = c.t0 + c.tc1;
+  p.armed_at = c.meta.sim_time;
+  p.tolerance = config_.observer_tolerance;
+  observer_.index = open_promise(std::move(p));
+}
+
+void Monitor::on_controller_contract(const ControllerContract& c) {
+  last_wall_ns_ = std::max(last_wall_ns_, wall_of(c.meta));
+  if (!c.active) return;
+  if (!accept_epoch(c.meta.epoch)) return;
+  const bool same = active_contract_ && controller_.index && active_contract_->controller_id == c.controller_id &&
+                    active_contract_->t0 == c.t0 && active_contract_->tc2 == c.tc2 &&
+                    active_contract_->tc3 == c.tc3 && active_contract_->meta.epoch == c.meta.epoch;
+  active_contract_ = c;
+  if (same) return;
+  close(controller_, true);
+  Promise p;
+  p.subject = c.controller_id;
+  p.epoch = c.meta.epoch;
+  p.t0 = c.t0;
+  p.applicable = c.tc2 + c.tc3 > 0.0;
+  p.kind = p.applicable ? "pt-aftsmc" : c.law;
+  p.deadline = c.t0 + c.tc2 + c.tc3;
+  p.armed_at = c.meta.sim_time;
+  p.tolerance = config_.tracking_tolerance;
+  if (!p.applicable) {
+    p.verdict = Verdict::kNotChecked;
+    p.detail = "law " + c.law + " makes no predefined-time promise";
+    p.last_check_time = c.meta.sim_time;  // a record worth keeping even if re-armed at once
+  }
+  controller_.index = open_promise(std::move(p));
+}
+
+void Monitor::on_plant_loop(const PlantLoopReport& r) {
+  last_wall_ns_ = std::max(last_wall_ns_, wall_of(r.meta));
+  if (!accept_epoch(r.meta.epoch)) return;
+  plant_loop_ = r;
+  ++plant_loop_reports_;
+  plant_loop_max_ = std::max(plant_loop_max_, r.max);
+  latency_window_["plant_loop"].push(s_of(wall_of(r.meta)), r.p99);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Results.
+
+const std::vector<Promise>& Monitor::finish(std::int64_t wall_ns) {
+  last_wall_ns_ = std::max(last_wall_ns_, wall_ns);
+  if (!finished_) {
+    close(observer_, false);
+    close(controller_, false);
+    finished_ = true;
+  }
+  return promises_;
+}
+
+bool Monitor::all_held() const {
+  bool any_held = false;
+  for (const auto& p : promises_) {
+    if (p.verdict == Verdict::kBroken) return false;
+    if (!p.applicable || p.superseded) continue;
+    if (p.verdict != Verdict::kHeld) return false;
+    any_held = true;
+  }
+  return any_held;
+}
+
+std::uint64_t Monitor::deadline_misses(const std::string& topic) const {
+  const auto it = topics_.find(topic);
+  return it == topics_.end() ? 0 : it->second.misses;
+}
+
+std::uint64_t Monitor::deadline_misses(const std::string& topic, const std::string& writer) const {
+  const auto it = topics_.find(topic);
+  if (it == topics_.end()) return 0;
+  const auto w = it->second.writers.find(writer);
+  return w == it->second.writers.end() ? 0 : w->second.misses;
+}
+
+std::uint64_t Monitor::samples(const std::string& topic) const {
+  const auto it = topics_.find(topic);
+  return it == topics_.end() ? 0 : it->second.samples;
+}
+
+nlohmann::json Monitor::report(std::int64_t wall_ns) const {
+  using nlohmann::json;
+  const std::int64_t end = std::max(last_wall_ns_, wall_ns);
+  json r;
+  r["duration_s"] = s_of(end - start_ns_);
+  r["latency_budget_s"] = config_.latency_budget_s;
+  r["all_held"] = all_held();
+  json misses = json::object();
+  json samples = json::object();
+  json last_sim = json::object();
+  for (const auto& [topic, ta] : topics_) {
+    samples[topic] = ta.samples;
+    last_sim[topic] = ta.last_sim_time;
+    if (!is_periodic(topic)) continue;
+    json by_writer = json::object();
+    for (const auto& [writer, wa] : ta.writers)
+      if (wa.misses > 0) by_writer[writer] = wa.misses;
+    misses[topic] = {{"total", ta.misses}, {"by_writer", by_writer}};
+  }
+  r["deadline_misses"] = misses;
+  json latency = json::object();
+  for (const auto& [link, st] : latency_) {
+    if (link == "plant_loop") continue;
+    latency[link] = {{"count", st.count()}, {"p50_ms", st.p50() * 1e3}, {"p99_ms", st.p99() * 1e3},
+                     {"max_ms", st.max() * 1e3}};
+  }
+  // The plant's own histogram over its run: its latest report (count = reports received).
+  latency["plant_loop"] = {{"count", plant_loop_reports_}, {"p50_ms", plant_loop_.p50 * 1e3},
+                           {"p99_ms", plant_loop_.p99 * 1e3}, {"max_ms", plant_loop_max_ * 1e3}};
+  r["latency"] = latency;
+  json promises = json::array();
+  for (const auto& p : promises_) {
+    json j{{"subject", p.subject}, {"kind", p.kind}, {"epoch", p.epoch}, {"t0", p.t0}, {"deadline", p.deadline},
+           {"tolerance", p.tolerance}, {"verdict", to_string(p.verdict)}, {"cause", to_string(p.cause)},
+           {"detail", p.detail}, {"checks_after_deadline", p.checks_after_deadline},
+           {"superseded", p.superseded}};
+    j["worst_after_deadline"] = p.worst_after_deadline ? json(*p.worst_after_deadline) : json(nullptr);
+    const auto m = p.margin();
+    j["margin"] = m ? json(*m) : json(nullptr);
+    j["raw_max_after_deadline"] = p.checks_after_deadline ? json(p.raw_max_after_deadline) : json(nullptr);
+    j["raw_p50_after_deadline"] = p.checks_after_deadline ? json(p.raw_after_deadline.p50()) : json(nullptr);
+    j["raw_p99_after_deadline"] = p.checks_after_deadline ? json(p.raw_after_deadline.p99()) : json(nullptr);
+    if (p.kind == "observer") j["source"] = p.source.empty() ? "none" : p.source;
+    promises.push_back(j);
+  }
+  r["promises"] = promises;
+  json alarms = json::array();
+  for (const auto& a : alarms_) {
+    alarms.push_back({{"alarm_id", a.alarm_id}, {"kind", to_string(a.kind)}, {"cause", to_string(a.cause)},
+                      {"subject", a.subject}, {"writer", a.writer}, {"value", a.value}, {"bound", a.bound},
+                      {"t_check", a.t_check}, {"wall_time_s", s_of(a.wall_ns)}, {"detail", a.detail}});
+  }
+  r["alarms"] = alarms;
+  r["start_watchdog"] = {{"timeout_s", config_.start_timeout_s},
+                         {"fired", watchdog_fired_},
+                         {"missing", watchdog_missing_},
+                         {"started_late", started_late_}};
+  r["samples"] = samples;
+  r["last_sample_sim_time"] = last_sim;
+  r["unmatched_estimates"] = unmatched_estimates_;
+  r["unmatched_states"] = unmatched_states_;
+  r["stale_epoch_samples"] = stale_epoch_samples_;
+  return r;
+}
+
+}  // namespace skyarm::monitor

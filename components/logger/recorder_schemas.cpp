@@ -1,0 +1,15 @@
+#include "components/logger/recorder_schemas.h"
+
+#include <stdexcept>
+
+#include "common/mcap/schemas.h"
+
+namespace skyarm::components {
+
+RecorderSchema recorder_schema(const runtime::TopicDescription& topic) {
+  const mcap::MessageSchema* s = mcap::find_schema(topic.type_name);
+  if (!s) throw std::logic_error(std::string("no MCAP schema for ") + topic.type_name + " (topic " + topic.name + ")");
+  return {s->name, s->encoding, s->data};
+}
+
+}  // namespace skyarm::components

@@ -1,0 +1,38 @@
+// The guarantee monitor process. See node.h for its I/O contract and report; `monitor --help`
+// lists every option.
+#include <spdlog/spdlog.h>
+
+#include "common/runtime/app.h"
+#include "common/runtime/shutdown.h"
+#include "components/monitor/node.h"
+
+int main(int argc, char** argv) {
+  using namespace skyarm;
+  static std::string report;
+  static double latency_budget = -1.0;
+  return runtime::run_component(
+      argc, argv, "monitor",
+      "SkyArm guarantee monitor: deadline misses, link latency, the observer's and PT-AFTSMC's "
+      "predefined-time promises; alarms on skyarm/monitor/alarm and a JSON report at exit",
+      [](CLI::App& app, runtime::CommonOptions& common) -> runtime::Body {
+        app.add_option("--report", report, "write the JSON report to this file at exit (default: none)");
+        app.add_option("--latency-budget", latency_budget,
+                       "s: overrides monitor.latency_budget_s in the config (the sweep's result)")
+            ->check(CLI::PositiveNumber);
+        return [&common]() -> int {
+          components::MonitorNodeConfig cfg = components::MonitorNodeConfig::load(common.config);
+          cfg.report_path = report;
+          if (latency_budget > 0) cfg.checks.latency_budget_s = latency_budget;
+          cfg.checks.validate();
+          if (common.check) {
+            spdlog::info("configuration OK ({})", common.config);
+            return 0;
+          }
+          components::MonitorNode node(cfg, common);
+          const int rc = node.run();
+          spdlog::info("summary: {}", node.summary());
+          runtime::arm_teardown_watchdog(rc);
+          return rc;
+        };
+      });
+}

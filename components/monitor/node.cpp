@@ -1,0 +1,402 @@
+#include "components/monitor/node.h"
+
+#include <filesystem>
+#include <fstream>
+#include <string_view>
+
+#include <spdlog/spdlog.h>
+
+#include "common/runtime/participant.h"
+#include "common/runtime/shutdown.h"
+#include "common/runtime/yaml_config.h"
+
+namespace skyarm::components {
+
+namespace dds = eprosima::fastdds::dds;
+using runtime::ClockMode;
+using runtime::Topic;
+
+// common/monitor names the topics itself (it has no DDS): they must be the runtime's.
+static_assert(std::string_view(monitor::kStateTopic) == Topic<msg::PlantState>::kName);
+static_assert(std::string_view(monitor::kTruthTopic) == Topic<msg::PlantTruth>::kName);
+static_assert(std::string_view(monitor::kEstimateTopic) == Topic<msg::DisturbanceEstimate>::kName);
+static_assert(std::string_view(monitor::kReferenceTopic) == Topic<msg::Reference>::kName);
+static_assert(std::string_view(monitor::kCommandTopic) == Topic<msg::ControlCommand>::kName);
+static_assert(monitor::kNoInput == msg::kNoInput);
+static_assert(static_cast<int>(monitor::AlarmKind::kCleared) == msg::ALARM_CLEARED);
+static_assert(static_cast<int>(monitor::Cause::kOther) == msg::CAUSE_OTHER);
+static_assert(static_cast<int>(monitor::Cause::kNotStarted) == msg::CAUSE_NOT_STARTED);
+
+MonitorNodeConfig MonitorNodeConfig::load(const std::string& path) {
+  MonitorNodeConfig c;
+  c.checks = monitor::MonitorConfig::load(path);  // section `monitor`, strictly
+  runtime::YamlReader r(path);
+  (void)r.section("monitor");  // read above
+  auto n = r.section("node");
+  n.string("source_id", &c.source_id);
+  n.finish();
+  r.finish();
+  if (c.source_id.empty()) throw config::ConfigError(path, "node.source_id", "must not be empty");
+  return c;
+}
+
+namespace {
+
+/// A reader whose listener copies every sample (with its wall-clock arrival time) and every
+/// deadline-miss count into a queue for the loop: post, don't work, on Fast DDS's thread.
+template <class T>
+class QueueReader {
+ public:
+  struct Item {
+    T sample;
+    std::int64_t receive_ns = 0;
+  };
+  static constexpr std::size_t kMaxQueue = 20000;  // ~20 s of 1 kHz if the loop stalled
+
+  QueueReader(runtime::Participant& participant, const std::string& profile, runtime::Waker* waker)
+      : participant_(participant), profile_(profile), listener_(this, waker) {
+    reader_ = runtime::detail::create_reader(participant_, Topic<T>::kName,
+                                             dds::TypeSupport(new typename Topic<T>::PubSubType()), profile_,
+                                             &listener_);
+  }
+  ~QueueReader() { runtime::detail::delete_reader(participant_, reader_); }
+  QueueReader(const QueueReader&) = delete;
+  QueueReader& operator=(const QueueReader&) = delete;
+
+  /// Moves the queued samples into `out` (cleared first) and returns the misses since last time.
+  std::uint64_t drain(std::vector<Item>* out) {
+    out->clear();
+    std::lock_guard<std::mutex> lock(mutex_);
+    out->swap(queue_);
+    const std::uint64_t m = missed_;
+    missed_ = 0;
+    return m;
+  }
+  std::int64_t last_miss_ns() const { return last_miss_ns_.load(); }
+  const char* topic_name() const { return Topic<T>::kName; }
+  const runtime::ReaderCounters& counters() const { return counters_; }
+  std::uint64_t dropped() const { return dropped_.load(); }
+
+ private:
+  class Listener : public dds::DataReaderListener {
+   public:
+    Listener(QueueReader* owner, runtime::Waker* waker) : owner_(owner), waker_(waker) {}
+    void on_data_available(dds::DataReader* r) override {
+      dds::SampleInfo info;
+      std::uint64_t taken = 0;
+      while (r->take_next_sample(&scratch_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data) continue;
+        ++taken;
+        const std::int64_t now = runtime::wall_ns();
+        std::lock_guard<std::mutex> lock(owner_->mutex_);
+        if (owner_->queue_.size() >= kMaxQueue) {
+          ++owner_->dropped_;
+          continue;
+        }
+        owner_->queue_.push_back(Item{scratch_, now});
+      }
+      owner_->counters_.received += taken;
+      if (taken && waker_) waker_->notify();
+    }
+    void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus& s) override {
+      {
+        std::lock_guard<std::mutex> lock(owner_->mutex_);
+        owner_->missed_ += static_cast<std::uint64_t>(s.total_count_change);
+      }
+      owner_->last_miss_ns_ = runtime::wall_ns();
+      owner_->counters_.deadline_missed += static_cast<std::uint64_t>(s.total_count_change);
+      if (waker_) waker_->notify();
+    }
+    void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
+      runtime::detail::on_reader_matched(&owner_->counters_, s);
+      if (waker_) waker_->notify();
+    }
+    void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) override {
+      runtime::detail::on_reader_liveliness(&owner_->counters_, s);
+    }
+    void on_sample_lost(dds::DataReader*, const dds::SampleLostStatus& s) override {
+      owner_->counters_.samples_lost += static_cast<std::uint64_t>(s.total_count_change);
+    }
+    void on_requested_incompatible_qos(dds::DataReader*, const dds::RequestedIncompatibleQosStatus& s) override {
+      owner_->counters_.incompatible_qos += static_cast<std::uint64_t>(s.total_count_change);
+      owner_->counters_.last_incompatible_policy = s.last_policy_id;
+      if (waker_) waker_->notify();
+    }
+
+   private:
+    QueueReader* owner_;
+    runtime::Waker* waker_;
+    T scratch_;  // listener thread only
+  };
+
+  runtime::Participant& participant_;
+  std::string profile_;
+  runtime::ReaderCounters counters_;
+  std::mutex mutex_;
+  std::vector<Item> queue_;
+  std::uint64_t missed_ = 0;
+  std::atomic<std::int64_t> last_miss_ns_{0};
+  std::atomic<std::uint64_t> dropped_{0};
+  Listener listener_;
+  dds::DataReader* reader_ = nullptr;
+};
+
+template <class H>
+monitor::Meta meta_of(const H& h, std::int64_t receive_ns) {
+  monitor::Meta m;
+  m.seq = h.seq();
+  m.epoch = h.epoch();
+  m.sim_time = h.sim_time();
+  m.publish_ns = h.publish_time_ns();
+  m.receive_ns = receive_ns;
+  m.source_id = h.source_id().to_string();
+  m.state_seq = h.state_seq();
+  return m;
+}
+
+msg::AlarmKind to_msg(monitor::AlarmKind k) { return static_cast<msg::AlarmKind>(static_cast<int>(k)); }
+msg::AlarmCause to_msg(monitor::Cause c) { return static_cast<msg::AlarmCause>(static_cast<int>(c)); }
+
+}  // namespace
+
+struct MonitorNode::Impl {
+  MonitorNodeConfig cfg;
+  runtime::CommonOptions common;
+  ClockMode mode;
+  bool lockstep;
+  monitor::Monitor mon;
+
+  runtime::Waker waker;
+  runtime::ScopedWakerAttach attach{&waker};
+  runtime::Participant participant;
+  QueueReader<msg::PlantState> state_reader;
+  QueueReader<msg::PlantTruth> truth_reader;
+  QueueReader<msg::DisturbanceEstimate> estimate_reader;
+  QueueReader<msg::Reference> reference_reader;
+  QueueReader<msg::ControlCommand> command_reader;
+  QueueReader<msg::ObserverStatus> observer_status_reader;
+  QueueReader<msg::ControllerStatus> controller_status_reader;
+  QueueReader<msg::PlantStatus> plant_status_reader;
+  QueueReader<msg::SimControl> control_reader;
+  runtime::Writer<msg::MonitorAlarm> alarm_writer;
+
+  msg::MonitorAlarm alarm_msg;
+  std::uint32_t epoch = 0;
+  std::uint64_t published = 0, publish_failed = 0;
+  bool shutdown_seen = false;
+
+  static std::string periodic_profile(ClockMode m) {
+    return m == ClockMode::kLockstep ? "lockstep_reader" : "monitor_periodic_reader";
+  }
+
+  Impl(const MonitorNodeConfig& c, const runtime::CommonOptions& o)
+      : cfg(c), common(o), mode(o.clock_mode()), lockstep(mode == ClockMode::kLockstep),
+        mon(c.checks, runtime::wall_ns()), participant(o.participant(cfg.source_id)),
+        state_reader(participant, periodic_profile(mode), &waker),
+        truth_reader(participant, periodic_profile(mode), &waker),
+        estimate_reader(participant, periodic_profile(mode), &waker),
+        reference_reader(participant, lockstep ? "lockstep_reader" : "monitor_reference_reader", &waker),
+        command_reader(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
+                       &waker),
+        observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
+        controller_status_reader(participant, Topic<msg::ControllerStatus>::reader_profile(mode), &waker),
+        plant_status_reader(participant, Topic<msg::PlantStatus>::reader_profile(mode), &waker),
+        control_reader(participant, Topic<msg::SimControl>::reader_profile(mode), &waker),
+        alarm_writer(participant, mode) {}
+
+  template <class T, class F>
+  void drain(QueueReader<T>& reader, std::vector<typename QueueReader<T>::Item>& buf, F&& feed) {
+    // Misses first: they happened during a silence that the queued samples (if any) ended.
+    const std::uint64_t missed = reader.drain(&buf);
+    if (missed) mon.record_deadline_missed(reader.topic_name(), missed, reader.last_miss_ns());
+    for (const auto& item : buf) feed(item.sample, item.receive_ns);
+  }
+
+  // Per-topic scratch vectors (reused: no allocation once warm).
+  std::vector<QueueReader<msg::PlantState>::Item> state_buf;
+  std::vector<QueueReader<msg::PlantTruth>::Item> truth_buf;
+  std::vector<QueueReader<msg::DisturbanceEstimate>::Item> estimate_buf;
+  std::vector<QueueReader<msg::Reference>::Item> reference_buf;
+  std::vector<QueueReader<msg::ControlCommand>::Item> command_buf;
+  std::vector<QueueReader<msg::ObserverStatus>::Item> observer_status_buf;
+  std::vector<QueueReader<msg::ControllerStatus>::Item> controller_status_buf;
+  std::vector<QueueReader<msg::PlantStatus>::Item> plant_status_buf;
+  std::vector<QueueReader<msg::SimControl>::Item> control_buf;
+
+  /// Feeds everything queued, contracts first, then in the loop's data-flow order.
+  void pump() {
+    drain(controller_status_reader, controller_status_buf, [&](const msg::ControllerStatus& m, std::int64_t rx) {
+      monitor::ControllerContract c;
+      c.meta = meta_of(m.header(), rx);
+      c.controller_id = m.controller_id().to_string();
+      c.law = m.law().to_string();
+      c.active = m.active();
+      c.tc2 = m.tc2();
+      c.tc3 = m.tc3();
+      c.t0 = m.t0();
+      mon.on_controller_contract(c);
+    });
+    drain(observer_status_reader, observer_status_buf, [&](const msg::ObserverStatus& m, std::int64_t rx) {
+      monitor::ObserverContract c;
+      c.meta = meta_of(m.header(), rx);
+      c.tc1 = m.tc1();
+      c.t0 = m.t0();
+      c.sigma = m.sigma();
+      mon.on_observer_contract(c);
+    });
+    drain(plant_status_reader, plant_status_buf, [&](const msg::PlantStatus& m, std::int64_t rx) {
+      monitor::PlantLoopReport r;
+      r.meta = meta_of(m.header(), rx);
+      r.p50 = m.loop_latency_p50();
+      r.p99 = m.loop_latency_p99();
+      r.max = m.loop_latency_max();
+      mon.on_plant_loop(r);
+    });
+    drain(reference_reader, reference_buf, [&](const msg::Reference& m, std::int64_t rx) {
+      monitor::ReferenceSample s;
+      s.meta = meta_of(m.header(), rx);
+      s.eta_d = m.eta_d();
+      s.eta_dot_d = m.eta_dot_d();
+      s.eta_ddot_d = m.eta_ddot_d();
+      mon.on_reference(s);
+    });
+    drain(truth_reader, truth_buf, [&](const msg::PlantTruth& m, std::int64_t rx) {
+      monitor::TruthSample s;
+      s.meta = meta_of(m.header(), rx);
+      s.delta = m.delta();
+      mon.on_truth(s);
+    });
+    drain(state_reader, state_buf, [&](const msg::PlantState& m, std::int64_t rx) {
+      monitor::StateSample s;
+      s.meta = meta_of(m.header(), rx);
+      s.eta = m.eta();
+      s.saturated = m.saturated();
+      epoch = std::max(epoch, s.meta.epoch);
+      mon.on_state(s);
+    });
+    drain(estimate_reader, estimate_buf, [&](const msg::DisturbanceEstimate& m, std::int64_t rx) {
+      monitor::EstimateSample s;
+      s.meta = meta_of(m.header(), rx);
+      s.delta_hat = m.delta_hat();
+      s.s = m.s();
+      mon.on_estimate(s);
+    });
+    drain(command_reader, command_buf, [&](const msg::ControlCommand& m, std::int64_t rx) {
+      monitor::CommandSample s;
+      s.meta = meta_of(m.header(), rx);
+      s.controller_id = m.controller_id().to_string();
+      mon.on_command(s);
+    });
+    drain(control_reader, control_buf, [&](const msg::SimControl& m, std::int64_t) {
+      if (m.command() == msg::SIM_SHUTDOWN && !shutdown_seen) {
+        shutdown_seen = true;
+        spdlog::info("shutdown requested by '{}'", m.header().source_id().to_string());
+      }
+    });
+  }
+
+  void publish_alarms() {
+    for (const monitor::Alarm& a : mon.take_new_alarms()) {
+      const bool cleared = a.kind == monitor::AlarmKind::kCleared;
+      const auto level = cleared ? spdlog::level::info : spdlog::level::warn;
+      spdlog::log(level, "ALARM {} #{} cause={} subject={} writer={} value={:.6g} bound={:.6g} t={:.3f}: {}",
+                  monitor::to_string(a.kind), a.alarm_id, monitor::to_string(a.cause), a.subject,
+                  a.writer.empty() ? "-" : a.writer, a.value, a.bound, a.t_check, a.detail);
+      auto& h = alarm_msg.header();
+      h.seq(published + publish_failed);
+      h.epoch(epoch);
+      h.sim_time(a.t_check);
+      h.source_id(cfg.source_id.substr(0, 64));
+      h.state_seq(msg::kNoInput);
+      h.reference_seq(msg::kNoInput);
+      h.estimate_seq(msg::kNoInput);
+      h.command_seq(msg::kNoInput);
+      alarm_msg.alarm_id(a.alarm_id);
+      alarm_msg.kind(to_msg(a.kind));
+      alarm_msg.cause(to_msg(a.cause));
+      alarm_msg.subject(a.subject.substr(0, 64));
+      alarm_msg.writer(a.writer.substr(0, 64));
+      alarm_msg.value(a.value);
+      alarm_msg.bound(a.bound);
+      alarm_msg.t_check(a.t_check);
+      alarm_msg.detail(a.detail.substr(0, 256));
+      if (alarm_writer.write(alarm_msg)) {
+        ++published;
+      } else {
+        ++publish_failed;
+        spdlog::error("could not publish alarm #{} ({})", a.alarm_id, monitor::to_string(a.kind));
+      }
+    }
+  }
+
+  int run() {
+    spdlog::info("monitoring: tolerances observer {:.3g}, tracking {:.3g}; latency budget {:.2f} ms; start "
+                 "timeout {:.1f} s; {} mode",
+                 cfg.checks.observer_tolerance, cfg.checks.tracking_tolerance, cfg.checks.latency_budget_s * 1e3,
+                 cfg.checks.start_timeout_s, runtime::to_string(mode));
+    while (!runtime::stop_requested() && !shutdown_seen) {
+      const auto g = waker.generation();
+      pump();
+      mon.tick(runtime::wall_ns());
+      publish_alarms();
+      if (shutdown_seen) break;
+      waker.wait_for_change(g, std::chrono::milliseconds(1));
+    }
+    pump();
+    const std::int64_t end = runtime::wall_ns();
+    mon.tick(end);
+    mon.finish(end);
+    publish_alarms();
+    for (const auto& p : mon.promises()) {
+      spdlog::info("promise {} ({}): {} (cause {}), worst after deadline {} vs tolerance {:.3g}: {}", p.subject,
+                   p.kind, monitor::to_string(p.verdict), monitor::to_string(p.cause),
+                   p.worst_after_deadline ? fmt::format("{:.4g}", *p.worst_after_deadline) : "-", p.tolerance,
+                   p.detail);
+    }
+    spdlog::info("all promises held: {}", mon.all_held() ? "yes" : "no");
+    if (!cfg.report_path.empty()) {
+      try {
+        const std::filesystem::path path(cfg.report_path);
+        if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
+        std::ofstream out(cfg.report_path);
+        out << mon.report(end).dump(2) << "\n";
+        if (!out) throw std::runtime_error("write failed");
+        spdlog::info("report written to {}", cfg.report_path);
+      } catch (const std::exception& e) {
+        spdlog::error("cannot write the report {}: {}", cfg.report_path, e.what());
+        return 1;
+      }
+    }
+    return 0;
+  }
+};
+
+MonitorNode::MonitorNode(const MonitorNodeConfig& config, const runtime::CommonOptions& common)
+    : impl_(std::make_unique<Impl>(config, common)) {}
+MonitorNode::~MonitorNode() = default;
+int MonitorNode::run() { return impl_->run(); }
+
+std::string MonitorNode::summary() const {
+  const Impl& m = *impl_;
+  std::string s = "samples:";
+  for (const char* t : {monitor::kStateTopic, monitor::kTruthTopic, monitor::kEstimateTopic, monitor::kReferenceTopic,
+                        monitor::kCommandTopic}) {
+    s += std::string(" ") + t + " " + std::to_string(m.mon.samples(t)) + " (misses " +
+         std::to_string(m.mon.deadline_misses(t)) + ")";
+  }
+  const auto& lat = m.mon.latency();
+  for (const char* link : {"state", "state_to_command"}) {
+    const auto& st = lat.at(link);
+    s += fmt::format("; {} latency n={} p50={:.3f} ms p99={:.3f} ms max={:.3f} ms", link, st.count(), st.p50() * 1e3,
+                     st.p99() * 1e3, st.max() * 1e3);
+  }
+  s += "; alarms published " + std::to_string(m.published);
+  std::uint64_t dropped = 0;
+  for (std::uint64_t d : {m.state_reader.dropped(), m.truth_reader.dropped(), m.estimate_reader.dropped(),
+                          m.reference_reader.dropped(), m.command_reader.dropped()})
+    dropped += d;
+  if (dropped) s += "; queue overflow dropped " + std::to_string(dropped);
+  return s;
+}
+
+}  // namespace skyarm::components

@@ -1,0 +1,76 @@
+# Hot swap (issue 5): the paper's scenario with THREE controllers side by side, every process
+# on this host, realtime, over Fast DDS on loopback. The plant's command reader is EXCLUSIVE:
+# it applies the strongest live controller (FTSMC at strength 30 here); AFTSMC (20) and
+# PT-AFTSMC (10) run in shadow mode (computing and adapting on the same inputs, writing at
+# their lower strengths, filtered out by ownership). While it runs:
+#
+#   build/bin/skyarm launch deploy/launch/hotswap.yaml --out out/hotswap [--domain N]
+#   build/bin/skyarm switch controller/pt-aftsmc [--domain N]    # bumpless switch, measured
+#   build/bin/skyarm topic echo skyarm/plant/status [--domain N]  # owner, last_switch_*
+#   kill -KILL <pid of the active controller>    # failover to the strongest standby within
+#                                                # the command deadline + one period
+#
+# (killing a process ends a launch: the launcher treats an unexpected exit as a failure and
+# stops the others; the failover tests start the processes one by one instead:
+# tests/e2e/hotswap_test.cpp). `--set controller_config=<a copy of controller.yaml with
+# controller.shadow: false>` starts the standbys without shadow mode, for comparison. The plant logs and summarises every owner change (switch time, gap,
+# command jump against the typical step change).
+name: hotswap
+grace_period: 5
+vars:
+  out: ${launch_dir}/../../out/hotswap
+  scenario: ${launch_dir}/../scenarios/paper.yaml
+  profiles: ${launch_dir}/../qos/skyarm_profiles.xml
+  participant_profile: skyarm_participant
+  config_dir: ${launch_dir}/../config
+  mode: realtime
+  startup_timeout: "30"
+  log_level: info
+  controller_config: ${launch_dir}/../config/controller.yaml
+processes:
+  # Readers first, so nothing the plant publishes is missed; the plant waits for its readers
+  # anyway (startup requirements), the delays only keep the start-up log readable.
+  - name: logger
+    executable: logger
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --out, "${out}"]
+    exit_ends_launch: true
+  - name: reference
+    executable: reference
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/reference.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]
+  - name: observer
+    executable: observer
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/observer.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]
+  - name: ftsmc
+    executable: controller
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --law, ftsmc, --id, controller/ftsmc, --strength, "30"]
+  - name: aftsmc
+    executable: controller
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --law, aftsmc, --id, controller/aftsmc, --strength, "20"]
+  - name: pt-aftsmc
+    executable: controller
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}", --law, pt-aftsmc, --id, controller/pt-aftsmc, --strength, "10"]
+  - name: plant
+    executable: plant
+    start_delay: 0.5
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --config, "${config_dir}/plant.yaml", --startup-timeout, "${startup_timeout}",
+           --log-level, "${log_level}"]

@@ -1,0 +1,2 @@
+# Interoperability with independent implementations (Node.js readers from the npm registry).
+add_subdirectory(mcap)

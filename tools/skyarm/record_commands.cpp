@@ -1,0 +1,600 @@
+/// @file
+/// Recording tools (issue 6) over the MCAP files the recorder (components/logger) writes:
+///
+///   skyarm play FILE [--rate R] [--loop] [--topics T,..] [--start S] [--duration D]
+///       Republishes the recorded CDR bytes unchanged (pass-through writers registered under
+///       the real type names, components/logger/raw_topic.h) with the original timing: message
+///       i goes out at wall start + (log_time_i - log_time_first) / R. Each topic's writer uses
+///       the topic's own writer profile for the recording's clock mode (metadata skyarm.run, or
+///       --mode). Order per topic is the file's order. --start skips the first S s of the
+///       recording, --duration plays D s of it, --loop repeats until Ctrl-C. Before the first
+///       message it waits up to --wait s for every played topic to have a matched reader.
+///
+///   skyarm replay FILE --law L [--scenario FILE] [--controller ID] [--require-identical]
+///       Controller replay, open loop and in-process: for every recorded command (the command
+///       topic, or with --controller the ControllerStatus of that controller, standby ones
+///       too), takes the state, estimate and reference it was computed from (its header's
+///       state_seq, estimate_seq, reference_seq), feeds them to control::make_controller(L,
+///       scenario.model, scenario.controller) exactly as the controller process does (reset at
+///       the first state of an epoch, step h * (k - k_prev)), and reports how the commands
+///       differ: max and mean |u_replay - u_recorded| over every element, and how many
+///       commands are bit-identical. The scenario is the recording's "scenario.yaml"
+///       attachment unless --scenario is given. With the recorded law and parameters on a
+///       lockstep recording every command is bit-identical (e2e test). --require-identical:
+///       exit 1 unless they all are.
+///
+///   skyarm recheck FILE [--config monitor.yaml] [--json OUT]
+///       Runs the guarantee monitor's checks (common/monitor, the same code as the live monitor
+///       process) over a recording: every sample decoded and fed in file order with its log
+///       time as the arrival time, deadline misses inferred from arrival gaps
+///       (infer_deadline_misses, as the live monitor's DDS counts them), Monitor::tick at every
+///       sample; prints every promise's verdict, the alarms, and (--json) the monitor's report.
+///       Exit 0 if every promise held, 1 if one was broken or none could be checked.
+///
+/// Malformed or truncated files: the reader's error (exit 2), or a partial read that says
+/// where it stopped (printed; the tools still use what was read).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common/config/config_error.h"
+#include "common/config/scenario_loader.h"
+#include "common/control/controllers.h"
+#include "common/convert/convert.h"
+#include "common/mcap/mcap.h"
+#include "common/monitor/monitor.h"
+#include "common/runtime/app.h"
+#include "common/runtime/participant.h"
+#include "common/runtime/shutdown.h"
+#include "components/logger/raw_topic.h"
+#include "tools/skyarm/commands.h"
+#include "tools/skyarm/dds_tool.h"
+
+namespace skyarm::tools {
+namespace {
+
+using components::decode;
+using components::RawSample;
+
+/// Opens a recording; a missing or foreign file is bad input (exit 2).
+std::unique_ptr<mcap::Reader> open_recording(const std::string& path) {
+  try {
+    return std::make_unique<mcap::Reader>(path);
+  } catch (const mcap::McapError& e) {
+    throw std::invalid_argument(e.what());
+  }
+}
+
+/// Prints where a partial read stopped (truncated / corrupt file), if it did.
+void report_stop(const mcap::Reader& reader, const std::string& path) {
+  const auto& s = reader.summary();
+  if (!s.stopped.empty()) {
+    std::cerr << "skyarm: " << path << ": partial read: " << s.stopped << " (" << s.statistics.message_count
+              << " messages read before)\n";
+  }
+}
+
+std::string metadata_value(const mcap::FileSummary& s, const std::string& name, const std::string& key) {
+  for (const auto& [n, m] : s.metadata) {
+    if (n != name) continue;
+    auto it = m.find(key);
+    if (it != m.end()) return it->second;
+  }
+  return {};
+}
+
+std::vector<std::string> split_list(const std::vector<std::string>& items) {
+  std::vector<std::string> out;
+  for (const auto& item : items) {
+    std::stringstream ss(item);
+    std::string t;
+    while (std::getline(ss, t, ',')) {
+      if (!t.empty()) out.push_back(t);
+    }
+  }
+  return out;
+}
+
+// ---- play ---------------------------------------------------------------------------------
+
+struct PlayOptions {
+  std::string file;
+  double rate = 1.0;
+  bool loop = false;
+  std::vector<std::string> topics;
+  double start = 0.0;
+  double duration = 0.0;  // 0: to the end
+  double wait = 2.0;
+  std::string mode;       // "" = the recording's
+  DdsToolOptions dds;
+};
+
+/// One pass-through writer per played topic.
+class RawWriter {
+ public:
+  RawWriter(runtime::Participant& participant, const runtime::TopicDescription& topic, const std::string& profile)
+      : participant_(participant), topic_(topic), listener_(&counters_, nullptr) {
+    writer_ = runtime::detail::create_writer(participant_, topic.name, components::make_raw_type(topic), profile, -1,
+                                             &listener_);
+  }
+  ~RawWriter() { runtime::detail::delete_writer(participant_, writer_); }
+  bool write(RawSample& s) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool ok = writer_->write(&s);
+    const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    write_time_ += dt;
+    write_max_ = std::max(write_max_, dt);
+    if (ok) {
+      ++written_;
+      return true;
+    }
+    ++failed_;
+    return false;
+  }
+  int matched() const { return counters_.matched.load(); }
+  std::uint64_t written() const { return written_; }
+  std::uint64_t failed() const { return failed_; }
+  const runtime::TopicDescription& topic() const { return topic_; }
+
+ private:
+  runtime::Participant& participant_;
+  const runtime::TopicDescription& topic_;
+  runtime::WriterCounters counters_;
+  runtime::detail::WriterListener listener_;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  std::uint64_t written_ = 0, failed_ = 0;
+
+ public:
+  double write_time_ = 0.0, write_max_ = 0.0;  ///< s in write(): total, worst
+};
+
+int play(const PlayOptions& o) {
+  if (!(o.rate > 0.0) || !std::isfinite(o.rate)) {
+    throw config::ConfigError("(command line)", "--rate", "must be a finite number > 0");
+  }
+  // First pass over the file: channels, mode, and the topics to play.
+  std::unique_ptr<mcap::Reader> probe = open_recording(o.file);
+  const mcap::FileSummary& summary = probe->read_all();
+  report_stop(*probe, o.file);
+  std::string mode_name = o.mode.empty() ? metadata_value(summary, "skyarm.run", "mode") : o.mode;
+  if (mode_name.empty()) mode_name = "realtime";
+  if (mode_name != "realtime" && mode_name != "lockstep") {
+    throw config::ConfigError("(command line)", "--mode", "'" + mode_name + "' is not realtime or lockstep");
+  }
+  const runtime::ClockMode mode = mode_name == "lockstep" ? runtime::ClockMode::kLockstep : runtime::ClockMode::kRealtime;
+  const std::vector<std::string> wanted = split_list(o.topics);
+  for (const auto& t : wanted) {
+    if (!components::find_topic(t)) throw config::ConfigError("(command line)", "--topics", "'" + t + "' is not a SkyArm topic");
+  }
+
+  runtime::ParticipantOptions po;
+  po.profiles_file = o.dds.profiles;
+  po.participant_profile = o.dds.participant_profile;
+  po.domain_id = o.dds.domain;
+  po.name = "skyarm/play";
+  runtime::Participant participant(po);
+  std::map<std::uint16_t, std::unique_ptr<RawWriter>> writers;  // channel id -> writer
+  for (const auto& [id, ch] : summary.channels) {
+    const runtime::TopicDescription* t = components::find_topic(ch.topic);
+    if (!t) {
+      std::cerr << "skyarm: " << o.file << ": channel " << id << " topic '" << ch.topic << "' is not a SkyArm topic: skipped\n";
+      continue;
+    }
+    if (!wanted.empty() && std::find(wanted.begin(), wanted.end(), ch.topic) == wanted.end()) continue;
+    if (ch.message_encoding != "cdr") {
+      std::cerr << "skyarm: " << o.file << ": channel " << ch.topic << " has encoding '" << ch.message_encoding
+                << "', not cdr: skipped\n";
+      continue;
+    }
+    const std::string profile = mode == runtime::ClockMode::kLockstep ? t->lockstep_writer : t->realtime_writer;
+    writers[id] = std::make_unique<RawWriter>(participant, *t, profile);
+  }
+  if (writers.empty()) {
+    throw std::invalid_argument(o.file + ": no recorded SkyArm topic to play" + (wanted.empty() ? "" : " among --topics"));
+  }
+  // Give the subscribers a chance to match (discovery takes a few hundred ms).
+  const auto wait_until = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait);
+  while (std::chrono::steady_clock::now() < wait_until && !runtime::stop_requested()) {
+    bool all = true;
+    for (const auto& [id, w] : writers) all = all && w->matched() > 0;
+    if (all) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+
+  std::uint64_t played = 0, passes = 0;
+  RawSample sample;
+  do {
+    std::unique_ptr<mcap::Reader> reader = open_recording(o.file);
+    std::optional<std::uint64_t> t_first;
+    const auto wall_start = std::chrono::steady_clock::now();
+    std::uint64_t this_pass = 0;
+    while (!runtime::stop_requested()) {
+      std::optional<mcap::Message> m = reader->next();
+      if (!m) break;
+      if (!t_first) t_first = m->log_time;
+      const double t_rec = static_cast<double>(m->log_time - std::min(m->log_time, *t_first)) * 1e-9;
+      if (t_rec < o.start) continue;
+      if (o.duration > 0.0 && t_rec - o.start > o.duration) break;
+      auto it = writers.find(m->channel_id);
+      if (it == writers.end()) continue;
+      const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>((t_rec - o.start) / o.rate));
+      std::this_thread::sleep_until(due);
+      sample.bytes.swap(m->data);
+      it->second->write(sample);
+      ++this_pass;
+    }
+    if (passes == 0) report_stop(*reader, o.file);
+    played += this_pass;
+    ++passes;
+    if (this_pass == 0) break;  // nothing in range: do not spin on --loop
+  } while (o.loop && !runtime::stop_requested());
+  std::uint64_t failed = 0;
+  for (const auto& [id, w] : writers) {
+    std::cout << w->topic().name << ": " << w->written() << " published"
+              << (w->failed() ? ", " + std::to_string(w->failed()) + " refused" : "") << ", " << w->matched()
+              << " reader(s); " << w->write_time_ << " s in write(), worst " << w->write_max_ * 1e3 << " ms\n";
+    failed += w->failed();
+  }
+  std::cout << "played " << played << " messages in " << passes << " pass(es) at rate " << o.rate << "\n";
+  // Let reliable writers deliver what is still in flight before the participant goes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  return failed > 0 ? 1 : 0;
+}
+
+// ---- replay -------------------------------------------------------------------------------
+
+struct ReplayOptions {
+  std::string file;
+  std::string law;
+  std::string scenario;
+  std::string controller;  // "" = the command topic
+  bool require_identical = false;
+};
+
+struct RecordedCommand {
+  std::uint32_t epoch = 0;
+  std::uint64_t state_seq = 0, estimate_seq = 0, reference_seq = 0;
+  dynamics::VectorN u = dynamics::VectorN::Zero();
+  std::string controller_id;
+};
+
+int replay(const ReplayOptions& o) {
+  const std::optional<control::Law> law = control::parse_law(o.law);
+  if (!law) throw config::ConfigError("(command line)", "--law", "'" + o.law + "' is not ftsmc, aftsmc or pt-aftsmc");
+  std::unique_ptr<mcap::Reader> reader = open_recording(o.file);
+
+  using Key = std::pair<std::uint32_t, std::uint64_t>;  // (epoch, seq)
+  std::map<Key, convert::PlantStateData> states;
+  std::map<Key, convert::EstimateData> estimates;
+  std::map<Key, convert::ReferenceData> references;
+  std::vector<RecordedCommand> recorded;
+  std::set<Key> seen_command;  // republished duplicates (same state) are one command
+  std::uint64_t undecodable = 0, rejected = 0;
+  std::map<std::uint16_t, std::string> topic_of;
+  std::string error;
+  while (std::optional<mcap::Message> m = reader->next()) {
+    if (topic_of.find(m->channel_id) == topic_of.end()) {
+      auto it = reader->summary().channels.find(m->channel_id);
+      topic_of[m->channel_id] = it == reader->summary().channels.end() ? std::string() : it->second.topic;
+    }
+    const std::string& topic = topic_of[m->channel_id];
+    if (topic == runtime::topic::kPlantState) {
+      msg::PlantState s;
+      if (!decode(m->data, &s)) { ++undecodable; continue; }
+      convert::PlantStateData d;
+      if (!convert::from_msg(s, &d, &error)) { ++rejected; continue; }
+      states[{s.header().epoch(), s.header().seq()}] = d;
+    } else if (topic == runtime::topic::kEstimate) {
+      msg::DisturbanceEstimate s;
+      if (!decode(m->data, &s)) { ++undecodable; continue; }
+      convert::EstimateData d;
+      if (!convert::from_msg(s, &d, &error)) { ++rejected; continue; }
+      estimates[{s.header().epoch(), s.header().seq()}] = d;
+    } else if (topic == runtime::topic::kReference) {
+      msg::Reference s;
+      if (!decode(m->data, &s)) { ++undecodable; continue; }
+      convert::ReferenceData d;
+      if (!convert::from_msg(s, &d, &error)) { ++rejected; continue; }
+      references[{s.header().epoch(), s.header().seq()}] = d;
+    } else if (topic == runtime::topic::kCommand && o.controller.empty()) {
+      msg::ControlCommand s;
+      if (!decode(m->data, &s)) { ++undecodable; continue; }
+      RecordedCommand c;
+      if (!convert::from_msg(s, &c.u, &error)) { ++rejected; continue; }
+      const auto& h = s.header();
+      if (!seen_command.insert({h.epoch(), h.state_seq()}).second) continue;
+      c.epoch = h.epoch();
+      c.state_seq = h.state_seq();
+      c.estimate_seq = h.estimate_seq();
+      c.reference_seq = h.reference_seq();
+      c.controller_id = s.controller_id().to_string();
+      recorded.push_back(c);
+    } else if (topic == runtime::topic::kControllerStatus && !o.controller.empty()) {
+      msg::ControllerStatus s;
+      if (!decode(m->data, &s)) { ++undecodable; continue; }
+      if (s.controller_id().to_string() != o.controller) continue;
+      const auto& h = s.header();
+      if (h.state_seq() == msg::kNoInput) continue;
+      if (!seen_command.insert({h.epoch(), h.state_seq()}).second) continue;
+      RecordedCommand c;
+      if (s.u().size() != static_cast<std::size_t>(dynamics::kDof) ||
+          !std::all_of(s.u().begin(), s.u().end(), [](double v) { return std::isfinite(v); })) {
+        ++rejected;
+        continue;
+      }
+      for (int i = 0; i < dynamics::kDof; ++i) c.u[i] = s.u()[static_cast<std::size_t>(i)];
+      c.epoch = h.epoch();
+      c.state_seq = h.state_seq();
+      c.estimate_seq = h.estimate_seq();
+      c.reference_seq = h.reference_seq();
+      c.controller_id = o.controller;
+      recorded.push_back(c);
+    }
+  }
+  report_stop(*reader, o.file);
+
+  sim::Scenario scenario;
+  if (!o.scenario.empty()) {
+    scenario = config::load_scenario(o.scenario);
+  } else {
+    std::optional<std::string> text = reader->attachment("scenario.yaml");
+    if (!text) {
+      throw std::invalid_argument(o.file + ": no scenario.yaml attachment (not recorded by the SkyArm recorder?): give --scenario");
+    }
+    scenario = config::load_scenario_from_string(*text, o.file + " (attachment scenario.yaml)");
+  }
+  if (recorded.empty()) {
+    throw std::invalid_argument(o.file + ": no recorded " +
+                                (o.controller.empty() ? std::string("commands") : "status of controller '" + o.controller + "'"));
+  }
+
+  const dynamics::Model nominal(scenario.model);
+  std::unique_ptr<control::Controller> controller = control::make_controller(*law, nominal, scenario.controller);
+  const double h = scenario.control_period;
+  bool armed = false;
+  std::uint32_t epoch = 0;
+  std::uint64_t last_k = 0;
+  std::uint64_t compared = 0, identical = 0, missing_inputs = 0, out_of_order = 0;
+  double max_diff = 0.0, sum_diff = 0.0;
+  std::uint64_t worst_k = 0;
+  for (const RecordedCommand& c : recorded) {
+    const auto st = states.find({c.epoch, c.state_seq});
+    const auto es = estimates.find({c.epoch, c.estimate_seq});
+    const auto rf = references.find({c.epoch, c.reference_seq});
+    if (st == states.end() || es == estimates.end() || rf == references.end()) {
+      ++missing_inputs;
+      continue;
+    }
+    double step_h = h;
+    if (!armed || c.epoch != epoch) {
+      epoch = c.epoch;
+      controller->reset(st->second.t);
+      armed = true;
+    } else if (c.state_seq > last_k + 1) {
+      step_h = static_cast<double>(c.state_seq - last_k) * h;
+    } else if (c.state_seq <= last_k) {
+      ++out_of_order;
+      continue;
+    }
+    last_k = c.state_seq;
+    const control::ControlOutput out = controller->step(convert::control_inputs(st->second, rf->second, es->second), step_h);
+    ++compared;
+    bool same = true;
+    for (int i = 0; i < dynamics::kDof; ++i) {
+      const double d = std::abs(out.u[i] - c.u[i]);
+      if (std::memcmp(&out.u[i], &c.u[i], sizeof(double)) != 0) same = false;
+      sum_diff += d;
+      if (!(d <= max_diff)) {
+        max_diff = std::isnan(d) ? INFINITY : d;
+        worst_k = c.state_seq;
+      }
+    }
+    if (same) ++identical;
+  }
+  const double mean = compared ? sum_diff / static_cast<double>(compared * dynamics::kDof) : 0.0;
+  std::cout << "replayed " << control::to_string(*law) << " against "
+            << (o.controller.empty() ? std::string("the recorded commands (") + recorded.front().controller_id + ")"
+                                     : "controller '" + o.controller + "' (its status)")
+            << " of " << o.file << "\n";
+  std::cout << "commands: " << recorded.size() << " recorded, " << compared << " compared, " << missing_inputs
+            << " without their recorded inputs, " << out_of_order << " out of order\n";
+  char line[256];
+  std::snprintf(line, sizeof line, "|u_replay - u_recorded|: max %.6g (state %llu), mean %.6g\n", max_diff,
+                static_cast<unsigned long long>(worst_k), mean);
+  std::cout << line;
+  std::cout << "bit-identical: " << identical << " of " << compared << (identical == compared ? " (all)" : "") << "\n";
+  if (undecodable || rejected) {
+    std::cout << "samples skipped: " << undecodable << " undecodable, " << rejected << " rejected (size/finiteness)\n";
+  }
+  if (o.require_identical && (identical != compared || compared == 0 || missing_inputs > 0)) return 1;
+  return 0;
+}
+
+// ---- recheck ------------------------------------------------------------------------------
+
+struct RecheckOptions {
+  std::string file;
+  std::string config;
+  std::string json;
+};
+
+template <class H>
+monitor::Meta meta_of(const H& h, std::uint64_t log_time) {
+  monitor::Meta m;
+  m.seq = h.seq();
+  m.epoch = h.epoch();
+  m.sim_time = h.sim_time();
+  m.publish_ns = h.publish_time_ns();
+  m.receive_ns = static_cast<std::int64_t>(log_time);
+  m.source_id = h.source_id().to_string();
+  m.state_seq = h.state_seq();
+  return m;
+}
+
+int recheck(const RecheckOptions& o) {
+  monitor::MonitorConfig config =
+      o.config.empty() ? monitor::MonitorConfig() : monitor::MonitorConfig::load(o.config);
+  std::unique_ptr<mcap::Reader> reader = open_recording(o.file);
+  // Offline, deadline misses are inferred from arrival gaps; a lockstep run has no deadline.
+  {
+    mcap::Reader probe(o.file);
+    probe.next();
+    config.infer_deadline_misses = metadata_value(probe.summary(), "skyarm.run", "mode") != "lockstep";
+  }
+  std::optional<monitor::Monitor> mon;
+  std::map<std::uint16_t, std::string> topic_of;
+  std::uint64_t undecodable = 0, fed = 0;
+  std::int64_t last_ns = 0;
+  while (std::optional<mcap::Message> m = reader->next()) {
+    const std::int64_t t = static_cast<std::int64_t>(m->log_time);
+    if (!mon) mon.emplace(config, t);
+    if (topic_of.find(m->channel_id) == topic_of.end()) {
+      auto it = reader->summary().channels.find(m->channel_id);
+      topic_of[m->channel_id] = it == reader->summary().channels.end() ? std::string() : it->second.topic;
+    }
+    const std::string& topic = topic_of[m->channel_id];
+    bool ok = true;
+    if (topic == runtime::topic::kPlantState) {
+      msg::PlantState s;
+      if ((ok = decode(m->data, &s))) mon->on_state({meta_of(s.header(), m->log_time), s.eta(), s.saturated()});
+    } else if (topic == runtime::topic::kPlantTruth) {
+      msg::PlantTruth s;
+      if ((ok = decode(m->data, &s))) mon->on_truth({meta_of(s.header(), m->log_time), s.delta()});
+    } else if (topic == runtime::topic::kEstimate) {
+      msg::DisturbanceEstimate s;
+      if ((ok = decode(m->data, &s))) mon->on_estimate({meta_of(s.header(), m->log_time), s.delta_hat(), s.s()});
+    } else if (topic == runtime::topic::kReference) {
+      msg::Reference s;
+      if ((ok = decode(m->data, &s))) {
+        mon->on_reference({meta_of(s.header(), m->log_time), s.eta_d(), s.eta_dot_d(), s.eta_ddot_d()});
+      }
+    } else if (topic == runtime::topic::kCommand) {
+      msg::ControlCommand s;
+      if ((ok = decode(m->data, &s))) mon->on_command({meta_of(s.header(), m->log_time), s.controller_id().to_string()});
+    } else if (topic == runtime::topic::kObserverStatus) {
+      msg::ObserverStatus s;
+      if ((ok = decode(m->data, &s))) mon->on_observer_contract({meta_of(s.header(), m->log_time), s.tc1(), s.t0(), s.sigma()});
+    } else if (topic == runtime::topic::kControllerStatus) {
+      msg::ControllerStatus s;
+      if ((ok = decode(m->data, &s))) {
+        monitor::ControllerContract c;
+        c.meta = meta_of(s.header(), m->log_time);
+        c.controller_id = s.controller_id().to_string();
+        c.law = s.law().to_string();
+        c.active = s.active();
+        c.tc2 = s.tc2();
+        c.tc3 = s.tc3();
+        c.t0 = s.t0();
+        mon->on_controller_contract(c);
+      }
+    } else if (topic == runtime::topic::kPlantStatus) {
+      msg::PlantStatus s;
+      if ((ok = decode(m->data, &s))) {
+        mon->on_plant_loop({meta_of(s.header(), m->log_time), s.loop_latency_p50(), s.loop_latency_p99(), s.loop_latency_max()});
+      }
+    } else {
+      continue;
+    }
+    if (!ok) {
+      ++undecodable;
+      continue;
+    }
+    ++fed;
+    last_ns = std::max(last_ns, t);
+    mon->tick(t);
+  }
+  report_stop(*reader, o.file);
+  if (!mon) throw std::invalid_argument(o.file + ": no messages");
+  mon->tick(last_ns);
+  const auto& promises = mon->finish(last_ns);
+  std::cout << "rechecked " << fed << " samples of " << o.file
+            << (undecodable ? " (" + std::to_string(undecodable) + " undecodable, skipped)" : std::string()) << "\n";
+  for (const auto& p : promises) {
+    char line[512];
+    std::snprintf(line, sizeof line, "promise %-22s %-10s %-11s deadline %.3f s, worst after %s, tolerance %g%s%s\n",
+                  p.subject.c_str(), p.kind.c_str(), monitor::to_string(p.verdict), p.deadline,
+                  p.worst_after_deadline ? std::to_string(*p.worst_after_deadline).c_str() : "-", p.tolerance,
+                  p.verdict == monitor::Verdict::kBroken ? (std::string(", cause ") + monitor::to_string(p.cause)).c_str() : "",
+                  p.superseded ? " (superseded)" : "");
+    std::cout << line;
+  }
+  std::size_t shown = 0;
+  for (const auto& a : mon->alarms()) {
+    if (++shown > 20) {
+      std::cout << "... " << mon->alarms().size() - 20 << " more alarms (--json has them all)\n";
+      break;
+    }
+    std::cout << "alarm " << a.alarm_id << " " << monitor::to_string(a.kind) << " " << monitor::to_string(a.cause) << " "
+              << a.subject << ": " << a.detail << "\n";
+  }
+  std::cout << "verdict: " << (mon->all_held() ? "all promises held" : "NOT all promises held") << "\n";
+  if (!o.json.empty()) {
+    std::ofstream out(o.json);
+    out << mon->report(last_ns).dump(2) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + o.json);
+  }
+  return mon->all_held() ? 0 : 1;
+}
+
+}  // namespace
+
+void register_record_commands(CLI::App& app, int* exit_code) {
+  {
+    auto o = std::make_shared<RecheckOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "recheck", "Run the guarantee monitor's checks over a recording and report its verdicts");
+    cmd->add_option("FILE", o->file, "MCAP recording")->required();
+    cmd->add_option("--config", o->config, "monitor configuration (deploy/config/monitor.yaml; default: built-in defaults)");
+    cmd->add_option("--json", o->json, "also write the monitor's JSON report here");
+    cmd->callback([o, exit_code] { *exit_code = recheck(*o); });
+  }
+  {
+    auto o = std::make_shared<PlayOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "play", "Republish a recording's messages (the recorded CDR bytes) with the original timing");
+    cmd->add_option("FILE", o->file, "MCAP recording")->required();
+    cmd->add_option("--rate", o->rate, "playback speed factor (2: twice as fast)")->capture_default_str();
+    cmd->add_flag("--loop", o->loop, "play again from the start until Ctrl-C");
+    cmd->add_option("--topics", o->topics, "only these topics (comma-separated or repeated)");
+    cmd->add_option("--start", o->start, "skip the first S s of the recording")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--duration", o->duration, "play D s of the recording (0: to the end)")->check(CLI::NonNegativeNumber);
+    cmd->add_option("--wait", o->wait, "s to wait for readers of every played topic before starting")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    cmd->add_option("--mode", o->mode, "writer QoS profiles: realtime | lockstep (default: the recording's mode)");
+    add_dds_tool_options(cmd, &o->dds);
+    cmd->callback([o, exit_code] {
+      runtime::install_signal_handling();
+      *exit_code = play(*o);
+    });
+  }
+  {
+    auto o = std::make_shared<ReplayOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "replay",
+        "Controller replay: feed a recording's state, estimate and reference into a controller (open loop, "
+        "in-process) and compare its commands with the recorded ones");
+    cmd->add_option("FILE", o->file, "MCAP recording")->required();
+    cmd->add_option("--law", o->law, "controller under test: ftsmc | aftsmc | pt-aftsmc")->required();
+    cmd->add_option("--scenario", o->scenario, "scenario YAML (default: the recording's scenario.yaml attachment)");
+    cmd->add_option("--controller", o->controller,
+                    "compare with this controller's recorded status u (standby controllers too) instead of the command topic");
+    cmd->add_flag("--require-identical", o->require_identical, "exit 1 unless every command is bit-identical");
+    cmd->callback([o, exit_code] { *exit_code = replay(*o); });
+  }
+}
+
+}  // namespace skyarm::tools
