@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace skyarm::sim {
@@ -46,7 +47,9 @@ Guarantee check_guarantee(std::string name, std::string quantity, double deadlin
   for (std::size_t k = 0; k < times.size(); ++k) {
     if (times[k] + eps >= deadline) {
       any = true;
-      worst = std::max(worst, std::abs(values[k]));
+      // A non-finite value (a diverged run) is the worst there is: std::max would skip a NaN.
+      worst = std::isfinite(values[k]) ? std::max(worst, std::abs(values[k]))
+                                       : std::numeric_limits<double>::infinity();
     }
   }
   if (!any) {
@@ -79,9 +82,10 @@ RunMetrics compute_metrics(const std::vector<StepRecord>& records, const Scenari
     const StepRecord& r = records[k];
     times[k] = r.t;
     const VectorN w = r.eta - r.eta_d;
-    w_max[k] = w.cwiseAbs().maxCoeff();
+    w_max[k] = w.allFinite() ? w.cwiseAbs().maxCoeff() : std::numeric_limits<double>::infinity();
     s_norm[k] = r.S.norm();
-    err_norm[k] = (r.delta - r.delta_hat).norm();
+    err_norm[k] = (r.delta - r.delta_hat).allFinite() ? (r.delta - r.delta_hat).norm()
+                                                       : std::numeric_limits<double>::infinity();
     for (int i = 0; i < dynamics::kDof; ++i) {
       w_i[i][k] = w[i];
       CoordinateMetrics& c = m.coordinates[i];

@@ -35,6 +35,7 @@ ControllerConfig ControllerConfig::load(const std::string& path) {
   rt.number("max_input_age", &c.max_input_age, runtime::YamlReader::positive());
   rt.number("peer_timeout", &c.peer_timeout, runtime::YamlReader::positive());
   rt.number("stall_recovery", &c.stall_recovery, runtime::YamlReader::non_negative());
+  rt.number("stall_after", &c.stall_after, runtime::YamlReader::positive());
   rt.finish();
   auto comp = r.section("compensation");  // latency compensation (compensation.h)
   comp.boolean("enabled", &c.compensation.enabled);
@@ -218,7 +219,7 @@ struct ControllerNode::Impl {
     }
   }
 
-  /// The loop did not run for longer than it asked to wait plus max_input_age: this process was
+  /// The loop did not run for longer than it asked to wait plus stall_after: this process was
   /// stopped (SIGSTOP) or starved. Everything it holds is stale: drop it, stay silent for
   /// stall_recovery, and if it owned the command stream, step below the strongest other live
   /// controller (which took over at its DEADLINE) so that it does not take the aircraft back.
@@ -418,9 +419,13 @@ struct ControllerNode::Impl {
     if (!wait.wait(common.startup_timeout, waker)) return 0;
     spdlog::info("{} ({}), strength {}, mode {}", cfg.id, control::to_string(cfg.law), cfg.strength,
                  runtime::to_string(mode));
-    const std::int64_t stall_ns = static_cast<std::int64_t>(cfg.max_input_age * 1e9);
-    // Idle waits are capped at max_input_age / 2, so that a stall longer than 1.5 x
-    // max_input_age is always seen as the loop not having run (node.h "Stalls").
+    // A gap of stall_after (50 ms) past the requested wait: 20 ms (max_input_age) fired on
+    // plain CPU starvation with eight 1 kHz processes on 2 cores and demoted a healthy owner;
+    // states older than max_input_age are still never acted on (act()), and the plant rejects
+    // commands from states older than its stale.hold_after (50 ms).
+    const std::int64_t stall_ns = static_cast<std::int64_t>(cfg.stall_after * 1e9);
+    // Idle waits are capped at max_input_age / 2, so that a stall is always seen as the loop
+    // not having run (node.h "Stalls").
     const long idle_wait_us = std::max<long>(1000, static_cast<long>(cfg.max_input_age * 1e6 / 2));
     while (!runtime::stop_requested()) {
       const auto g = waker.generation();

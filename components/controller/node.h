@@ -55,8 +55,8 @@
 ///     (Writer::set_strength; not changed if already strictly the strongest); the others keep
 ///     theirs (strengths only grow, by one per switch). request_id is echoed in the status.
 ///   stalls (realtime)  the loop measures its own progress: if two consecutive loop iterations
-///     are further apart than the wait it asked for plus realtime.max_input_age (idle waits are
-///     capped at max_input_age / 2), the process was stopped or starved (not counted before
+///     are further apart than the wait it asked for plus realtime.stall_after (50 ms; idle waits
+///     are capped at max_input_age / 2), the process was stopped or starved (not counted before
 ///     its first command: start-up holds nothing stale that could reach the plant). It drops every
 ///     input it holds, stays silent for realtime.stall_recovery (what piled up in the sockets
 ///     is drained, a strength change propagates), and, if the plant's newest state named it the
@@ -89,6 +89,7 @@ struct ControllerConfig {
   double max_input_age = 0.02;    ///< realtime.max_input_age, s
   double peer_timeout = 0.1;      ///< realtime.peer_timeout, s
   double stall_recovery = 0.1;    ///< realtime.stall_recovery, s of silence after a detected stall
+  double stall_after = 0.05;      ///< realtime.stall_after, s: a loop gap this long is a stall
   bool shadow = true;             ///< controller.shadow (--no-shadow): a standby runs its law
   CompensationConfig compensation;  ///< compensation.*: latency compensation (compensation.h), off by default
   static ControllerConfig load(const std::string& path);

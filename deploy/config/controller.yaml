@@ -8,6 +8,7 @@ realtime:
   estimate_wait: 0.0005      # s to wait for the estimate computed from a new state before using the newest one
   max_input_age: 0.02        # s: a state older than this when used is not acted on (the process stalled)
   peer_timeout: 0.1          # s: a stronger controller silent this long no longer makes this one standby
+  stall_after: 0.05          # s: the loop not running this long past its requested wait is a stall (SIGSTOP, starvation)
   stall_recovery: 0.1        # s of silence after this process noticed its own stall (SIGSTOP); a stalled owner also steps below the controller that took over
 compensation:                # latency compensation (components/controller/compensation.h); off = the paper's law
   enabled: false             # predict the state to the time the command acts (nominal model, delta_hat, commands in flight)

@@ -3,7 +3,7 @@
 /// DDS domain ids for tests, exclusive across every process on this machine.
 ///
 /// A test process that needs a domain takes an advisory lock (flock) on
-/// `/tmp/skyarm-test-domains/<id>.lock` for the first free id in [kFirstTestDomain,
+/// `/tmp/skyarm-test-domains/<id>.lock` for the first free id, from a pid-derived start, in [kFirstTestDomain,
 /// kLastTestDomain] and keeps it until the process exits; the kernel drops the lock when the
 /// process dies, also on a crash or SIGKILL. So two tests running in parallel (ctest -j, or two
 /// test runs at once) never share a domain, and no test ever sees another's traffic. Domain 0
@@ -32,7 +32,13 @@ inline int acquire_test_domain() {
     throw std::runtime_error("cannot create " + dir + ": " + std::strerror(errno));
   }
   ::chmod(dir.c_str(), 0777);
-  for (int id = kFirstTestDomain; id <= kLastTestDomain; ++id) {
+  // Start at an id derived from the process id, not at the lowest: a domain just released by
+  // a test whose processes were SIGKILLed can still have their stale shared-memory ports, and
+  // a test reusing it at once saw samples go missing (mcap_interop_recorded_run, twice).
+  const int span = kLastTestDomain - kFirstTestDomain + 1;
+  const int start = static_cast<int>(::getpid() % span);
+  for (int i = 0; i < span; ++i) {
+    const int id = kFirstTestDomain + (start + i) % span;
     const std::string path = dir + "/" + std::to_string(id) + ".lock";
     const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
     if (fd < 0) continue;

@@ -60,7 +60,9 @@ case "$action" in
     # (this shell's fd, inherited by the launch) until everything exits.
     mkdir -p /tmp/skyarm-test-domains && chmod 0777 /tmp/skyarm-test-domains 2>/dev/null || true
     domain=""
-    for id in $(seq 1 232); do
+    # From an id derived from this shell's pid, not the lowest (tests/common/test_domain.h says why).
+    for i in $(seq 0 231); do
+      id=$(( ($$ + i) % 232 + 1 ))
       exec {lockfd}<>"/tmp/skyarm-test-domains/$id.lock"
       if flock -n "$lockfd"; then domain="$id"; break; fi
       exec {lockfd}>&-

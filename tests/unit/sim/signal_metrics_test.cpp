@@ -1,6 +1,7 @@
 // Signals (value and analytic derivatives, derivative bound) and the §7 metric definitions.
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -92,6 +93,28 @@ TEST(Metrics, SettlingTimeIsTheFirstSampleAfterWhichTheSignalStaysInTheBand) {
   EXPECT_EQ(settling_time(t, {0, 0, 0, 0, 0, 0}, 0.01), 0.0);
   EXPECT_FALSE(settling_time(t, {0, 0, 0, 0, 0, 1}, 0.01).has_value());  // last sample outside
   EXPECT_EQ(settling_time(t, {1, 1, 1, 1, 1, -0.01}, 0.01), 5.0);         // band inclusive
+}
+
+TEST(Metrics, ADivergedRunViolatesItsGuaranteesInsteadOfHoldingThem) {
+  Scenario s = paper_scenario();
+  s.control_period = 0.5;
+  s.observer.Tc1 = 0.5;
+  s.controller.Tc2 = 0.25;
+  s.controller.Tc3 = 0.25;
+  std::vector<StepRecord> rec(4);
+  for (int k = 0; k < 4; ++k) {
+    rec[k].t = 0.5 * k;
+    rec[k].eta_d = VectorN::Zero();
+    rec[k].u = VectorN::Zero();
+  }
+  rec[3].eta[2] = std::numeric_limits<double>::quiet_NaN();  // the state went non-finite
+  rec[3].delta_hat[0] = std::numeric_limits<double>::quiet_NaN();
+  const RunMetrics m = compute_metrics(rec, s, control::Law::kPtAftsmc);
+  ASSERT_TRUE(m.pt_guarantee.has_value());
+  EXPECT_EQ(m.pt_guarantee->verdict, Verdict::kViolated);
+  EXPECT_TRUE(std::isinf(m.pt_guarantee->worst_after_deadline));
+  EXPECT_EQ(m.observer_guarantee.verdict, Verdict::kViolated);
+  EXPECT_FALSE(m.tracking_settling_time.has_value());
 }
 
 TEST(Metrics, IntegralsPeaksAndGuaranteesFromRecords) {
