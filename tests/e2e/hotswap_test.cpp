@@ -396,7 +396,10 @@ TEST(HotSwap, SigkillOfTheActiveControllerFailsOverWithinTheDeadlineAndARestartA
   const double t_kill = loop.rows().back().t;
   // Restart the killed controller at a lower strength: it must run (shadow) but never own.
   ASSERT_TRUE(loop.wait_for_time(t_kill + 0.5, 10)) << loop.report();
-  const ControllerSpec again{"ftsmc", 10, {}, ""};
+  // UDP only: once in CI a controller restarted in the domain of a SIGKILLed one (default
+  // profile, shared memory + UDP) discovered nobody for 20 s; the killed process's stale
+  // shared-memory port is the suspect (Fast DDS 2.9.1), not yet confirmed.
+  const ControllerSpec again{"ftsmc", 10, {"--participant-profile", "skyarm_participant_udp"}, ""};
   loop.start_controller(again, "ftsmc-restarted");
   ASSERT_TRUE(loop.finish(40)) << loop.report();
   for (const auto& p : loop.group().processes()) {
