@@ -27,7 +27,6 @@ SIGINT/SIGTERM. Exit 3 (CTest: skipped) when not root or `ip netns` is unavailab
 """
 
 import argparse
-import fcntl
 import os
 import shutil
 import re
@@ -42,23 +41,9 @@ SRC = os.path.abspath(os.path.join(os.path.dirname(os.path.abspath(__file__)), "
 IMAGE_PROFILES = "/opt/skyarm/deploy/qos/skyarm_profiles.docker.xml"
 
 
-_held_locks = []
-
-
-def acquire_test_domain():
-    """tests/common/test_domain.h in Python: flock the first free id in [1, 232] until exit."""
-    d = "/tmp/skyarm-test-domains"
-    os.makedirs(d, exist_ok=True)
-    for i in range(1, 233):
-        f = open(os.path.join(d, "%d.lock" % i), "a+")
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        _held_locks.append(f)
-        return i
-    raise RuntimeError("no free DDS test domain in [1, 232]")
+# --domain auto (CTest): the tests' domain allocation (tests/common/test_domain.py).
+sys.path.insert(0, os.path.join(SRC, "tests", "common"))
+from test_domain import acquire_test_domain  # noqa: E402
 
 
 def sh(*cmd, check=True):

@@ -32,9 +32,10 @@ inline int acquire_test_domain() {
     throw std::runtime_error("cannot create " + dir + ": " + std::strerror(errno));
   }
   ::chmod(dir.c_str(), 0777);
-  // Start at an id derived from the process id, not at the lowest: a domain just released by
-  // a test whose processes were SIGKILLed can still have their stale shared-memory ports, and
-  // a test reusing it at once saw samples go missing (mcap_interop_recorded_run, twice).
+  // Start at an id derived from the process id, not at the lowest, so that a test does not
+  // reuse at once the domain a test just left (whose processes may have been SIGKILLed).
+  // (mcap_interop_recorded_run's missing samples, first blamed on that, were data-sharing in
+  // lockstep: docs/decisions.md.) tests/common/test_domain.py does the same for Python tests.
   const int span = kLastTestDomain - kFirstTestDomain + 1;
   const int start = static_cast<int>(::getpid() % span);
   for (int i = 0; i < span; ++i) {

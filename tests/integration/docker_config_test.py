@@ -35,7 +35,6 @@ namespace and without SKYARM_ROUTES, and says so.
 """
 
 import argparse
-import fcntl
 import os
 import re
 import shlex
@@ -51,23 +50,8 @@ FAILURES = []
 NOTES = []
 
 
-def acquire_test_domain():
-    """tests/common/test_domain.h in Python: flock the first free id in [1, 232], held until exit."""
-    d = "/tmp/skyarm-test-domains"
-    os.makedirs(d, exist_ok=True)
-    for i in range(1, 233):
-        f = open(os.path.join(d, "%d.lock" % i), "a+")
-        try:
-            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            f.close()
-            continue
-        acquire_test_domain.held.append(f)  # keep the fd (and the lock) open
-        return i
-    raise RuntimeError("no free DDS test domain in [1, 232]")
-
-
-acquire_test_domain.held = []
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "common"))
+from test_domain import acquire_test_domain  # noqa: E402  (tests/common/test_domain.py)
 
 
 def fail(msg):
