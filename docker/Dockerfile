@@ -24,7 +24,7 @@ RUN apt-get update \
       cmake ninja-build g++ pkg-config \
       libeigen3-dev libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev \
       libfastrtps-dev libfastcdr-dev fastddsgen openjdk-17-jre-headless \
-      libzstd-dev \
+      libzstd-dev zlib1g-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -48,7 +48,7 @@ RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
 FROM ${DEBIAN_IMAGE} AS runtime
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libfastrtps2.9 libfastcdr1 libspdlog1.10 libfmt9 libyaml-cpp0.7 libzstd1 iproute2 \
+      libfastrtps2.9 libfastcdr1 libspdlog1.10 libfmt9 libyaml-cpp0.7 libzstd1 zlib1g iproute2 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /opt/skyarm --shell /usr/sbin/nologin skyarm \
  && mkdir -p /recordings && chown skyarm /recordings

@@ -15,7 +15,7 @@ skyarm_packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libfastrtps-dev libfastcdr-dev fastddsgen openjdk-17-jre-headless  # fastddsgen runs on java
   python3 python3-numpy python3-matplotlib
-  libzstd-dev libssl-dev iproute2 openssl procps
+  libzstd-dev zlib1g-dev libssl-dev iproute2 openssl procps
   docker-compose  # tests/integration/docker_config_test.py: `docker-compose config` (no engine needed)
 )
 

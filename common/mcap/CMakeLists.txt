@@ -1,5 +1,5 @@
-# MCAP writer/reader (mcap.h): plain C++ and libzstd (Debian's libzstd-dev), no Fast DDS, no
-# spdlog. skyarm_mcap_schemas: the ROS 2 msg schemas of every SkyArm type, generated at build
+# MCAP writer/reader (mcap.h): plain C++, libzstd (chunk compression) and zlib (CRC-32), both
+# from Debian (libzstd-dev, zlib1g-dev); no Fast DDS, no spdlog. skyarm_mcap_schemas: the ROS 2 msg schemas of every SkyArm type, generated at build
 # time from idl/skyarm.idl by tools/mcap/idl_to_ros2msg.py (so they never drift from the IDL).
 find_package(PkgConfig QUIET)
 if(PkgConfig_FOUND)
@@ -10,6 +10,7 @@ if(TARGET PkgConfig::SKYARM_ZSTD)
 else()
   find_library(SKYARM_ZSTD_LIB zstd REQUIRED)
 endif()
+find_package(ZLIB REQUIRED)
 
 # The reader and writer sources, listed once: the fuzz test compiles its own
 # AddressSanitizer-instrumented copy of them (tests/unit/mcap).
@@ -18,11 +19,11 @@ set(SKYARM_MCAP_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/writer.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/reader.cpp
   CACHE INTERNAL "skyarm_mcap sources")
-set(SKYARM_ZSTD_LIB ${SKYARM_ZSTD_LIB} CACHE INTERNAL "zstd library for skyarm_mcap")
+set(SKYARM_MCAP_LIBS ${SKYARM_ZSTD_LIB} ${ZLIB_LIBRARIES} CACHE INTERNAL "the libraries skyarm_mcap links")
 
 add_library(skyarm_mcap STATIC ${SKYARM_MCAP_SOURCES})
 target_include_directories(skyarm_mcap PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(skyarm_mcap PUBLIC ${SKYARM_ZSTD_LIB})
+target_link_libraries(skyarm_mcap PUBLIC ${SKYARM_MCAP_LIBS})
 
 find_program(SKYARM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT SKYARM_PYTHON3)

@@ -45,7 +45,7 @@ enum Opcode : std::uint8_t {
 /// "chunk", "message", ... for error messages ("record 0x42" for unknown opcodes).
 std::string opcode_name(std::uint8_t opcode);
 
-/// CRC-32 (ISO-HDLC, as zlib's crc32): crc32_update(0, data, n) is the CRC of data;
+/// CRC-32 (ISO-HDLC; zlib's crc32_z): crc32_update(0, data, n) is the CRC of data;
 /// crc32_update(crc32_update(0, a), b) is the CRC of a followed by b.
 std::uint32_t crc32_update(std::uint32_t crc, const void* data, std::size_t size);
 

@@ -118,8 +118,12 @@ class Writer {
   /// the file. Idempotent. Throws McapError on a write failure.
   void close();
 
+  /// Every message written (accepted), open chunk included.
   const Statistics& statistics() const;
   const std::string& path() const;
+  /// The messages of the chunks whose chunk record is whole in the file: what a reader gets
+  /// even if the writer failed (disk full) afterwards. After close(), statistics().message_count.
+  std::uint64_t messages_in_file() const;
 
  private:
   struct Impl;

@@ -106,6 +106,8 @@ struct Writer::Impl {
   std::chrono::steady_clock::time_point chunk_opened;
   std::uint64_t chunk_start_time = 0, chunk_end_time = 0;
   bool chunk_has_messages = false;
+  std::uint64_t chunk_messages = 0;     // messages in the open chunk
+  std::uint64_t messages_in_file = 0;   // messages of the chunks whose record is whole in the file
   std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_index;
   ZSTD_CCtx* zctx = nullptr;
 
@@ -147,6 +149,7 @@ struct Writer::Impl {
     chunk_index.clear();
     chunk_open = true;
     chunk_has_messages = false;
+    chunk_messages = 0;
     chunk_start_time = chunk_end_time = 0;
     chunk_opened = std::chrono::steady_clock::now();
   }
@@ -207,20 +210,24 @@ struct Writer::Impl {
     idx.chunk_length = rec.size();
 
     // Message index records, one per channel with messages in this chunk, in channel order.
-    const std::size_t index_begin = rec.size();
+    std::string indexes;
     for (const auto& [channel_id, entries] : chunk_index) {
-      idx.index_offsets[channel_id] = offset + rec.size();
-      auto ipos = begin_record(rec, kMessageIndex);
-      put_u16(rec, channel_id);
-      put_u32(rec, static_cast<std::uint32_t>(entries.size() * 16));
+      idx.index_offsets[channel_id] = offset + rec.size() + indexes.size();
+      auto ipos = begin_record(indexes, kMessageIndex);
+      put_u16(indexes, channel_id);
+      put_u32(indexes, static_cast<std::uint32_t>(entries.size() * 16));
       for (const auto& [log_time, off] : entries) {
-        put_u64(rec, log_time);
-        put_u64(rec, off);
+        put_u64(indexes, log_time);
+        put_u64(indexes, off);
       }
-      end_record(rec, ipos);
+      end_record(indexes, ipos);
     }
-    idx.index_length = rec.size() - index_begin;
+    idx.index_length = indexes.size();
+    // The chunk record first: once it is whole in the file its messages are readable (a reader
+    // needs no message index), whatever happens to the writes after it.
     write_all(rec);
+    messages_in_file += chunk_messages;
+    write_all(indexes);
     sync();
     chunk_indexes.push_back(std::move(idx));
     stats.chunk_count += 1;
@@ -430,6 +437,7 @@ void Writer::write(const Message& m) {
   w.chunk += m.data;
   end_record(w.chunk, pos);
   w.chunk_index[m.channel_id].emplace_back(m.log_time, off);
+  ++w.chunk_messages;
   if (!w.chunk_has_messages) {
     w.chunk_start_time = w.chunk_end_time = m.log_time;
     w.chunk_has_messages = true;
@@ -510,5 +518,6 @@ void Writer::close() {
 
 const Statistics& Writer::statistics() const { return impl_->stats; }
 const std::string& Writer::path() const { return impl_->path; }
+std::uint64_t Writer::messages_in_file() const { return impl_->messages_in_file; }
 
 }  // namespace skyarm::mcap

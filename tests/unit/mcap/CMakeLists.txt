@@ -7,7 +7,7 @@ skyarm_add_test(mcap_test SOURCES mcap_test.cpp
 # the MCAP reader/writer, info and (DDS builds) export sources instead of linking the
 # libraries, so only this test is instrumented. Fast DDS, fastcdr and zstd stay uninstrumented.
 set(fuzz_sources mcap_fuzz_test.cpp ${SKYARM_MCAP_SOURCES} ${SKYARM_MCAP_INFO_SOURCES})
-set(fuzz_libs skyarm_mcap_schemas ${SKYARM_ZSTD_LIB})
+set(fuzz_libs skyarm_mcap_schemas ${SKYARM_MCAP_LIBS})
 if(SKYARM_WITH_DDS)
   list(APPEND fuzz_sources ${SKYARM_MCAP_EXPORT_SOURCES})
   list(APPEND fuzz_libs skyarm_msgs skyarm_mcap_fill)

@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <map>
+#include <memory>
 #include <set>
 #include <cstring>
 #include <thread>
@@ -468,6 +469,84 @@ TEST(McapWriter, DiskFullFailsTheWriterAndKeepsEveryClosedChunk) {
   for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].sequence, i);
   EXPECT_FALSE(s.closed_cleanly);
   EXPECT_NE(s.stopped.find("truncated"), std::string::npos) << s.stopped;
+}
+
+// messages_in_file() after a failure is exactly what a reader gets back, wherever the disk
+// fills: inside a chunk record (its messages are lost) or inside the message indexes after it
+// (the chunk is whole, so its messages read). A child process sweeps the file-size limit over
+// two chunk periods in 13-byte steps, one fresh file per limit.
+TEST(McapWriter, MessagesInFileIsWhatAReaderGetsWhereverTheDiskFills) {
+  TempDir dir;
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::close(fds[0]);
+    ::signal(SIGXFSZ, SIG_IGN);
+    std::string report;
+    int cases = 0, in_chunk = 0, after_chunk = 0;
+    for (rlim_t limit = 20000; limit < 20000 + 2 * 4400; limit += 13, ++cases) {
+      const std::string path = dir.file("sweep.mcap");
+      std::uint64_t in_file = 0, accepted = 0;
+      bool failed = false;
+      rlimit lim{RLIM_INFINITY, RLIM_INFINITY};
+      ::setrlimit(RLIMIT_FSIZE, &lim);
+      {
+        WriterOptions opt;
+        opt.chunk_size = 4000;  // ~8 messages a chunk
+        std::unique_ptr<Writer> w;
+        try {
+          w = std::make_unique<Writer>(path, opt);
+          const auto schema = w->add_schema("x", "ros2msg", "uint8[] a\n");
+          const std::uint16_t channels[2] = {w->add_channel(schema, "a", "cdr"), w->add_channel(schema, "b", "cdr")};
+          lim.rlim_cur = limit;
+          ::setrlimit(RLIMIT_FSIZE, &lim);
+          Message m;
+          m.data = std::string(480, 'z');
+          for (std::uint32_t i = 0; i < 200; ++i) {
+            m.channel_id = channels[i % 2];
+            m.sequence = i;
+            m.log_time = i;
+            w->write(m);
+          }
+        } catch (const McapError&) {
+          failed = true;
+        }
+        if (w) {
+          in_file = w->messages_in_file();
+          accepted = w->statistics().message_count;
+        }
+      }
+      lim.rlim_cur = RLIM_INFINITY;
+      ::setrlimit(RLIMIT_FSIZE, &lim);
+      const std::size_t got = read_messages(path).size();
+      (in_file < accepted ? in_chunk : after_chunk) += 1;
+      if (!failed || got != in_file || in_file > accepted) {
+        report += "limit " + std::to_string(limit) + ": failed " + std::to_string(failed) + ", read " +
+                  std::to_string(got) + ", messages_in_file " + std::to_string(in_file) + ", accepted " +
+                  std::to_string(accepted) + "\n";
+      }
+      ::unlink(path.c_str());
+    }
+    report += "cases " + std::to_string(cases);
+    // Both places must have been hit: inside a chunk record (its messages are not in the file)
+    // and after one (the message indexes: every accepted message is in the file).
+    if (in_chunk == 0 || after_chunk == 0) {
+      report += ", in a chunk " + std::to_string(in_chunk) + ", after one " + std::to_string(after_chunk);
+    }
+    (void)!::write(fds[1], report.data(), report.size());
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string report;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) report.append(buf, static_cast<std::size_t>(n));
+  ::close(fds[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(report, "cases 677");
 }
 
 TEST(McapWriter, SigkilledWriterLeavesEveryFlushedChunkReadable) {
