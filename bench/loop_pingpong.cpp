@@ -51,7 +51,7 @@
 #include "common/config/config_error.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/shutdown.h"
-#include "common/runtime/stats.h"
+#include "common/stats/latency_histogram.h"
 #include "common/runtime/topics.h"
 #include "tools/skyarm/dds_tool.h"
 
@@ -246,7 +246,7 @@ class PlantRole : public dds::DataReaderListener {
   std::mutex mutex_;
   std::array<Slot, kRing> ring_{};
   std::uint64_t next_seq_ = 0;
-  rt::LatencyHistogram histogram_;
+  skyarm::stats::LatencyHistogram histogram_;
   msg::ControlCommand command_;
 };
 

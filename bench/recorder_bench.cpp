@@ -5,6 +5,7 @@
 /// CSV. The logger's CPU share minus this one's is what recording costs over merely receiving.
 ///
 ///   bench_recorder_baseline --domain N [--mode realtime|lockstep] [--profiles FILE]
+///                           [--participant-profile NAME]   (default: UDPv4 only)
 ///
 /// Runs until SIGINT/SIGTERM or the plant's SIM_SHUTDOWN; prints the samples taken per topic.
 
@@ -50,11 +51,14 @@ int main(int argc, char** argv) {
   app.add_option("--domain", domain);
   app.add_option("--mode", mode_name);
   app.add_option("--profiles", profiles);
+  std::string participant_profile = runtime::profile::kParticipantUdp;  // as the realtime recorder
+  app.add_option("--participant-profile", participant_profile, "participant profile (default: UDPv4 only, as the realtime launch files' recorder)");
   CLI11_PARSE(app, argc, argv);
   runtime::install_signal_handling();
   const auto mode = mode_name == "lockstep" ? runtime::ClockMode::kLockstep : runtime::ClockMode::kRealtime;
   runtime::ParticipantOptions po;
   po.profiles_file = profiles;
+  po.participant_profile = participant_profile;
   po.domain_id = domain;
   po.name = "bench/recorder-baseline";
   runtime::Participant participant(po);

@@ -4,6 +4,9 @@
 # readers and profiles, samples taken and dropped) running in the SAME run. For each, CPU time
 # (utime + stime from /proc/PID/stat) over the plant's run, as a share of one core
 # (CPU s / wall s), plus the logger's losses per topic (summary.json distributed.recording).
+# The logger and the baseline run on the UDPv4-only participant, as the realtime launch files
+# run the recorder; a second bare subscriber runs on the default shared-memory + UDPv4
+# participant: it shows why (its non-data-sharing readers get every sample twice).
 #
 #   bench/recorder_bench.sh [BUILD_DIR] [DURATION_S] [DOMAIN]
 #
@@ -21,11 +24,14 @@ C=(--mode realtime --domain "$DOMAIN" --profiles "$SRC/deploy/qos/skyarm_profile
 ticks() { awk '{print $14 + $15}' "/proc/$1/stat"; }   # utime + stime, clock ticks
 HZ=$(getconf CLK_TCK)
 
-"$B/logger" "${C[@]}" --out "$OUT/out" --no-plots --mcap "$OUT/run.mcap" > "$OUT/logger.log" 2>&1 &
+"$B/logger" "${C[@]}" --participant-profile skyarm_participant_udp --out "$OUT/out" --no-plots --mcap "$OUT/run.mcap" > "$OUT/logger.log" 2>&1 &
 LOGGER=$!
 "$B/bench_recorder_baseline" --mode realtime --domain "$DOMAIN" --profiles "$SRC/deploy/qos/skyarm_profiles.xml" \
   > "$OUT/baseline.log" 2>&1 &
 BASE=$!
+"$B/bench_recorder_baseline" --mode realtime --domain "$DOMAIN" --profiles "$SRC/deploy/qos/skyarm_profiles.xml" \
+  --participant-profile skyarm_participant > "$OUT/baseline_shm.log" 2>&1 &
+SHM=$!
 "$B/observer" "${C[@]}" > "$OUT/observer.log" 2>&1 &
 "$B/reference" "${C[@]}" > "$OUT/reference.log" 2>&1 &
 "$B/controller" "${C[@]}" --law pt-aftsmc > "$OUT/controller.log" 2>&1 &
@@ -34,24 +40,28 @@ sleep 1
 PLANT=$!
 # Measure from the plant's first step to its SIM_SHUTDOWN.
 until grep -q "startup: all peers present" "$OUT/plant.log" 2>/dev/null; do sleep 0.05; done
-L0=$(ticks $LOGGER); B0=$(ticks $BASE); T0=$(date +%s.%N)
-LAST_L=$L0; LAST_B=$B0
+L0=$(ticks $LOGGER); B0=$(ticks $BASE); S0=$(ticks $SHM); T0=$(date +%s.%N)
+LAST_L=$L0; LAST_B=$B0; LAST_S=$S0
 while kill -0 $PLANT 2>/dev/null; do
   LAST_L=$(ticks $LOGGER 2>/dev/null || echo $LAST_L); LAST_B=$(ticks $BASE 2>/dev/null || echo $LAST_B)
+  LAST_S=$(ticks $SHM 2>/dev/null || echo $LAST_S)
   T1=$(date +%s.%N)
   sleep 0.1
 done
 wait $LOGGER || echo "logger exited $?"
 wait $BASE || true
-python3 - "$L0" "$LAST_L" "$B0" "$LAST_B" "$T0" "$T1" "$HZ" "$OUT/out/summary.json" "$(nproc)" "$(cut -d' ' -f1-3 /proc/loadavg)" <<'PY'
+wait $SHM || true
+python3 - "$L0" "$LAST_L" "$B0" "$LAST_B" "$T0" "$T1" "$HZ" "$OUT/out/summary.json" "$(nproc)" "$(cut -d' ' -f1-3 /proc/loadavg)" "$S0" "$LAST_S" <<'PY'
 import json, sys
 l0, l1, b0, b1 = map(float, sys.argv[1:5]); t0, t1 = float(sys.argv[5]), float(sys.argv[6]); hz = float(sys.argv[7])
+s0, s1 = float(sys.argv[11]), float(sys.argv[12])
 wall = t1 - t0
-lg = (l1 - l0) / hz / wall; bs = (b1 - b0) / hz / wall
+lg = (l1 - l0) / hz / wall; bs = (b1 - b0) / hz / wall; sh = (s1 - s0) / hz / wall
 rec = json.load(open(sys.argv[8]))["distributed"]["recording"]
 print(f"wall {wall:.2f} s, {sys.argv[9]} cores, load {sys.argv[10]}")
 print(f"logger (MCAP of every topic + CSV rebuild): {100*lg:.1f} % of one core")
-print(f"bare subscriber of the same topics:          {100*bs:.1f} % of one core")
+print(f"bare subscriber of the same topics:          {100*bs:.1f} % of one core (UDPv4 participant, as the logger here)")
+print(f"the same on shared memory + UDPv4:            {100*sh:.1f} % of one core (ratio to UDPv4 {sh/bs:.2f})")
 print(f"ratio logger / baseline: {lg/bs:.2f}; recording cost over receiving: {100*(lg-bs):.1f} % of one core")
 print(f"messages recorded {rec['messages_written']}, lost {rec['lost']}")
 for t, v in rec["topics"].items():

@@ -16,8 +16,9 @@ target_sources(skyarm_logger_node PRIVATE logger/raw_topic.cpp logger/recorder_s
 target_link_libraries(skyarm_logger_node PUBLIC skyarm_mcap skyarm_mcap_schemas)
 # Latency-sensitivity engineer: the controller's latency compensation (issue 4).
 target_sources(skyarm_controller_node PRIVATE controller/compensation.cpp)
-# The logger plots through the same script as `skyarm sim`.
-target_compile_definitions(skyarm_logger_node PRIVATE
-  SKYARM_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_run.py")
+# Rebuilding the simulator's outputs from a run's samples (the logger and `skyarm export`).
+add_library(skyarm_loop_records STATIC logger/loop_records.cpp)
+target_link_libraries(skyarm_loop_records PUBLIC skyarm_component_common)
+target_link_libraries(skyarm_logger_node PUBLIC skyarm_loop_records)
 # The guarantee monitor (issue 4): components/monitor/CMakeLists.txt.
 add_subdirectory(monitor)

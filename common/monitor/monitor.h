@@ -79,7 +79,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "common/monitor/latency_stats.h"
+#include "common/monitor/window_series.h"
+#include "common/stats/latency_histogram.h"
 
 namespace skyarm::monitor {
 
@@ -200,7 +201,7 @@ struct Promise {
   double tolerance = 0.0;
   std::optional<double> worst_after_deadline;  ///< largest checked value after the deadline
   double raw_max_after_deadline = 0.0;         ///< largest unfiltered value after the deadline
-  LatencyStats raw_after_deadline;             ///< distribution of the unfiltered values (p50/p99)
+  stats::LatencyHistogram raw_after_deadline;             ///< distribution of the unfiltered values (p50/p99)
   std::uint64_t checks_after_deadline = 0;
   double last_check_time = -1.0;  ///< sim time of the last check (before or after deadline)
   double armed_at = 0.0;          ///< sim time of the contract sample that armed it
@@ -252,7 +253,7 @@ class Monitor {
   std::uint64_t deadline_misses(const std::string& topic, const std::string& writer) const;
   /// Per-link latency: "state", "truth", "estimate", "command", "reference", "state_to_command",
   /// "state_to_estimate" (header times), "plant_loop" (the plant's reports: see report()).
-  const std::map<std::string, LatencyStats>& latency() const { return latency_; }
+  const std::map<std::string, stats::LatencyHistogram>& latency() const { return latency_; }
   std::uint64_t unmatched_estimates() const { return unmatched_estimates_; }
   std::uint64_t samples(const std::string& topic) const;
   const MonitorConfig& config() const { return config_; }
@@ -324,7 +325,7 @@ class Monitor {
   std::string observer_writer_ = "observer";
 
   std::map<std::string, TopicAccount> topics_;
-  std::map<std::string, LatencyStats> latency_;
+  std::map<std::string, stats::LatencyHistogram> latency_;
   std::map<std::string, WindowSeries> latency_window_;  // keyed by link, time = wall s
   WindowSeries miss_window_;                            // wall s, value = count
   WindowSeries rate_window_;                            // sim s, ||d delta / dt||

@@ -1,46 +1,10 @@
-#include "common/monitor/latency_stats.h"
+#include "common/monitor/window_series.h"
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
 namespace skyarm::monitor {
-
-void LatencyStats::add(double seconds) {
-  if (!std::isfinite(seconds) || seconds < 0.0) {
-    ++invalid_;
-    return;
-  }
-  int bin = 0;
-  if (seconds > kMin) {
-    bin = static_cast<int>(std::floor(std::log10(seconds / kMin) * kBinsPerDecade));
-    bin = std::clamp(bin, 0, kBins - 1);
-  }
-  ++bins_[static_cast<std::size_t>(bin)];
-  if (count_ == 0) {
-    min_ = max_ = seconds;
-  } else {
-    min_ = std::min(min_, seconds);
-    max_ = std::max(max_, seconds);
-  }
-  ++count_;
-}
-
-double LatencyStats::percentile(double q) const {
-  if (count_ == 0) return 0.0;
-  q = std::clamp(q, 0.0, 1.0);
-  const auto rank = std::max<std::uint64_t>(
-      1, static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_))));
-  std::uint64_t seen = 0;
-  for (int i = 0; i < kBins; ++i) {
-    seen += bins_[static_cast<std::size_t>(i)];
-    if (seen >= rank) {
-      const double centre = kMin * std::pow(10.0, (i + 0.5) / kBinsPerDecade);
-      return std::clamp(centre, min_, max_);
-    }
-  }
-  return max_;
-}
 
 void WindowSeries::push(double t, double value) {
   if (!std::isfinite(t) || !std::isfinite(value)) return;

@@ -8,7 +8,7 @@
 
 #include <cstdint>
 
-#include "common/runtime/stats.h"
+#include "common/stats/latency_histogram.h"
 
 namespace skyarm::runtime {
 
@@ -46,7 +46,7 @@ class PeriodicTimer {
   std::int64_t start_ns() const { return start_ns_; }
 
   /// Wake-up lateness (s) of every tick returned so far.
-  const LatencyHistogram& lateness() const { return lateness_; }
+  const stats::LatencyHistogram& lateness() const { return lateness_; }
   /// Ticks dropped by the overrun policy.
   std::uint64_t skipped_ticks() const { return skipped_; }
   /// Ticks returned later than one period after their due time.
@@ -59,7 +59,7 @@ class PeriodicTimer {
   std::int64_t next_ = 0;
   std::uint64_t skipped_ = 0;
   std::uint64_t late_ = 0;
-  LatencyHistogram lateness_;
+  stats::LatencyHistogram lateness_;
 };
 
 }  // namespace skyarm::runtime

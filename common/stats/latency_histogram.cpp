@@ -1,10 +1,10 @@
-#include "common/runtime/stats.h"
+#include "common/stats/latency_histogram.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
-namespace skyarm::runtime {
+namespace skyarm::stats {
 
 void LatencyHistogram::add(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0.0) {
@@ -35,6 +35,7 @@ double LatencyHistogram::percentile(double q) const {
   // Rank of the q-quantile (nearest-rank definition), 1-based.
   const auto rank = std::max<std::uint64_t>(
       1, static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(count_))));
+  if (rank == count_) return max_;  // the largest sample, exactly (also beyond the last bin)
   std::uint64_t seen = 0;
   for (int i = 0; i < kBins; ++i) {
     seen += bins_[static_cast<std::size_t>(i)];
@@ -53,4 +54,4 @@ std::string LatencyHistogram::summary_ms() const {
   return buf;
 }
 
-}  // namespace skyarm::runtime
+}  // namespace skyarm::stats

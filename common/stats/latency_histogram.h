@@ -4,15 +4,16 @@
 ///
 /// Log-spaced bins, 100 per decade from 100 ns to 100 s (900 bins): a percentile is reported as
 /// its bin's geometric centre, within 1.2 % of the true value; min, max, mean and count are
-/// exact. Values below the first bin land in it, above the last in the last one (the max stays
-/// exact). Adding a sample is O(1) and never allocates, so it is safe on the loop path.
-/// Not thread-safe: one owner (the loop).
+/// exact, and so is the 1-quantile (the max). Values below the first bin land in it, above the
+/// last in the last one. Adding a sample is O(1) and never allocates, so it is safe on the loop path.
+/// Not thread-safe: one owner (the loop). No dependencies: the runtime, the monitor core and
+/// the tools share it.
 
 #include <array>
 #include <cstdint>
 #include <string>
 
-namespace skyarm::runtime {
+namespace skyarm::stats {
 
 class LatencyHistogram {
  public:
@@ -47,4 +48,4 @@ class LatencyHistogram {
   double max_ = 0.0;
 };
 
-}  // namespace skyarm::runtime
+}  // namespace skyarm::stats

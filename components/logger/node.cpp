@@ -1,8 +1,6 @@
 #include "components/logger/node.h"
 
 #include <sys/utsname.h>
-#include <sys/wait.h>
-#include <spawn.h>
 
 #include <cerrno>
 #include <cstdio>
@@ -11,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <optional>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -20,26 +17,20 @@
 
 #include "common/config/config_error.h"
 #include "common/config/scenario_loader.h"
-#include "common/convert/convert.h"
-#include "common/dynamics/plant.h"
 #include "common/mcap/mcap.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
-#include "common/runtime/stats.h"
+#include "common/stats/latency_histogram.h"
 #include "common/runtime/yaml_config.h"
-#include "common/sim/metrics.h"
-#include "common/sim/output.h"
+#include "components/logger/loop_records.h"
 #include "components/logger/raw_topic.h"
 #include "components/logger/recorder_schemas.h"
-
-extern char** environ;
 
 namespace skyarm::components {
 
 namespace dds = eprosima::fastdds::dds;
-using dynamics::VectorN;
 using runtime::ClockMode;
 
 LoggerConfig LoggerConfig::load(const std::string& path) {
@@ -61,8 +52,6 @@ LoggerConfig LoggerConfig::load(const std::string& path) {
 }
 
 namespace {
-
-constexpr const char* kPython = "/usr/bin/python3";
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -185,60 +174,6 @@ class RawChannel : public dds::DataReaderListener {
   std::map<eprosima::fastrtps::rtps::GUID_t, WriterSeq> writers_;
 };
 
-/// What one step's samples left for the record (indexed by state seq k).
-struct Slot {
-  bool has_state = false;
-  convert::PlantStateData state;
-  bool saturated = false;            // state k's flag: the command over [t_(k-1), t_k] was clipped
-  std::string applied_controller;    // whose command produced state k
-  bool has_truth = false;
-  VectorN delta = VectorN::Zero();
-  bool has_estimate = false;
-  convert::EstimateData estimate;
-  struct Status {
-    std::string controller_id;
-    std::string law;
-    double rho;
-    double surface_norm;
-    double t0;
-    std::uint64_t reference_seq;
-  };
-  std::vector<Status> statuses;
-  struct Command {
-    std::string controller_id;
-    VectorN u;
-  };
-  std::vector<Command> commands;
-};
-
-struct ReferenceSample {
-  bool valid = false;
-  double t = 0.0;
-  VectorN eta_d = VectorN::Zero();
-  VectorN eta_dot_d = VectorN::Zero();
-};
-
-template <class T>
-T& at(std::vector<T>& v, std::uint64_t i) {
-  if (i >= v.size()) v.resize(static_cast<std::size_t>(i) + 1);
-  return v[static_cast<std::size_t>(i)];
-}
-
-int run_process(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error(std::string("cannot start ") + args[0] + ": " + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
-  }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
-
 }  // namespace
 
 struct LoggerNode::Impl {
@@ -246,14 +181,11 @@ struct LoggerNode::Impl {
   sim::Scenario scenario;
   runtime::CommonOptions common;
   ClockMode mode;
-  dynamics::Model true_model;
-  dynamics::Plant limiter;  // only for saturate(): the plant's actuator limit
 
   // Opened before any DDS entity: an unwritable path fails before the run starts.
   std::unique_ptr<mcap::Writer> mcap;
   bool mcap_failed = false;
   std::string mcap_error;
-  std::uint64_t mcap_written = 0;
 
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
@@ -262,22 +194,12 @@ struct LoggerNode::Impl {
   RawChannel* state_channel = nullptr;
   mcap::Message message;  // reused: its data keeps its capacity
 
-  std::vector<Slot> slots;
-  std::vector<ReferenceSample> references;
-  std::uint32_t epoch = 0;
-  bool epoch_known = false;
-  std::uint64_t rejected = 0, restarts = 0, undecodable = 0;
-  std::uint64_t n_state = 0, n_truth = 0, n_estimate = 0, n_reference = 0, n_command = 0, n_status = 0;
+  /// The records' slots, epoch rule and build(): shared with `skyarm export` (loop_records.h).
+  sim::RecordAssembler assembler;
+  std::uint64_t undecodable = 0;
   std::int64_t first_ns = 0, last_ns = 0;
   bool shutdown = false;
   std::map<std::string, std::map<std::string, std::string>> controllers;  // id -> law, strength
-
-  // Filled by build().
-  std::map<std::string, std::uint64_t> missing;
-  std::string law_name;
-  /// sim_time of the reference the controller used minus t_k (realtime: how far ahead of the
-  /// state the controller's reference was; lockstep: 0).
-  runtime::LatencyHistogram reference_lead;
 
   static std::unique_ptr<mcap::Writer> open_mcap(const LoggerConfig& c) {
     if (c.mcap.empty()) return nullptr;
@@ -296,8 +218,8 @@ struct LoggerNode::Impl {
   }
 
   Impl(const LoggerConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
-      : cfg(c), scenario(s), common(o), mode(o.clock_mode()), true_model(s.true_model_params()),
-        limiter(true_model, s.plant, nullptr, nullptr), mcap(open_mcap(c)), participant(o.participant(cfg.source_id)) {
+      : cfg(c), scenario(s), common(o), mode(o.clock_mode()), mcap(open_mcap(c)),
+        participant(o.participant(cfg.source_id)), assembler(scenario, mode == ClockMode::kLockstep) {
     for (const auto& t : runtime::kAllTopics) {
       const std::string profile = recorder_profile(t, mode);
       std::uint16_t channel_id = 0;
@@ -364,24 +286,6 @@ struct LoggerNode::Impl {
   /// Realtime: the recorder profile; lockstep: the topic's own (lossless) lockstep profile.
   std::string profile(const char* recorder) const { return mode == ClockMode::kLockstep ? std::string() : recorder; }
 
-  bool accept_epoch(std::uint32_t e) {
-    if (!epoch_known) {
-      epoch = e;
-      epoch_known = true;
-      return true;
-    }
-    if (e == epoch) return true;
-    if (e > epoch) {
-      spdlog::info("epoch {} -> {}: the plant was reset, recording restarts", epoch, e);
-      epoch = e;
-      slots.clear();
-      references.clear();
-      ++restarts;
-      return true;
-    }
-    return false;  // a late sample of an older epoch
-  }
-
   void record(const RawChannel& ch, const RawSample& s, const dds::SampleInfo& info) {
     if (!mcap || mcap_failed) return;
     message.channel_id = ch.channel_id();
@@ -393,7 +297,6 @@ struct LoggerNode::Impl {
     message.data.assign(s.bytes);
     try {
       mcap->write(message);
-      ++mcap_written;
     } catch (const mcap::McapError& e) {
       fail_mcap(e.what());
     }
@@ -402,9 +305,15 @@ struct LoggerNode::Impl {
   void fail_mcap(const std::string& what) {
     mcap_failed = true;
     mcap_error = what;
-    spdlog::error("recording to {} failed: {} ({} messages written before stay readable); stopping", cfg.mcap,
-                  what, mcap_written);
+    const std::uint64_t in_file = mcap_in_file();
+    const std::uint64_t accepted = mcap->statistics().message_count;
+    spdlog::error("recording to {} failed: {} ({} messages in the file stay readable; {} of the chunk that was "
+                  "open are lost); stopping",
+                  cfg.mcap, what, in_file, accepted - in_file);
   }
+
+  /// Messages in complete chunks of the file: all written ones once it is closed.
+  std::uint64_t mcap_in_file() const { return mcap ? mcap->messages_in_file() : 0; }
 
   template <class T>
   bool decode_or_count(const RawSample& s, T* out, const char* topic) {
@@ -415,79 +324,30 @@ struct LoggerNode::Impl {
     return false;
   }
 
-  void on_sample(const msg::PlantState& s) {
+  /// Files a loop sample into the assembler (loop_records.h), logging what it did not use.
+  template <class T>
+  void file(const T& s) {
     std::string error;
-    if (!accept_epoch(s.header().epoch())) return;
-    Slot& slot = at(slots, s.header().seq());
-    if (!convert::from_msg(s, &slot.state, &error)) {
-      ++rejected;
-      spdlog::warn("state {}: {}", s.header().seq(), error);
-      return;
-    }
-    slot.has_state = true;
-    slot.saturated = s.saturated();
-    slot.applied_controller = s.applied_controller().to_string();
-    ++n_state;
-  }
-  void on_sample(const msg::PlantTruth& s) {
-    std::string error;
-    if (!accept_epoch(s.header().epoch())) return;
-    Slot& slot = at(slots, s.header().seq());
-    if (convert::from_msg(s, &slot.delta, &error)) {
-      slot.has_truth = true;
-      ++n_truth;
-    } else {
-      ++rejected;
+    const std::uint32_t before = assembler.epoch();
+    const Fed f = feed(assembler, s, &error);
+    if (f == Fed::kRestarted) {
+      spdlog::info("epoch {} -> {}: the plant was reset, recording restarts", before, assembler.epoch());
+    } else if (f == Fed::kRejected) {
+      spdlog::warn("{} {}: {}", runtime::Topic<T>::kName, s.header().seq(), error);
     }
   }
-  void on_sample(const msg::DisturbanceEstimate& s) {
-    std::string error;
-    if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) return;
-    Slot& slot = at(slots, s.header().state_seq());
-    if (convert::from_msg(s, &slot.estimate, &error)) {
-      slot.has_estimate = true;
-      ++n_estimate;
-    } else {
-      ++rejected;
-    }
-  }
-  void on_sample(const msg::Reference& s) {
-    std::string error;
-    if (!accept_epoch(s.header().epoch())) return;
-    convert::ReferenceData d;
-    if (convert::from_msg(s, &d, &error)) {
-      ReferenceSample& r = at(references, s.header().seq());
-      r.valid = true;
-      r.t = s.header().sim_time();
-      r.eta_d = d.eta_d;
-      r.eta_dot_d = d.eta_dot_d;
-      ++n_reference;
-    } else {
-      ++rejected;
-    }
-  }
+  void on_sample(const msg::PlantState& s) { file(s); }
+  void on_sample(const msg::PlantTruth& s) { file(s); }
+  void on_sample(const msg::DisturbanceEstimate& s) { file(s); }
+  void on_sample(const msg::Reference& s) { file(s); }
+  void on_sample(const msg::ControlCommand& s) { file(s); }
   void on_sample(const msg::ControllerStatus& s) {
     auto& c = controllers[s.controller_id().to_string()];
     if (c.empty()) {
       c["law"] = s.law().to_string();
       c["strength"] = std::to_string(s.strength());
     }
-    if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) return;
-    at(slots, s.header().state_seq())
-        .statuses.push_back({s.controller_id().to_string(), s.law().to_string(), s.rho(), s.surface_norm(), s.t0(),
-                             s.header().reference_seq()});
-    ++n_status;
-  }
-  void on_sample(const msg::ControlCommand& s) {
-    std::string error;
-    if (!accept_epoch(s.header().epoch()) || s.header().state_seq() == msg::kNoInput) return;
-    VectorN u;
-    if (convert::from_msg(s, &u, &error)) {
-      at(slots, s.header().state_seq()).commands.push_back({s.controller_id().to_string(), u});
-      ++n_command;
-    } else {
-      ++rejected;
-    }
+    file(s);
   }
   void on_sample(const msg::SimControl& s) {
     if (s.command() == msg::SIM_SHUTDOWN && !shutdown) {
@@ -553,7 +413,7 @@ struct LoggerNode::Impl {
     }
     nlohmann::json j;
     j["mcap"] = cfg.mcap;
-    j["messages_written"] = mcap_written;
+    j["messages_written"] = mcap_in_file();  // readable in the file (a failed recorder's open chunk is not)
     j["received"] = received;
     j["lost"] = lost;
     j["undecodable"] = undecodable;
@@ -562,164 +422,24 @@ struct LoggerNode::Impl {
     return j;
   }
 
-  /// Builds the simulator's records from the slots (see node.h). Fills `missing`.
-  std::vector<sim::StepRecord> build(double* t0) {
-    std::vector<sim::StepRecord> records;
-    missing.clear();
-    reference_lead.reset();
-    std::optional<sim::StepRecord> prev;
-    *t0 = 0.0;
-    bool t0_set = false;
-    for (std::size_t k = 0; k < slots.size(); ++k) {
-      const Slot& s = slots[k];
-      if (!s.has_state) {
-        ++missing["state"];
-        continue;
-      }
-      sim::StepRecord r = prev.value_or(sim::StepRecord());
-      r.t = s.state.t;
-      r.eta = s.state.eta;
-      r.eta_dot = s.state.eta_dot;
-      if (s.has_truth) r.delta = s.delta; else ++missing["truth"];
-      if (s.has_estimate) {
-        r.delta_hat = s.estimate.delta_hat;
-        r.S = s.estimate.S;
-      } else {
-        ++missing["estimate"];
-      }
-      // Whose command acted after state k: state k+1 says; else the only/first one.
-      const Slot* next = k + 1 < slots.size() && slots[k + 1].has_state ? &slots[k + 1] : nullptr;
-      const std::string owner = next ? next->applied_controller : std::string();
-      const Slot::Status* status = nullptr;
-      for (const auto& st : s.statuses) {
-        if (st.controller_id == owner || (owner.empty() && status == nullptr)) status = &st;
-      }
-      if (!status && !s.statuses.empty()) status = &s.statuses.front();
-      if (status) {
-        r.rho = status->rho;
-        r.surface_norm = status->surface_norm;
-        law_name = status->law;
-        if (!t0_set) {
-          *t0 = status->t0;
-          t0_set = true;
-        }
-        const std::uint64_t rs = status->reference_seq;
-        if (rs < references.size() && references[static_cast<std::size_t>(rs)].valid) {
-          const ReferenceSample& ref = references[static_cast<std::size_t>(rs)];
-          reference_lead.add(ref.t - s.state.t);
-          if (mode == ClockMode::kLockstep) {
-            r.eta_d = ref.eta_d;
-            r.eta_dot_d = ref.eta_dot_d;
-          }
-        } else {
-          ++missing["reference"];
-        }
-      } else {
-        ++missing["controller_status"];
-      }
-      if (mode == ClockMode::kRealtime) {
-        // The plant's true tracking error at t_k: eta_d(t_k) from the scenario's reference
-        // signal (what the reference process publishes), not the possibly later reference the
-        // controller compared with (its lead is reported as reference_lead_s).
-        r.eta_d = scenario.reference.value(r.t);
-        r.eta_dot_d = scenario.reference.first_derivative(r.t);
-      }
-      if (next) {
-        r.u = next->state.u_applied;
-        r.saturated = next->saturated;
-      } else if (!s.commands.empty()) {
-        const Slot::Command* cmd = &s.commands.front();
-        for (const auto& c : s.commands) {
-          if (status && c.controller_id == status->controller_id) cmd = &c;
-        }
-        r.u = limiter.saturate(cmd->u);
-        r.saturated = (r.u.array() != cmd->u.array()).any();
-      } else {
-        ++missing["command"];
-      }
-      records.push_back(r);
-      prev = r;
-    }
-    return records;
-  }
-
-  void write_exact_csv(const std::string& path, const std::vector<sim::StepRecord>& records) const {
-    std::FILE* f = std::fopen(path.c_str(), "w");
-    if (!f) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
-    std::fprintf(f, "%s\n", sim::csv_header().c_str());
-    for (const auto& r : records) {
-      std::fprintf(f, "%.17g", r.t);
-      for (const VectorN* v : {&r.eta, &r.eta_d, &r.eta_dot, &r.eta_dot_d, &r.delta, &r.delta_hat, &r.S, &r.u}) {
-        for (int i = 0; i < dynamics::kDof; ++i) std::fprintf(f, ",%.17g", (*v)[i]);
-      }
-      std::fprintf(f, ",%.17g,%.17g,%d\n", r.rho, r.surface_norm, r.saturated ? 1 : 0);
-    }
-    if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path);
-  }
-
   int write_outputs() {
-    double t0 = 0.0;
-    const std::vector<sim::StepRecord> records = build(&t0);
-    std::uint64_t gaps = 0;
-    for (const auto& [what, n] : missing) {
-      gaps += n;
-      spdlog::warn("{} step(s) without a {} sample{}", n, what,
-                   mode == ClockMode::kRealtime ? " (filled with the previous step's value)" : "");
-    }
-    if (records.empty()) {
-      spdlog::error("nothing recorded: no plant state arrived (domain {})", common.domain);
-      return 1;
-    }
-    const auto law = control::parse_law(law_name);
-    if (!law) {
-      spdlog::error("no controller status recorded: cannot tell which law ran");
-      return 1;
-    }
-    std::error_code ec;
-    std::filesystem::create_directories(cfg.out_dir, ec);
-    if (ec) throw std::runtime_error("cannot create " + cfg.out_dir + ": " + ec.message());
-    const std::string yaml = config::emit_scenario_yaml(scenario);
-    {
-      std::ofstream file(cfg.out_dir + "/scenario.yaml");
-      file << yaml;
-      if (!file) throw std::runtime_error("cannot write " + cfg.out_dir + "/scenario.yaml");
-    }
-    const std::string csv = cfg.out_dir + "/" + control::to_string(*law) + ".csv";
-    sim::write_csv(csv, records, cfg.csv_stride);
-    if (!cfg.exact_csv.empty()) write_exact_csv(cfg.exact_csv, records);
-    const sim::RunMetrics metrics = sim::compute_metrics(records, scenario, *law, t0);
-    const double wall = last_ns > first_ns ? (last_ns - first_ns) * 1e-9 : 0.0;
-    const double sim_span = records.back().t - records.front().t;
-    nlohmann::json summary =
-        sim::summary_json(scenario, yaml, {metrics}, {wall > 0 ? sim_span / wall : 0.0});
-    nlohmann::json dist;
-    dist["mode"] = runtime::to_string(mode);
-    dist["records"] = records.size();
-    dist["samples"] = {{"state", n_state},       {"truth", n_truth},     {"estimate", n_estimate},
-                       {"reference", n_reference}, {"command", n_command}, {"controller_status", n_status}};
-    dist["missing"] = missing;
-    dist["rejected_samples"] = rejected;
-    dist["recording_restarts"] = restarts;
-    dist["reference_lead_s"] = {{"p50", reference_lead.p50()}, {"p99", reference_lead.p99()},
-                                {"max", reference_lead.max()}, {"steps_behind_state", reference_lead.invalid()}};
-    dist["recording"] = recording_json();
-    summary["distributed"] = dist;
-    sim::write_json(cfg.out_dir + "/summary.json", summary);
-    spdlog::info("wrote {} records to {} and {}/summary.json", records.size(), csv, cfg.out_dir);
-    if (cfg.plots) {
-      const std::vector<std::string> args{kPython, SKYARM_PLOT_SCRIPT, "--dir", cfg.out_dir,
-                                          "--tc1", std::to_string(scenario.observer.Tc1),
-                                          "--tc23", std::to_string(scenario.controller.Tc2 + scenario.controller.Tc3),
-                                          "--title", scenario.name + " (distributed, " + runtime::to_string(mode) + ")",
-                                          "--laws", control::to_string(*law)};
-      const int rc = run_process(args);
-      if (rc != 0) {
-        spdlog::error("plotting failed ({} exited with {}); CSV and JSON are written", SKYARM_PLOT_SCRIPT, rc);
-        return 1;
-      }
-    }
-    if (mode == ClockMode::kLockstep && gaps > 0) {
-      spdlog::error("lockstep recording has {} gap(s): the run is not complete", gaps);
+    LoopOutputOptions o;
+    o.out_dir = cfg.out_dir;
+    o.csv_stride = cfg.csv_stride;
+    o.exact_csv = cfg.exact_csv;
+    o.plots = cfg.plots;
+    o.title = scenario.name + " (distributed, " + runtime::to_string(mode) + ")";
+    o.wall_seconds = last_ns > first_ns ? (last_ns - first_ns) * 1e-9 : 0.0;
+    o.no_state_hint = " (domain " + std::to_string(common.domain) + ")";
+    o.distributed_extra["recording"] = recording_json();
+    const LoopOutputResult r = write_loop_outputs(assembler, scenario, o, [](LogLevel level, const std::string& m) {
+      if (level == LogLevel::kInfo) spdlog::info("{}", m);
+      else if (level == LogLevel::kWarn) spdlog::warn("{}", m);
+      else spdlog::error("{}", m);
+    });
+    if (!r.ok()) return 1;
+    if (mode == ClockMode::kLockstep && r.gaps > 0) {
+      spdlog::error("lockstep recording has {} gap(s): the run is not complete", r.gaps);
       return 1;
     }
     return 0;
@@ -736,7 +456,7 @@ struct LoggerNode::Impl {
           mcap->add_metadata("skyarm.controllers", m);
         }
         mcap->close();
-        spdlog::info("recorded {} messages on {} topics to {}", mcap_written, channels.size(), cfg.mcap);
+        spdlog::info("recorded {} messages on {} topics to {}", mcap_in_file(), channels.size(), cfg.mcap);
         return true;
       } catch (const mcap::McapError& e) {
         fail_mcap(e.what());
@@ -791,10 +511,11 @@ int LoggerNode::run() { return impl_->run(); }
 
 std::string LoggerNode::summary() const {
   const Impl& m = *impl_;
-  std::string s = "samples: state " + std::to_string(m.n_state) + ", truth " + std::to_string(m.n_truth) +
-                  ", estimate " + std::to_string(m.n_estimate) + ", reference " + std::to_string(m.n_reference) +
-                  ", command " + std::to_string(m.n_command) + ", controller status " + std::to_string(m.n_status) +
-                  "; rejected " + std::to_string(m.rejected);
+  const sim::SampleCounts& n = m.assembler.counts();
+  std::string s = "samples: state " + std::to_string(n.state) + ", truth " + std::to_string(n.truth) +
+                  ", estimate " + std::to_string(n.estimate) + ", reference " + std::to_string(n.reference) +
+                  ", command " + std::to_string(n.command) + ", controller status " + std::to_string(n.controller_status) +
+                  "; rejected " + std::to_string(m.assembler.rejected());
   std::uint64_t lost = 0, received = 0;
   std::string per_topic;
   for (const auto& ch : m.channels) {
@@ -807,7 +528,7 @@ std::string LoggerNode::summary() const {
   }
   s += "; recorded " + std::to_string(received) + " samples on " + std::to_string(m.channels.size()) +
        " topics, lost " + std::to_string(lost) + (per_topic.empty() ? "" : ":" + per_topic);
-  if (m.mcap) s += "; mcap " + m.cfg.mcap + " (" + std::to_string(m.mcap_written) + " messages)";
+  if (m.mcap) s += "; mcap " + m.cfg.mcap + " (" + std::to_string(m.mcap_in_file()) + " messages)";
   return s;
 }
 

@@ -5,7 +5,9 @@
 /// bytes exactly as received), writes them to an MCAP file (--mcap PATH or logger.mcap), and at
 /// the end writes the SAME outputs as the in-process simulator (`skyarm sim`), rebuilt from the
 /// decoded samples through common/sim's writers and the same plot script: <out>/<law>.csv,
-/// <out>/summary.json, <out>/scenario.yaml, <out>/fig*.png.
+/// <out>/summary.json, <out>/scenario.yaml, <out>/fig*.png. The rebuild is sim::RecordAssembler
+/// fed by components/logger/loop_records.h, shared with `skyarm export`. Its participant is
+/// UDPv4-only by default (main.cpp says why).
 ///
 /// I/O contract (every reader a raw queue: every sample is taken, recorded, then decoded)
 ///   reads  skyarm/plant/state           PlantState          recorder_reader | lockstep_reader
@@ -38,7 +40,9 @@
 /// opened; a SIGKILLed recorder leaves every closed chunk readable. The file is opened before
 /// any DDS entity: an unwritable path exits 2 naming it. A write failure during the run (disk
 /// full) stops the recording with an error naming the file and the OS error, the CSV outputs
-/// are still attempted, and the process exits 1; everything flushed before stays readable.
+/// are still attempted, and the process exits 1; everything flushed before stays readable, and
+/// the count reported ("N messages in the file stay readable", summary.json messages_written)
+/// is what the file holds (mcap::Writer::messages_in_file).
 ///
 /// Losses: per topic and per writer (GUID), received vs. the writer's RTPS sequence numbers
 /// between the first and last sample received ("lost"), plus what DDS reports (on_sample_lost)

@@ -125,8 +125,8 @@ struct PlantNode::Impl {
   std::uint64_t rejected = 0;
   std::uint64_t rejected_size = 0, rejected_epoch = 0, rejected_order = 0, rejected_stale = 0;
   std::uint64_t safe_steps = 0, holding_steps = 0;
-  runtime::LatencyHistogram loop_latency;
-  runtime::LatencyHistogram command_age;
+  stats::LatencyHistogram loop_latency;
+  stats::LatencyHistogram command_age;
   std::array<std::int64_t, kRing> publish_ns{};
   std::array<std::uint64_t, kRing> publish_seq{};
   RateLimitedLog reject_log{std::chrono::seconds(1)};
@@ -156,7 +156,7 @@ struct PlantNode::Impl {
   long max_gap_steps = 0;
   std::int64_t max_owner_gap_ns = 0;   // the same, between one owner's consecutive commands
   long max_owner_gap_steps = 0;
-  runtime::LatencyHistogram step_change;  // ||u_k - u_(k-1)||, same owner (units of u, not s)
+  stats::LatencyHistogram step_change;  // ||u_k - u_(k-1)||, same owner (units of u, not s)
   struct OwnerChange {
     std::string from, to;
     double t = 0.0;                     // sim time of the first applied command of `to`

@@ -79,7 +79,7 @@
 #include "common/dynamics/plant.h"
 #include "common/runtime/app.h"
 #include "common/runtime/participant.h"
-#include "common/runtime/stats.h"
+#include "common/stats/latency_histogram.h"
 #include "common/sim/scenario.h"
 
 namespace skyarm::components {

@@ -17,6 +17,10 @@ vars:
   scenario: ${launch_dir}/../scenarios/paper.yaml
   profiles: ${launch_dir}/../qos/skyarm_profiles.xml
   participant_profile: skyarm_participant
+  # The recorder on UDPv4 only: its readers have data-sharing off, and such a reader on shared
+  # memory + UDPv4 gets every sample twice, which costs 1.55x the CPU (bench/RESULTS.md,
+  # "Recorder"). Realtime only: see docs/decisions.md for why lockstep.yaml does not.
+  recorder_participant_profile: skyarm_participant_udp
   config_dir: ${launch_dir}/../config
   law: pt-aftsmc
   mode: realtime
@@ -28,7 +32,7 @@ processes:
   - name: logger
     executable: logger
     args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
-           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --profiles, "${profiles}", --participant-profile, "${recorder_participant_profile}",
            --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --out, "${out}", --mcap, "${out}/run.mcap"]
     exit_ends_launch: true

@@ -63,3 +63,12 @@ add_dependencies(sweep_e2e_test skyarm plant observer controller reference logge
 skyarm_add_test(recorder_e2e_test SOURCES recorder_test.cpp
   LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 600)
 add_dependencies(recorder_e2e_test skyarm plant observer controller reference logger)
+# Issue 6: the logger process on a full disk (a tmpfs in a private mount namespace; skips unless root).
+skyarm_add_test(recorder_disk_full_e2e_test SOURCES recorder_disk_full_test.cpp
+  LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 120)
+add_dependencies(recorder_disk_full_e2e_test skyarm plant observer controller reference logger)
+# `skyarm export` rebuilds the simulator's outputs from a recording (tools/mcap/export_run.h):
+# a 2 s lockstep run recorded, exported, compared with the logger's own CSV; synthetic files.
+skyarm_add_test(export_run_e2e_test SOURCES export_run_test.cpp
+  LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 300)
+add_dependencies(export_run_e2e_test skyarm plant observer controller reference logger)

@@ -32,6 +32,7 @@
 #include "common/mcap/mcap.h"
 #include "components/logger/raw_topic.h"
 #include "tests/common/test_domain.h"
+#include "tests/e2e/lockstep_loop.h"
 #include "tests/e2e/process_group.h"
 #include "tests/e2e/subprocess.h"
 
@@ -57,13 +58,9 @@ std::vector<std::string> args(const char* name, int domain, const std::vector<st
 
 /// Starts observer, reference, controller and plant (lockstep, `duration` s) in `group`.
 void start_loop(testing::ProcessGroup& group, int domain, const std::string& dir, double duration) {
-  const std::string plant_cfg = dir + "/plant.yaml";
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 4\nlockstep:\n  command_timeout: 60\n";
-  group.start("observer", args("observer", domain, {}), dir + "/observer.log");
-  group.start("reference", args("reference", domain, {}), dir + "/reference.log");
-  group.start("controller", args("controller", domain, {"--law", "pt-aftsmc"}), dir + "/controller.log");
-  group.start("plant", args("plant", domain, {"--config", plant_cfg, "--duration", std::to_string(duration)}),
-              dir + "/plant.log");
+  testing::start_lockstep_loop(
+      group, [domain](const char* name, const std::vector<std::string>& extra) { return args(name, domain, extra); },
+      dir, duration);
 }
 
 struct Recorded {

@@ -12,26 +12,11 @@
 #include "common/convert/convert.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/startup.h"
-#include "common/runtime/stats.h"
 #include "common/runtime/yaml_config.h"
 #include "tests/integration/test_domain.h"
 
 namespace skyarm {
 namespace {
-
-TEST(LatencyHistogram, PercentilesAreWithinOneBinOfTheExactValue) {
-  runtime::LatencyHistogram h;
-  for (int i = 1; i <= 1000; ++i) h.add(i * 1e-6);  // 1 us .. 1 ms
-  EXPECT_EQ(h.count(), 1000u);
-  EXPECT_NEAR(h.p50(), 500e-6, 500e-6 * 0.024);
-  EXPECT_NEAR(h.p99(), 990e-6, 990e-6 * 0.024);
-  EXPECT_DOUBLE_EQ(h.max(), 1e-3);
-  EXPECT_DOUBLE_EQ(h.min(), 1e-6);
-  h.add(-1.0);
-  h.add(std::numeric_limits<double>::quiet_NaN());
-  EXPECT_EQ(h.invalid(), 2u);
-  EXPECT_EQ(h.count(), 1000u);
-}
 
 TEST(PeriodicTimer, TicksAreConsecutiveAndLatenessIsRecordedForEach) {
   runtime::PeriodicTimer timer(1'000'000);

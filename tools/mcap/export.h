@@ -17,6 +17,9 @@
 /// The file is read twice (column widths, then rows). Topics of a type that is not a SkyArm
 /// type are skipped (listed in `skipped`). A payload that does not deserialize is counted per
 /// topic and left out of the CSV.
+///
+/// `skyarm export` then also writes the simulator's outputs for a recorded control loop
+/// (<law>.csv, summary.json, scenario.yaml, fig*.png): tools/mcap/export_run.h.
 
 #include <cstdint>
 #include <map>

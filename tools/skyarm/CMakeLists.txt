@@ -3,16 +3,14 @@
 add_executable(skyarm main.cpp sim_command.cpp)
 target_link_libraries(skyarm PRIVATE skyarm_sim skyarm_config CLI11::CLI11)
 target_sources(skyarm PRIVATE info_command.cpp)  # MCAP engineer: skyarm info, skyarm export
-target_link_libraries(skyarm PRIVATE skyarm_mcap_info $<$<BOOL:${SKYARM_WITH_DDS}>:skyarm_mcap_export>)
+target_link_libraries(skyarm PRIVATE skyarm_mcap_info $<$<BOOL:${SKYARM_WITH_DDS}>:skyarm_mcap_export>
+  $<$<BOOL:${SKYARM_WITH_DDS}>:skyarm_mcap_export_run>)
 target_include_directories(skyarm PRIVATE ${PROJECT_SOURCE_DIR})
 if(SKYARM_WITH_DDS)
   target_sources(skyarm PRIVATE dds_commands.cpp)
   target_link_libraries(skyarm PRIVATE skyarm_runtime)
   target_compile_definitions(skyarm PRIVATE SKYARM_WITH_DDS=1)
 endif()
-# `skyarm sim` runs the plot script from the source tree (absolute path compiled in).
-target_compile_definitions(skyarm PRIVATE
-  SKYARM_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_run.py")
 
 # Tools engineer: the launcher (no DDS: plain POSIX + yaml-cpp) and the DDS inspection tools.
 # skyarm_launch and skyarm_dds_tools are libraries so tests and bench/ can reuse them.

@@ -15,9 +15,6 @@
 /// Exit codes: 0 ok (a violated guarantee is a finding, reported, not a failure of the tool),
 /// 2 bad input (flags, scenario file), 1 runtime failure (cannot write, plotting failed).
 
-#include <sys/wait.h>
-#include <spawn.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -36,19 +33,12 @@
 #include "common/sim/closed_loop.h"
 #include "common/sim/metrics.h"
 #include "common/sim/output.h"
+#include "common/sim/plots.h"
 #include "tools/skyarm/commands.h"
-
-extern char** environ;
 
 namespace skyarm::tools {
 
 namespace {
-
-#ifndef SKYARM_PLOT_SCRIPT
-#error "SKYARM_PLOT_SCRIPT must be defined (absolute path of tools/plot/plot_run.py)"
-#endif
-constexpr const char* kPlotScript = SKYARM_PLOT_SCRIPT;
-constexpr const char* kPython = "/usr/bin/python3";
 
 struct SimOptions {
   std::string scenario_path;
@@ -102,49 +92,15 @@ std::string format_guarantee(const sim::Guarantee& g) {
   return buf;
 }
 
-/// Runs argv without a shell; returns the exit status or throws with a clear message.
-int run_process(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error(std::string("cannot start ") + args[0] + ": " + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
-  }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  return 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
-}
-
 void make_plots(const SimOptions& opt, const sim::Scenario& scenario,
                 const std::vector<control::Law>& laws) {
-  if (!std::filesystem::exists(kPython)) {
-    throw std::runtime_error(std::string("plots need ") + kPython +
-                             " with matplotlib (apt-get install python3-matplotlib); "
-                             "use --no-plots to skip them");
-  }
-  if (!std::filesystem::exists(kPlotScript)) {
-    throw std::runtime_error(std::string("plot script not found: ") + kPlotScript +
-                             " (use --no-plots to skip plots)");
-  }
-  std::vector<std::string> args{kPython, kPlotScript, "--dir", opt.out_dir,
-                                "--tc1", std::to_string(scenario.observer.Tc1),
-                                "--tc23",
-                                std::to_string(scenario.controller.Tc2 + scenario.controller.Tc3),
-                                "--title", scenario.name, "--laws"};
-  for (control::Law law : laws) args.emplace_back(control::to_string(law));
-  const int status = run_process(args);
-  if (status == 3) {
-    throw std::runtime_error(std::string(kPython) +
-                             " has no matplotlib (apt-get install python3-matplotlib); "
-                             "use --no-plots to skip plots");
-  }
-  if (status != 0) {
-    throw std::runtime_error("plotting failed (" + std::string(kPlotScript) + " exited with " +
-                             std::to_string(status) + "); the CSV and JSON outputs are written");
-  }
+  sim::RunPlots r{opt.out_dir, scenario.observer.Tc1, scenario.controller.Tc2 + scenario.controller.Tc3,
+                  scenario.name, {}};
+  for (control::Law law : laws) r.laws.emplace_back(control::to_string(law));
+  std::string why;
+  const sim::PlotStatus status = sim::plot_run(r, &why);
+  if (status == sim::PlotStatus::kNoMatplotlib) throw std::runtime_error(why + "; use --no-plots to skip plots");
+  if (status != sim::PlotStatus::kWritten) throw std::runtime_error(why + "; the CSV and JSON outputs are written");
 }
 
 int run_sim(const SimOptions& opt) {

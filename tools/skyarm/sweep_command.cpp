@@ -29,7 +29,6 @@
 /// is a row with its exit code and the reason, not a failure of the sweep.
 
 #include <fcntl.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -54,12 +53,11 @@
 
 #include "common/config/config_error.h"
 #include "common/config/scenario_loader.h"
+#include "common/sim/plots.h"
 #include "tools/skyarm/commands.h"
 #include "tools/skyarm/launch_file.h"
 #include "tools/skyarm/launcher.h"
 #include "tools/skyarm/sweep.h"
-
-extern char** environ;
 
 namespace skyarm::tools {
 
@@ -67,12 +65,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-#ifndef SKYARM_PLOT_SCRIPT
-#error "SKYARM_PLOT_SCRIPT must be defined (absolute path of tools/plot/plot_run.py)"
-#endif
 /// The source tree, from the plot script's compiled-in path (tools/plot/plot_run.py).
-fs::path source_dir() { return fs::path(SKYARM_PLOT_SCRIPT).parent_path().parent_path().parent_path(); }
-constexpr const char* kPython = "/usr/bin/python3";
+fs::path source_dir() { return fs::path(sim::plot_run_script()).parent_path().parent_path().parent_path(); }
+constexpr const char* kPython = sim::kPlotPython;
 
 struct SweepOptions {
   std::string launch_file;
@@ -366,17 +361,7 @@ void plot(const std::string& out_dir, const std::string& title) {
   if (!fs::exists(script)) throw std::runtime_error("plot script not found: " + script.string() + " (use --no-plot)");
   std::vector<std::string> args{kPython, script.string(), "--csv", out_dir + "/sweep.csv",
                                 "--out", out_dir + "/sweep.png", "--title", title};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ);
-  if (rc != 0) throw std::runtime_error(std::string("cannot start ") + kPython + ": " + std::strerror(rc));
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  if (sim::run_process(args) != 0) {
     throw std::runtime_error("plotting failed (" + script.string() + "); sweep.csv and sweep.md are written");
   }
 }

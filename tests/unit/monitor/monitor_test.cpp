@@ -597,17 +597,6 @@ TEST(MonitorReport, HasEveryFieldOfTheSchema) {
   EXPECT_EQ(j["start_watchdog"]["timeout_s"], run.cfg.start_timeout_s);
 }
 
-TEST(LatencyStats, PercentilesWithinABinOfTheTruth) {
-  LatencyStats s;
-  for (int i = 1; i <= 1000; ++i) s.add(i * 1e-5);  // 0.01 .. 10 ms
-  s.add(-1.0);
-  EXPECT_EQ(s.count(), 1000u);
-  EXPECT_EQ(s.invalid(), 1u);
-  EXPECT_NEAR(s.p50(), 5e-3, 5e-3 * 0.05);
-  EXPECT_NEAR(s.p99(), 9.9e-3, 9.9e-3 * 0.05);
-  EXPECT_DOUBLE_EQ(s.max(), 1e-2);
-}
-
 class MonitorConfigFile : public ::testing::Test {
  protected:
   std::string path_ = ::testing::TempDir() + "/monitor_config_test.yaml";

@@ -11,3 +11,5 @@ skyarm_add_test(sim_cli_test SOURCES cli_test.cpp
 add_dependencies(sim_cli_test skyarm)
 skyarm_add_test(sim_closed_loop_delay_test SOURCES closed_loop_delay_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 300)
 skyarm_add_test(sim_sweep_test SOURCES sweep_test.cpp ${PROJECT_SOURCE_DIR}/tools/skyarm/sweep.cpp LIBS nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)
+# Rebuilding a distributed run's records from synthetic samples (no DDS): common/sim/record_assembly.h.
+skyarm_add_test(sim_record_assembly_test SOURCES record_assembly_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 60)
