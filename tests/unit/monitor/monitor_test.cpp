@@ -9,6 +9,8 @@
 #include <functional>
 #include <string>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "common/config/config_error.h"
@@ -599,7 +601,8 @@ TEST(MonitorReport, HasEveryFieldOfTheSchema) {
 
 class MonitorConfigFile : public ::testing::Test {
  protected:
-  std::string path_ = ::testing::TempDir() + "/monitor_config_test.yaml";
+  // One file per process: ctest runs each test of this fixture as its own process, in parallel.
+  std::string path_ = ::testing::TempDir() + "/monitor_config_test_" + std::to_string(::getpid()) + ".yaml";
   void write(const std::string& text) { std::ofstream(path_) << text; }
   void TearDown() override { std::remove(path_.c_str()); }
 };
