@@ -293,6 +293,13 @@ dds::DataReader* create_reader(Participant& participant, const char* topic_name,
 void delete_writer(Participant& participant, dds::DataWriter* w) {
   if (!w) return;
   w->set_listener(nullptr);
+  // A reliable writer's last samples may still be unacknowledged (a lost datagram is repaired
+  // on the next heartbeat); deleting it at once loses them for good. Seen: a lockstep
+  // controller's last status, written just before SIM_SHUTDOWN, never reached the recorder.
+  // Bounded, so a matched reader that died costs at most this.
+  if (w->get_qos().reliability().kind == dds::RELIABLE_RELIABILITY_QOS) {
+    (void)w->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(0, 300'000'000));
+  }
   const ReturnCode_t rc = participant.publisher()->delete_datawriter(w);
   if (rc != ReturnCode_t::RETCODE_OK) {
     spdlog::error("delete_datawriter failed ({})", rc_name(rc));
