@@ -293,7 +293,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
-    <!-- Lockstep (every topic but status): reliable, KEEP_ALL bounded to 4096 samples, transient-local, 5 ms heartbeat, no deadline, no liveliness lease, no data-sharing. A full history blocks write() until readers acknowledge (up to 1 s, then write() fails and the component retries): lossless back-pressure, wanted in lockstep. -->
+    <!-- Lockstep (every topic but status): reliable, KEEP_ALL bounded to 4096 samples, transient-local, 5 ms heartbeat, no deadline, no liveliness lease. A full history blocks write() until readers acknowledge (up to 1 s, then write() fails and the component retries): lossless back-pressure, wanted in lockstep. -->
     <data_writer profile_name="lockstep_writer">
       <topic>
         <historyQos><kind>KEEP_ALL</kind></historyQos>
@@ -303,11 +303,6 @@
         <reliability><kind>RELIABLE</kind><max_blocking_time><sec>1</sec><nanosec>0</nanosec></max_blocking_time></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-        <!-- Data-sharing OFF: with it (2.9's default AUTO), 1 run in 6 under CPU load stalled at
-             start: a reader matched on both sides never got the one state the lockstep plant
-             writes, and nothing resent it. Through the transports the 5 ms heartbeat repairs
-             any loss (docs/decisions.md). -->
-        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
     </data_writer>
@@ -334,11 +329,6 @@
         <ownership><kind>EXCLUSIVE</kind></ownership>
         <ownershipStrength><value>10</value></ownershipStrength>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-        <!-- Data-sharing OFF: with it (2.9's default AUTO), 1 run in 6 under CPU load stalled at
-             start: a reader matched on both sides never got the one state the lockstep plant
-             writes, and nothing resent it. Through the transports the 5 ms heartbeat repairs
-             any loss (docs/decisions.md). -->
-        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod></times>
     </data_writer>

@@ -78,7 +78,7 @@ namespace {
 // ---- launch helpers: this test's command lines (UDPv4 only, shorter timeouts) ----
 // Differences: every process on the UDP-only participant profile (in one of ~12 early runs on
 // the default shared-memory + UDP profile, at load 8, the controller never received state 1:
-// the lockstep data-sharing stall, since fixed in the profiles, docs/decisions.md), and 20 s
+// the lockstep data-sharing stall, docs/decisions.md), and 20 s
 // timeouts (startup, the plant's lockstep command_timeout; 60 s for the whole run) so a stalled
 // loop fails inside the ctest TIMEOUT (120 s) with its processes, namespace and temp dir cleaned.
 std::string bin(const char* name) { return std::string(SKYARM_BINARY_DIR) + "/bin/" + name; }
