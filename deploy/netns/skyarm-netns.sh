@@ -308,6 +308,12 @@ for i in "${!pids[@]}"; do
 done
 
 # ---- collect the link counters while the namespaces still exist ----------------------------
+# Quiesce the link first. With every process gone the kernel still sends on its own (IGMP and
+# MLD reports repeat at random times up to seconds after a socket leaves a group: CI once saw a
+# 54-byte IGMPv3 report land between two reads). A veth end's rx counter is its peer's tx counter,
+# so once neither end is up, one end's tx equals the other's rx in every read.
+ip -n "$NS_GROUND" link set dev "$GROUND_IF" down 2>/dev/null || true
+ip -n "$NS_FLIGHT" link set dev "$FLIGHT_IF" down 2>/dev/null || true
 counter() { ip netns exec "$1" cat "/sys/class/net/$2/statistics/$3"; }
 {
   echo "== $NS_FLIGHT"; ip -n "$NS_FLIGHT" -s link show "$FLIGHT_IF"; ip -n "$NS_FLIGHT" -s link show lo

@@ -320,7 +320,7 @@ TEST(Multihost, PaperScenarioAcrossTwoHostsConvergesWithinThePromiseAndCrossesTh
   EXPECT_GE(rx, want_rx) << net.dump(2);
   EXPECT_GE(tx, want_tx) << net.dump(2);
   EXPECT_GE(plant.commands_applied, 11000) << report;
-  // One link: what one end sends, the other receives.
+  // One link: what one end sends, the other receives (the script reads both ends once they are down).
   EXPECT_EQ(flight.at("tx_bytes"), ground.at("rx_bytes"));
   EXPECT_EQ(ground.at("tx_bytes"), flight.at("rx_bytes"));
 }
