@@ -1,5 +1,6 @@
 #include "components/plant/node.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <vector>
@@ -48,7 +49,13 @@ PlantConfig PlantConfig::load(const std::string& path) {
   safe.finish();
   auto lockstep = r.section("lockstep");
   lockstep.number("command_timeout", &c.command_timeout, runtime::YamlReader::positive());
+  lockstep.number("republish_after", &c.republish_after, runtime::YamlReader::positive());
   lockstep.finish();
+  if (c.republish_after >= c.command_timeout) {
+    throw config::ConfigError(path, "lockstep.republish_after",
+                              "= " + std::to_string(c.republish_after) + ": must be < lockstep.command_timeout (" +
+                                  std::to_string(c.command_timeout) + ")");
+  }
   auto hotswap = r.section("hotswap");
   hotswap.number("request_window", &c.request_window, runtime::YamlReader::positive());
   hotswap.finish();
@@ -130,6 +137,8 @@ struct PlantNode::Impl {
   std::array<std::int64_t, kRing> publish_ns{};
   std::array<std::uint64_t, kRing> publish_seq{};
   RateLimitedLog reject_log{std::chrono::seconds(1)};
+  std::uint64_t republished = 0;  ///< lockstep: states sent again (no command within republish_after)
+  RateLimitedLog republish_log{std::chrono::seconds(1)};
   std::int64_t last_status_ns = 0;
   std::int64_t run_start_ns = 0;
   std::int64_t run_end_ns = 0;
@@ -503,6 +512,9 @@ struct PlantNode::Impl {
       // Wait for the command computed from state k.
       const auto give_up = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                               std::chrono::duration<double>(cfg.command_timeout));
+      const auto republish_every = std::chrono::duration_cast<Clock::duration>(
+          std::chrono::duration<double>(cfg.republish_after));
+      auto republish_at = Clock::now() + republish_every;
       bool got = false;
       bool held = false;
       while (!got && !held) {
@@ -526,7 +538,20 @@ struct PlantNode::Impl {
                         k, t_of(k), cfg.command_timeout, command_reader.matched());
           return 1;
         }
-        waker.wait_for_change(g, std::min(give_up, Clock::now() + std::chrono::milliseconds(100)));
+        if (Clock::now() >= republish_at) {
+          // A reader missed state k (or a stage after it lost its output) and nothing else
+          // would resend it: the same samples again. Every stage answers a repeated state by
+          // resending what it computed from it, and computes nothing twice.
+          ++republished;
+          if (republish_log.allow()) {
+            spdlog::warn("lockstep: no command for state {} after {} s; republishing it ({} so far)", k,
+                         cfg.republish_after, republished);
+          }
+          write_or_retry(state_writer, state_msg);
+          write_or_retry(truth_writer, truth_msg);
+          republish_at = Clock::now() + republish_every;
+        }
+        waker.wait_for_change(g, std::min({give_up, republish_at, Clock::now() + std::chrono::milliseconds(100)}));
       }
       if (!got && !held) continue;
       if (got) ++applied;
@@ -658,6 +683,7 @@ std::string PlantNode::summary() const {
                 static_cast<unsigned long long>(m.state_writer.deadline_missed()));
   std::string s = buf;
   s += "; loop latency " + m.loop_latency.summary_ms();
+  if (m.mode == ClockMode::kLockstep) s += "; states republished " + std::to_string(m.republished);
   if (m.mode == ClockMode::kRealtime) {
     std::snprintf(buf, sizeof buf,
                   "; owner changes %llu, longest command gap %.3f ms (%ld steps; between one owner's "

@@ -22,7 +22,12 @@
 /// Clock modes
 ///   lockstep: after state k, wait for a command with header.state_seq = k (and the plant's
 ///     epoch); apply it. The last step K also waits for its command (the logger records it)
-///     but does not integrate. No command within lockstep.command_timeout -> exit 1.
+///     but does not integrate. No command within lockstep.republish_after -> state k (and truth
+///     k) is written again, every republish_after: a reader that missed it (Fast DDS 2.9.1's
+///     data-sharing can drop the first sample after a match, docs/decisions.md) gets it, and
+///     every stage answers a repeated state by resending its own output for it (reference,
+///     estimate, command), computing nothing twice. No command within lockstep.command_timeout
+///     -> exit 1.
 ///   realtime: state 0 is republished every period until the first command computed from it
 ///     arrives (the loop closes, the timer starts); then every tick of an absolute-deadline
 ///     timer (period h) applies the newest good command and publishes the next state. Ticks
@@ -93,6 +98,7 @@ struct PlantConfig {
   bool publish_acceleration = true;  ///< measured eta_ddot in the state (observer mode a)
   int min_state_readers = 1;      ///< startup: readers of the state topic to wait for
   double command_timeout = 10.0;  ///< lockstep.command_timeout, s of wall time
+  double republish_after = 0.25;  ///< lockstep.republish_after, s of wall time (< command_timeout)
   std::string source_id = "plant";
   double request_window = 5.0;    ///< hotswap.request_window, s: a SwitchRequest explains an owner change this long
 

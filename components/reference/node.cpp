@@ -48,6 +48,7 @@ struct ReferenceNode::Impl {
   std::uint64_t state_seen = 0, control_seen = 0;
   msg::Reference ref_msg;
   std::uint64_t published = 0;
+  std::uint64_t resent = 0;  ///< lockstep: references sent again for a republished state
   bool have_state = false;
   std::uint64_t newest_state = msg::kNoInput;
   std::uint32_t epoch = 0;
@@ -126,6 +127,13 @@ struct ReferenceNode::Impl {
           publish(hdr.sim_time(), hdr.seq(), hdr.seq());
           last = hdr.seq();
           last_epoch = hdr.epoch();
+        } else {
+          // The plant republished state k: a reader may have missed reference k. Resend it
+          // (same sample: same seq, same values).
+          ++resent;
+          while (!writer.write(ref_msg) && !runtime::stop_requested()) {
+            spdlog::warn("reference write blocked (a reliable reader is not acknowledging); retrying");
+          }
         }
         continue;
       }
@@ -169,7 +177,8 @@ ReferenceNode::ReferenceNode(const ReferenceConfig& config, const sim::Scenario&
 ReferenceNode::~ReferenceNode() = default;
 int ReferenceNode::run() { return impl_->run(); }
 std::string ReferenceNode::summary() const {
-  return "references published " + std::to_string(impl_->published) + ", state deadline misses (reader) " +
+  return "references published " + std::to_string(impl_->published) + " (resent " + std::to_string(impl_->resent) +
+         "), state deadline misses (reader) " +
          std::to_string(impl_->state_reader.deadline_missed());
 }
 

@@ -12,5 +12,6 @@ safe:
   damping: [4, 4, 4, 2, 2, 2, 0.05, 0.05]  # K_d per coordinate (N s/m, N m s/rad), >= 0
 lockstep:
   command_timeout: 10        # s of wall time to wait for the command of one step before exiting 1
+  republish_after: 0.25      # s without that command -> state k is sent again (a reader missed it); < command_timeout
 hotswap:
   request_window: 5          # s: an owner change to the controller a SwitchRequest named within this time is timed from the request

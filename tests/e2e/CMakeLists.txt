@@ -26,6 +26,13 @@ skyarm_add_test(plant_faults_e2e_test
   LABELS e2e
   TIMEOUT 300)
 add_dependencies(plant_faults_e2e_test plant)
+# Lockstep's repair of a missed sample: the plant republishes, every stage resends its answer.
+skyarm_add_test(lockstep_republish_e2e_test
+  SOURCES lockstep_republish_test.cpp
+  LIBS skyarm_runtime skyarm_convert
+  LABELS e2e
+  TIMEOUT 300)
+add_dependencies(lockstep_republish_e2e_test plant reference observer controller)
 skyarm_add_test(message_text_test SOURCES message_text_test.cpp LIBS skyarm_dds_tools LABELS unit TIMEOUT 60)
 
 # Latency injection wired into the runtime (--netem / SKYARM_NETEM): the plant's loop latency

@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -81,11 +82,17 @@ std::vector<Recorded> read_all(const std::string& path, mcap::FileSummary* summa
   return out;
 }
 
-/// Source id of any SkyArm sample (every type starts with the SampleHeader).
-std::string source_of(const std::string& bytes) {
+/// The header of any SkyArm sample (every type starts with the SampleHeader); seq kNoInput and
+/// source "?" if it does not decode.
+msg::SampleHeader header_of(const std::string& bytes) {
   msg::SampleHeader h;
-  return components::decode(bytes, &h) ? h.source_id().to_string() : std::string("?");
+  if (!components::decode(bytes, &h)) {
+    h.seq(msg::kNoInput);
+    h.source_id("?");
+  }
+  return h;
 }
+std::string source_of(const std::string& bytes) { return header_of(bytes).source_id().to_string(); }
 
 /// One lockstep recording shared by the tests of the suite (3 s of the paper scenario).
 class RecorderLockstep : public ::testing::Test {
@@ -143,10 +150,16 @@ TEST_F(RecorderLockstep, EveryTopicIsRecordedWithZeroLossesAndTheRunConfiguratio
     expect = r.message.sequence;
     EXPECT_GE(r.message.log_time, r.message.publish_time) << r.topic;
   }
+  // One sample per step (states 0..3000). A lockstep loop that repaired a lost sample
+  // (lockstep.republish_after) holds a repeat too: the same header seq again, counted once.
+  std::map<std::string, std::set<std::uint64_t>> distinct;
+  for (const auto& r : messages) distinct[r.topic].insert(header_of(r.message.data).seq());
   for (const char* t : {runtime::topic::kPlantState, runtime::topic::kPlantTruth, runtime::topic::kReference,
                         runtime::topic::kEstimate, runtime::topic::kCommand, runtime::topic::kControllerStatus}) {
-    EXPECT_EQ(count[t], 3001u) << t;  // one per step, states 0..3000
+    EXPECT_EQ(distinct[t].size(), 3001u) << t;
+    EXPECT_EQ(*distinct[t].rbegin(), 3000u) << t;
   }
+  EXPECT_EQ(count[runtime::topic::kControllerStatus], 3001u);  // a status is never repeated
   EXPECT_EQ(count[runtime::topic::kSimControl], 1u);  // the plant's SIM_SHUTDOWN
   EXPECT_GE(count[runtime::topic::kPlantStatus], 1u);
   EXPECT_GE(count[runtime::topic::kObserverStatus], 1u);
@@ -155,10 +168,13 @@ TEST_F(RecorderLockstep, EveryTopicIsRecordedWithZeroLossesAndTheRunConfiguratio
   std::string line;
   std::getline(csv, line);
   std::size_t k = 0;
+  std::uint64_t previous = msg::kNoInput;
   for (const auto& r : messages) {
     if (r.topic != runtime::topic::kPlantState) continue;
     msg::PlantState s;
     ASSERT_TRUE(components::decode(r.message.data, &s));
+    if (s.header().seq() == previous) continue;  // a repeat (the CSV has a row per step)
+    previous = s.header().seq();
     ASSERT_TRUE(std::getline(csv, line)) << "CSV shorter than the recording at state " << k;
     std::stringstream ss(line);
     std::string cell;
