@@ -48,6 +48,20 @@ inline double cosine(double x) { return std::cos(x); }
 inline void sine_cosine(double x, double* s, double* c) { ::sincos(x, s, c); }
 }  // namespace
 
+void Signal::fill_tables(double t, double* s, double* c, double* e) const {
+  const int nw = static_cast<int>(waves_.size());
+  const int nd = static_cast<int>(decays_.size());
+  for (int w = 0; w < nw; ++w) {
+    const double x = waves_[w].omega * t + waves_[w].phase;
+    if (s != nullptr) {
+      sine_cosine(x, &s[w], &c[w]);
+    } else {
+      c[w] = cosine(x);
+    }
+  }
+  for (int d = 0; d < nd; ++d) e[d] = std::exp(-decays_[d] * t);
+}
+
 VectorN Signal::value(double t) const {
   VectorN out = constant_;
   if (!shared()) {
@@ -60,10 +74,7 @@ VectorN Signal::value(double t) const {
   }
   double c[kMaxShared];
   double e[kMaxShared];
-  const int nw = static_cast<int>(waves_.size());
-  const int nd = static_cast<int>(decays_.size());
-  for (int w = 0; w < nw; ++w) c[w] = cosine(waves_[w].omega * t + waves_[w].phase);
-  for (int d = 0; d < nd; ++d) e[d] = std::exp(-decays_[d] * t);
+  fill_tables(t, nullptr, c, e);
   for (const TermRef& r : refs_) {
     // a cos(.) exp(.), multiplied left to right as in the term-by-term formula.
     if (r.decay_index < 0) {
@@ -91,12 +102,7 @@ VectorN Signal::first_derivative(double t) const {
   double s[kMaxShared];
   double c[kMaxShared];
   double e[kMaxShared];
-  const int nw = static_cast<int>(waves_.size());
-  const int nd = static_cast<int>(decays_.size());
-  for (int w = 0; w < nw; ++w) {
-    sine_cosine(waves_[w].omega * t + waves_[w].phase, &s[w], &c[w]);
-  }
-  for (int d = 0; d < nd; ++d) e[d] = std::exp(-decays_[d] * t);
+  fill_tables(t, s, c, e);
   for (const TermRef& r : refs_) {
     const double damp = r.decay_index < 0 ? 1.0 : e[r.decay_index];
     out[r.coordinate] += r.amplitude * damp * (-r.omega * s[r.wave] - r.decay * c[r.wave]);
@@ -122,12 +128,7 @@ VectorN Signal::second_derivative(double t) const {
   double s[kMaxShared];
   double c[kMaxShared];
   double e[kMaxShared];
-  const int nw = static_cast<int>(waves_.size());
-  const int nd = static_cast<int>(decays_.size());
-  for (int w = 0; w < nw; ++w) {
-    sine_cosine(waves_[w].omega * t + waves_[w].phase, &s[w], &c[w]);
-  }
-  for (int d = 0; d < nd; ++d) e[d] = std::exp(-decays_[d] * t);
+  fill_tables(t, s, c, e);
   for (const TermRef& r : refs_) {
     const double w = r.omega;
     const double l = r.decay;

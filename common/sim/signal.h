@@ -93,6 +93,9 @@ class Signal : public dynamics::TimeFunction {
     int decay_index;
   };
   void index_terms();
+  /// The shared tables at t (shared() only): c[w] = cos(omega_w t + phase_w), and s[w] its sine
+  /// when `s` is not null (one sincos for both); e[d] = exp(-decay_d t).
+  void fill_tables(double t, double* s, double* c, double* e) const;
   bool shared() const {
     return static_cast<int>(waves_.size()) <= kMaxShared && static_cast<int>(decays_.size()) <= kMaxShared;
   }
