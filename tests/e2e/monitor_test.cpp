@@ -339,7 +339,9 @@ TEST(Monitor, StartWatchdogFiresWhenTheControllerNeverStarts) {
   EXPECT_NE(std::find(missing.begin(), missing.end(), "skyarm/controller/command"), missing.end()) << report.dump(2);
   EXPECT_EQ(std::find(late.begin(), late.end(), "skyarm/controller/command"), late.end()) << report.dump(2);
   for (const auto& t : missing) {
-    if (t != "skyarm/controller/command") EXPECT_NE(std::find(late.begin(), late.end(), t), late.end()) << t;
+    if (t != "skyarm/controller/command") {
+      EXPECT_NE(std::find(late.begin(), late.end(), t), late.end()) << t;
+    }
   }
   const auto timeouts = alarms_of(report, "start_timeout");
   ASSERT_EQ(timeouts.size(), missing.size()) << report["alarms"].dump(2);

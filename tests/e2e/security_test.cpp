@@ -333,7 +333,9 @@ TEST(Intruders, GetNoneOfTheirCommandsAppliedByASecuredPlant) {
     const std::uint64_t sent = in.writer ? in.writer->written() : 0;
     std::cout << "[ intruder ] " << in.id << ": sent " << sent << ", applied " << applied[in.id]
               << (in.refused.empty() ? "" : " (writer refused locally: " + in.refused + ")") << "\n";
-    if (in.writer) EXPECT_GT(sent, 100u) << in.id << " did not really try";
+    if (in.writer) {
+      EXPECT_GT(sent, 100u) << in.id << " did not really try";
+    }
     EXPECT_EQ(applied[in.id], 0u) << in.id << "'s commands were applied by the plant";
     EXPECT_EQ(plant_log.find(in.id), std::string::npos) << in.id << " reached the plant\n" << plant_log;
   }

@@ -118,7 +118,9 @@ TEST_F(Profiles, MonitorReadersMatchTheirWritersAndRequestTheFiveMillisecondDead
     EXPECT_GE(wq.durability().kind, rq.durability().kind);
     EXPECT_EQ(wq.ownership().kind, rq.ownership().kind);
     EXPECT_LE(seconds(wq.liveliness().lease_duration), seconds(rq.liveliness().lease_duration));
-    if (std::string(r).rfind("monitor_", 0) == 0) EXPECT_EQ(rq.data_sharing().kind(), dds::OFF);
+    if (std::string(r).rfind("monitor_", 0) == 0) {
+      EXPECT_EQ(rq.data_sharing().kind(), dds::OFF);
+    }
   }
   EXPECT_EQ(p_.reader_qos("monitor_command_reader").history().depth, 1);  // upstream #5182
   const auto alarm = p_.writer_qos("alarm_writer");

@@ -119,7 +119,9 @@ TEST(ClosedLoopDelay, DelayedScheduleIsTheDocumentedOne) {
       ASSERT_TRUE(same_bits(g.eta, st.eta)) << "k = " << k;
       ASSERT_TRUE(same_bits(g.delta_hat, est.delta_hat)) << "k = " << k;
       ASSERT_TRUE(same_bits(g.u, ref.plant().saturate(u_act))) << "k = " << k;
-      if (k < 2) ASSERT_TRUE(g.u.isZero()) << "no command has arrived yet at k = " << k;
+      if (k < 2) {
+        ASSERT_TRUE(g.u.isZero()) << "no command has arrived yet at k = " << k;
+      }
       if (k < ref.num_periods()) ref.plant().step(u_act, h);
     }
   }
@@ -172,7 +174,9 @@ TEST(ClosedLoopDelay, DelayBreaksThePromiseAndCompensationRestoresIt) {
     RecordProperty("residual_plain_" + std::to_string(d) + "ms", std::to_string(r_plain));
     RecordProperty("residual_compensated_" + std::to_string(d) + "ms", std::to_string(r_comp));
     EXPECT_GT(r_plain, band) << "the paper's law should break its promise at " << d << " ms + " << d << " ms";
-    if (d == 10) EXPECT_FALSE(std::isfinite(r_plain)) << "expected divergence at 10 ms + 10 ms";
+    if (d == 10) {
+      EXPECT_FALSE(std::isfinite(r_plain)) << "expected divergence at 10 ms + 10 ms";
+    }
     EXPECT_LT(r_comp, 0.1 * band) << "compensation should restore the promise at " << d << " ms";
   }
 }

@@ -67,8 +67,12 @@ TEST(RecordAssembly, OwnerFromTheNextStateMissingPiecesKeepThePreviousValueLastC
     const double t = k * h;
     // State k: applied the command of "b" from step 1 on ("a" before).
     EXPECT_EQ(a.add_state(7, k, state(t, 1.0 + k, k <= 1 ? "a" : "b", 10.0 * k, k == 2)), Added::kUsed);
-    if (k != 1) EXPECT_EQ(a.add_truth(7, k, constant(0.1 * (k + 1))), Added::kUsed);          // no truth at 1
-    if (k != 2) EXPECT_EQ(a.add_estimate(7, k, {constant(0.2 * (k + 1)), constant(0.3 * (k + 1))}), Added::kUsed);
+    if (k != 1) {  // no truth at 1
+      EXPECT_EQ(a.add_truth(7, k, constant(0.1 * (k + 1))), Added::kUsed);
+    }
+    if (k != 2) {
+      EXPECT_EQ(a.add_estimate(7, k, {constant(0.2 * (k + 1)), constant(0.3 * (k + 1))}), Added::kUsed);
+    }
     a.add_reference(7, 2 * k, reference(t, 100.0 + k));       // "a" uses the even references
     a.add_reference(7, 2 * k + 1, reference(t, 200.0 + k));   // "b" the odd ones
     a.add_status(7, k, status("a", 1.0 + k, 2 * k, /*t0=*/0.5));
