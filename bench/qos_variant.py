@@ -9,7 +9,12 @@ VARIANT:
   shm      shared-memory transport only (skyarm_participant uses an SHM descriptor, builtin
            transports off), data-sharing OFF on every endpoint profile
   udp      UDPv4 only (use participant profile skyarm_participant_udp), data-sharing OFF
-Only the transport and data-sharing settings change; every other QoS stays as shipped.
+  recorder_datasharing
+           for bench/recorder_bench.sh: the recorder's readers with data-sharing AUTOMATIC, and
+           the realtime periodic and command writers keep 64 samples (their data-sharing pool:
+           a keep-last-1 pool loses what the writer overwrites before the recorder looks)
+Only the transport, data-sharing and (recorder_datasharing) writer depth settings change;
+every other QoS stays as shipped.
 """
 import sys
 import xml.etree.ElementTree as ET
@@ -39,6 +44,19 @@ def data_sharing_off(profiles):
             sub(sub(qos, "data_sharing"), "kind", "OFF")
 
 
+def recorder_datasharing(profiles):
+    def profile(kind, name):
+        for endpoint in profiles.findall(q(kind)):
+            if endpoint.get("profile_name") == name:
+                return endpoint
+        sys.exit("qos_variant.py: no %s profile '%s'" % (kind, name))
+
+    for name in ("recorder_reader", "recorder_command_reader"):
+        profile("data_reader", name).find(q("qos")).find(q("data_sharing")).find(q("kind")).text = "AUTOMATIC"
+    for name in ("periodic_writer", "command_writer"):
+        profile("data_writer", name).find(q("topic")).find(q("historyQos")).find(q("depth")).text = "64"
+
+
 def shm_only(profiles):
     descriptors = profiles.find(q("transport_descriptors"))
     if descriptors is None:
@@ -62,7 +80,7 @@ def shm_only(profiles):
 
 
 def main():
-    if len(sys.argv) != 4 or sys.argv[3] not in ("default", "shm", "udp"):
+    if len(sys.argv) != 4 or sys.argv[3] not in ("default", "shm", "udp", "recorder_datasharing"):
         sys.exit(__doc__)
     ET.register_namespace("", NS)
     tree = ET.parse(sys.argv[1])
@@ -74,6 +92,8 @@ def main():
         data_sharing_off(profiles)
     if variant == "shm":
         shm_only(profiles)
+    if variant == "recorder_datasharing":
+        recorder_datasharing(profiles)
     tree.write(sys.argv[2], xml_declaration=True, encoding="UTF-8")
 
 
