@@ -137,6 +137,7 @@ struct PlantNode::Impl {
   std::array<std::int64_t, kRing> publish_ns{};
   std::array<std::uint64_t, kRing> publish_seq{};
   RateLimitedLog reject_log{std::chrono::seconds(1)};
+  double diverged_at = -1.0;  ///< sim time of the first non-finite plant state (< 0: none)
   std::uint64_t republished = 0;  ///< lockstep: states sent again (no command within republish_after)
   RateLimitedLog republish_log{std::chrono::seconds(1)};
   std::int64_t last_status_ns = 0;
@@ -419,6 +420,14 @@ struct PlantNode::Impl {
     applied_age = age;
     ++steps;
     ++k;
+    if (diverged_at < 0.0 && !(plant.state().eta.allFinite() && plant.state().eta_dot.allFinite())) {
+      // The plant flies on (its states are published as they are, and every reader rejects
+      // them by name); this says once, here, when and why the loop stopped meaning anything.
+      diverged_at = t_of(k);
+      spdlog::error("the loop diverged: the plant's state is not finite from t = {:.3f} s (step {}); "
+                    "the last applied command came from '{}'",
+                    diverged_at, k, controller.empty() ? std::string("nobody") : controller);
+    }
   }
 
   void publish_status() {
@@ -684,6 +693,10 @@ std::string PlantNode::summary() const {
   std::string s = buf;
   s += "; loop latency " + m.loop_latency.summary_ms();
   if (m.mode == ClockMode::kLockstep) s += "; states republished " + std::to_string(m.republished);
+  if (m.diverged_at >= 0.0) {
+    std::snprintf(buf, sizeof buf, "; DIVERGED at t = %.3f s (state not finite)", m.diverged_at);
+    s += buf;
+  }
   if (m.mode == ClockMode::kRealtime) {
     std::snprintf(buf, sizeof buf,
                   "; owner changes %llu, longest command gap %.3f ms (%ld steps; between one owner's "

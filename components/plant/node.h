@@ -39,6 +39,10 @@
 /// order); realtime only: computed from a state published more than stale.hold_after ago
 /// (a resumed, stalled controller's stale output).
 ///
+/// Divergence: a state that is not finite (the loop diverged, e.g. under too much latency) is
+/// published as it is, and every reader rejects it by name; the plant says once, at error
+/// level, from which t, and its summary ends with "DIVERGED at t = ...". It runs to its end.
+///
 /// Stale command stream (realtime): no fresh good command for stale.hold_after -> PLANT_HOLDING
 /// (the last good command stays applied); for stale.safe_after -> PLANT_SAFE, the safe action
 /// control::safe_action (gravity compensation with damping); the first fresh good command

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <set>
 #include <thread>
@@ -145,6 +146,77 @@ TEST(PlantFaults, BadCommandsAreRejectedAndAStaleStreamGoesHoldingThenSafeThenRe
   if (holding != modes.end()) {
     EXPECT_LT(holding - modes.begin(), safe - modes.begin());
   }
+}
+
+// GIVEN a lockstep plant (the paper's scenario: no actuator limit) and this test as its controller
+// WHEN every command is finite but enormous (1e300), so the state overflows
+// THEN the plant says once, at error level, from when its state is not finite, names it in its
+// summary, publishes the states as they are (every reader rejects them), and ends its run (exit 0)
+TEST(PlantFaults, ADivergingLoopIsNamedOnceWithTheTimeItHappened) {
+  testing::TempDir tmp;
+  const std::string cfg = tmp.path() + "/plant.yaml";
+  std::ofstream(cfg) << "plant:\n  duration: 0.01\nlockstep:\n  command_timeout: 30\n";
+  const std::string profiles = std::string(SKYARM_SOURCE_DIR) + "/deploy/qos/skyarm_profiles.xml";
+  const int domain = e2e_domain();
+  testing::ProcessGroup group;
+  group.start("plant",
+              {bin("plant"), "--mode", "lockstep", "--domain", std::to_string(domain), "--profiles", profiles,
+               "--scenario", std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/paper.yaml", "--config", cfg,
+               "--startup-timeout", "60"},
+              tmp.path() + "/plant.log");
+  runtime::ParticipantOptions po;
+  po.profiles_file = profiles;
+  po.domain_id = domain;
+  po.name = "test/controller";
+  runtime::Participant participant(po);
+  runtime::Waker waker;
+  runtime::Reader<msg::PlantState> states(participant, ClockMode::kLockstep, &waker, runtime::ReaderMode::kQueue);
+  runtime::Writer<msg::ControlCommand> commands(participant, ClockMode::kLockstep, {}, -1, &waker);
+
+  std::vector<msg::PlantState> got, batch;
+  std::uint64_t seq = 0;
+  const auto until = Clock::now() + std::chrono::seconds(60);
+  while (!group.wait_all(std::chrono::seconds(0)) && Clock::now() < until) {
+    const auto g = waker.generation();
+    batch.clear();
+    states.take_all(&batch);
+    for (const auto& s : batch) {
+      got.push_back(s);
+      msg::ControlCommand c;
+      c.header().seq(seq++);
+      c.header().epoch(s.header().epoch());
+      c.header().state_seq(s.header().seq());
+      c.header().source_id("test/controller");
+      c.u(std::vector<double>(8, 1e300));
+      c.controller_id("test/controller");
+      c.law("ftsmc");
+      ASSERT_TRUE(commands.write(c));
+    }
+    if (batch.empty()) waker.wait_for_change(g, std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(group.wait_all(std::chrono::seconds(30))) << group.report();
+  EXPECT_EQ(group.processes().front().status, 0) << group.report();
+
+  // The first state that is not finite, as the test received it.
+  double first_bad = -1.0;
+  for (const auto& s : got) {
+    const bool finite = std::all_of(s.eta().begin(), s.eta().end(), [](double v) { return std::isfinite(v); }) &&
+                        std::all_of(s.eta_dot().begin(), s.eta_dot().end(), [](double v) { return std::isfinite(v); });
+    if (!finite) {
+      first_bad = s.header().sim_time();
+      break;
+    }
+  }
+  ASSERT_GE(first_bad, 0.0) << "1e300 commands never made the state non-finite (" << got.size() << " states)";
+  std::ifstream in(tmp.path() + "/plant.log");
+  const std::string log((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string said = "the loop diverged: the plant's state is not finite from t = ";
+  const std::size_t at = log.find(said);
+  ASSERT_NE(at, std::string::npos) << log;
+  EXPECT_EQ(log.find(said, at + 1), std::string::npos) << "said more than once\n" << log;
+  EXPECT_NEAR(std::strtod(log.c_str() + at + said.size(), nullptr), first_bad, 1e-9) << log;
+  EXPECT_NE(log.find("'test/controller'"), std::string::npos) << log;
+  EXPECT_NE(log.find("DIVERGED at t = "), std::string::npos) << log;
 }
 
 }  // namespace
