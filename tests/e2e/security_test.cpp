@@ -30,8 +30,12 @@
 ///   names the file and the problem, before any participant exists.
 /// - SecurityNotActive: a participant whose QoS lost its dds.sec.* properties (as Fast DDS
 ///   does with a broken security profile) makes the Participant constructor throw.
+/// - SecuredTools: `skyarm topic echo --security` reads a secured plant's states; without the
+///   keystore it discovers no writer (exit 1); a bad keystore exits 2 naming it; `skyarm play`
+///   refuses a secured domain (it would publish commands).
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -457,6 +461,111 @@ TEST(SecurityNotActive, AParticipantWhoseSecurityPropertiesWereDroppedRefusesToR
     }
   };
   EXPECT_THROW(runtime::Participant broken(o), runtime::DdsError);
+}
+
+TEST(SecuredTools, TopicEchoAndSwitchWorkOnASecuredDomainWithTheKeystoreAndSeeNothingWithout) {
+  testing::TempDir tmp;
+  const std::string ks = tmp.path() + "/keystore";
+  testing::create_keystore(ks, "plant,controller/test,skyarm/topic-echo,skyarm-switch");
+  const int domain = testing::acquire_test_domain();
+  const std::string plant_cfg = tmp.path() + "/plant.yaml";
+  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 1\n";
+  testing::ProcessGroup plant;
+  plant.start("plant", with("plant", common_args(domain, "realtime", ks), {"--config", plant_cfg}),
+              tmp.path() + "/plant.log");
+  // A secured command writer, so the plant starts (it then republishes state 0, waiting for a
+  // first command that never comes).
+  runtime::ParticipantOptions po;
+  po.profiles_file = src("deploy/qos/skyarm_profiles.xml");
+  po.domain_id = domain;
+  po.name = "controller/test";
+  po.security_dir = ks;
+  runtime::Participant controller(po);
+  runtime::Writer<msg::ControlCommand> commands(controller, ClockMode::kRealtime);
+  // Its status (telemetry: best-effort, volatile), every 20 ms: what `skyarm switch` looks for.
+  runtime::Writer<msg::ControllerStatus> status(controller, ClockMode::kRealtime);
+  std::atomic<bool> stop_status{false};
+  std::thread status_thread([&] {
+    msg::ControllerStatus st;
+    st.header().source_id("controller/test");
+    st.controller_id("controller/test");
+    st.law("ftsmc");
+    st.strength(10);
+    while (!stop_status.load()) {
+      status.write(st);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  struct Join {
+    std::atomic<bool>& stop;
+    std::thread& t;
+    ~Join() {
+      stop = true;
+      t.join();
+    }
+  } join{stop_status, status_thread};
+
+  auto tool = [&](const std::string& name, std::vector<std::string> a, const std::vector<std::string>& extra) {
+    a.insert(a.begin(), bin("skyarm"));
+    for (const std::string& x : {std::string("--domain"), std::to_string(domain), std::string("--profiles"),
+                                 src("deploy/qos/skyarm_profiles.xml")}) {
+      a.push_back(x);
+    }
+    a.insert(a.end(), extra.begin(), extra.end());
+    testing::ProcessGroup g;
+    g.start(name, a, tmp.path() + "/" + name + ".log");
+    EXPECT_TRUE(g.wait_all(std::chrono::seconds(90))) << g.report();
+    return std::make_pair(g.processes().front().status, testing::slurp(tmp.path() + "/" + name + ".log"));
+  };
+  auto echo = [&](const std::string& name, const std::vector<std::string>& extra) {
+    return tool(name, {"topic", "echo", "skyarm/plant/state"}, extra);
+  };
+  // Without the keystore: authentication fails, no writer is discovered.
+  const auto plain = echo("echo_plain", {"--count", "1", "--wait", "5"});
+  EXPECT_EQ(plain.first, 1) << plain.second;
+  EXPECT_NE(plain.second.find("no writer of skyarm/plant/state discovered"), std::string::npos) << plain.second;
+  // With it: the states, decoded.
+  const auto secured = echo("echo_secured", {"--count", "2", "--wait", "60", "--security", ks});
+  EXPECT_EQ(secured.first, 0) << secured.second << "\n" << plant.report();
+  EXPECT_NE(secured.second.find("eta:"), std::string::npos) << secured.second;
+  EXPECT_NE(secured.second.find("source_id: \"plant\""), std::string::npos) << secured.second;
+  // A keystore that is not there: exit 2, named.
+  const auto missing = echo("echo_missing", {"--count", "1", "--security", tmp.path() + "/nowhere"});
+  EXPECT_EQ(missing.first, 2) << missing.second;
+  EXPECT_NE(missing.second.find(tmp.path() + "/nowhere"), std::string::npos) << missing.second;
+
+  // skyarm switch: without the keystore it sees no controller (exit 2); with it, it finds the
+  // secured controller, and the secured plant's switch reader matches and acknowledges its
+  // request (the plant acts on requests once its loop runs; no takeover follows here, this
+  // controller sends no commands: exit 1).
+  const auto plain_switch = tool("switch_plain", {"switch", "controller/test"}, {"--wait", "5", "--timeout", "1"});
+  EXPECT_EQ(plain_switch.first, 2) << plain_switch.second;
+  EXPECT_NE(plain_switch.second.find("unknown controller 'controller/test'"), std::string::npos) << plain_switch.second;
+  const auto secured_switch =
+      tool("switch_secured", {"switch", "controller/test"}, {"--wait", "60", "--timeout", "1", "--security", ks});
+  EXPECT_EQ(secured_switch.first, 1) << secured_switch.second;
+  const std::string& out = secured_switch.second;
+  EXPECT_NE(out.find("sent: make 'controller/test' the owner"), std::string::npos) << out;
+  // Expected: controller/test (which has no switch reader) + the plant; the plant's matched.
+  EXPECT_NE(out.find("1 switch readers matched, expected 2"), std::string::npos) << out;
+  EXPECT_EQ(out.find("not every switch reader acknowledged"), std::string::npos) << out;
+  EXPECT_NE(out.find("timeout: after 1 s the plant still applies"), std::string::npos) << out;
+}
+
+TEST(SecuredTools, PlayRefusesASecuredDomain) {
+  testing::TempDir tmp;
+  const std::string file = tmp.path() + "/run.mcap";  // the refusal comes before the file is read
+  ASSERT_EQ(::setenv("SKYARM_SECURITY", tmp.path().c_str(), 1), 0);
+  testing::ProcessGroup play;
+  play.start("play", {bin("skyarm"), "play", file, "--domain", std::to_string(testing::acquire_test_domain())},
+             tmp.path() + "/play.log");
+  const bool done = play.wait_all(std::chrono::seconds(60));
+  ::unsetenv("SKYARM_SECURITY");
+  ASSERT_TRUE(done) << play.report();
+  const std::string log = testing::slurp(tmp.path() + "/play.log");
+  EXPECT_EQ(play.processes().front().status, 2) << log;
+  EXPECT_NE(log.find("SKYARM_SECURITY"), std::string::npos) << log;
+  EXPECT_NE(log.find("play into an unsecured domain"), std::string::npos) << log;
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 
 #include "common/config/config_error.h"
 #include "common/runtime/app.h"
+#include "common/runtime/security.h"
 #include "common/runtime/topics.h"
 
 namespace skyarm::tools {
@@ -54,7 +55,7 @@ std::string liveliness_name(dds::LivelinessQosPolicyKind kind) {
 
 }  // namespace
 
-void add_dds_tool_options(CLI::App* command, DdsToolOptions* options) {
+void add_dds_tool_options(CLI::App* command, DdsToolOptions* options, bool security) {
   options->profiles = runtime::default_profiles_file();
   options->participant_profile = runtime::profile::kParticipant;
   command->add_option("--domain", options->domain, "DDS domain id")
@@ -66,6 +67,17 @@ void add_dds_tool_options(CLI::App* command, DdsToolOptions* options) {
       ->add_option("--participant-profile", options->participant_profile,
                    "participant profile in the profiles file (skyarm_participant_udp: UDPv4 only)")
       ->capture_default_str();
+  if (!security) return;
+  command
+      ->add_option("--security", options->security_flag,
+                   "DDS Security keystore directory (env SKYARM_SECURITY), made by `skyarm keystore create`; "
+                   "the tool's identity is its participant name (skyarm/topic-echo, skyarm-switch, ...)")
+      ->each([options](const std::string&) { options->security_given = true; });
+}
+
+std::optional<std::string> DdsToolOptions::security_dir() const {
+  return runtime::security::select_security_dir(security_given ? std::optional<std::string>(security_flag)
+                                                               : std::nullopt);
 }
 
 void load_profiles_file(const std::string& file) {
@@ -93,6 +105,14 @@ ToolParticipant::ToolParticipant(const DdsToolOptions& options, const std::strin
                               "no participant profile named '" + options_.participant_profile + "'");
   }
   qos.name(name);
+  // DDS Security as runtime::Participant applies it (common/runtime/security.h).
+  std::optional<runtime::security::KeystorePaths> keystore;
+  if (const std::optional<std::string> dir = options_.security_dir()) {
+    runtime::security::preflight_keystore(*dir);
+    keystore = runtime::security::keystore_paths(*dir, name);
+    runtime::security::preflight_identity(*keystore);
+    runtime::security::apply_security(qos, *keystore);
+  }
   // Discovery callbacks are delivered whatever the mask; data statuses stay with the readers'
   // own listeners.
   participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options_.domain), qos,
@@ -100,7 +120,19 @@ ToolParticipant::ToolParticipant(const DdsToolOptions& options, const std::strin
   if (participant_ == nullptr) {
     throw std::runtime_error("could not create a DDS participant on domain " +
                              std::to_string(options_.domain) + " from profile '" +
-                             options_.participant_profile + "'");
+                             options_.participant_profile + "'" +
+                             (keystore ? ": the security plugins rejected keystore identity '" + keystore->identity +
+                                             "' in " + keystore->dir
+                                       : std::string()));
+  }
+  if (keystore) {
+    try {
+      runtime::security::verify_security_active(*participant_, *keystore);
+    } catch (...) {
+      factory->delete_participant(participant_);
+      participant_ = nullptr;
+      throw;
+    }
   }
   own_prefix_ = to_string(participant_->guid().guidPrefix);
   subscriber_ = participant_->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -40,10 +41,17 @@ struct DdsToolOptions {
   int domain = 0;
   std::string profiles;             ///< default: runtime::default_profiles_file()
   std::string participant_profile;  ///< default: runtime::profile::kParticipant
+  std::string security_flag;        ///< --security as given
+  bool security_given = false;      ///< --security was on the command line (even empty)
+
+  /// The DDS Security keystore: --security, else SKYARM_SECURITY, else none, exactly as the
+  /// components choose it. Throws runtime::security::SecurityError (exit 2) for an empty flag.
+  std::optional<std::string> security_dir() const;
 };
 
-/// Adds --domain, --profiles, --participant-profile to a subcommand.
-void add_dds_tool_options(CLI::App* command, DdsToolOptions* options);
+/// Adds --domain, --profiles, --participant-profile and (unless `security` is false)
+/// --security to a subcommand.
+void add_dds_tool_options(CLI::App* command, DdsToolOptions* options, bool security = true);
 
 /// One remote endpoint as discovery reports it.
 struct EndpointInfo {

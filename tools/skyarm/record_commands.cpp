@@ -161,6 +161,13 @@ class RawWriter {
 };
 
 int play(const PlayOptions& o) {
+  if (o.dds.security_dir()) {
+    // Replaying a recording publishes every topic, commands included: no identity of a secured
+    // domain may do that (common/runtime/security.cpp role_permissions), by design.
+    throw config::ConfigError("(environment)", "SKYARM_SECURITY",
+                              "skyarm play publishes every recorded topic, which no identity of a secured "
+                              "domain may (docs/security.md); play into an unsecured domain");
+  }
   if (!(o.rate > 0.0) || !std::isfinite(o.rate)) {
     throw config::ConfigError("(command line)", "--rate", "must be a finite number > 0");
   }
@@ -575,7 +582,7 @@ void register_record_commands(CLI::App& app, int* exit_code) {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     cmd->add_option("--mode", o->mode, "writer QoS profiles: realtime | lockstep (default: the recording's mode)");
-    add_dds_tool_options(cmd, &o->dds);
+    add_dds_tool_options(cmd, &o->dds, /*security=*/false);  // play refuses a secured domain
     cmd->callback([o, exit_code] {
       runtime::install_signal_handling();
       *exit_code = play(*o);
