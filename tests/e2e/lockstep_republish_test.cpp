@@ -29,6 +29,7 @@
 #include "common/convert/convert.h"
 #include "common/runtime/participant.h"
 #include "tests/common/test_domain.h"
+#include "tests/e2e/lockstep_plant.h"
 #include "tests/e2e/process_group.h"
 
 namespace skyarm {
@@ -78,42 +79,17 @@ bool wait_until(runtime::Waker& waker, std::chrono::seconds timeout, F&& ready) 
 TEST(LockstepRepublish, APlantWhoseStateWasMissedSendsItAgainUnchangedAndTheRunEnds) {
   testing::TempDir tmp;
   const int domain = testing::acquire_test_domain();
-  const std::string cfg = tmp.path() + "/plant.yaml";
-  // 10 steps of 1 ms; the test is the only state reader.
-  std::ofstream(cfg) << "plant:\n  duration: 0.01\nlockstep:\n  command_timeout: 30\n  republish_after: 0.2\n";
   testing::ProcessGroup group;
-  group.start("plant", args("plant", domain, {"--config", cfg}), tmp.path() + "/plant.log");
-
-  runtime::Participant participant = make_participant(domain, "test/controller");
-  runtime::Waker waker;
-  runtime::Reader<msg::PlantState> states(participant, ClockMode::kLockstep, &waker, ReaderMode::kQueue);
-  runtime::Writer<msg::ControlCommand> commands(participant, ClockMode::kLockstep, {}, -1, &waker);
-
+  // 10 steps of 1 ms; the test is the only state reader.
+  testing::start_lockstep_plant(group, tmp.path(), domain,
+                                "plant:\n  duration: 0.01\nlockstep:\n  command_timeout: 30\n  republish_after: 0.2\n");
   std::map<std::uint64_t, std::vector<msg::PlantState>> copies;
-  std::uint64_t seq = 0;
-  std::vector<msg::PlantState> batch;
-  const auto until = Clock::now() + std::chrono::seconds(60);
-  while (!group.wait_all(std::chrono::seconds(0)) && Clock::now() < until) {
-    const auto g = waker.generation();
-    batch.clear();
-    states.take_all(&batch);
-    for (const auto& s : batch) {
-      const std::uint64_t k = s.header().seq();
-      copies[k].push_back(s);
-      if ((k == 0 || k == 5) && copies[k].size() == 1) continue;  // "missed"
-      msg::ControlCommand c;
-      c.header().seq(seq++);
-      c.header().epoch(s.header().epoch());
-      c.header().sim_time(s.header().sim_time());
-      c.header().state_seq(k);
-      c.header().source_id("test/controller");
-      c.u(std::vector<double>(8, 0.0));
-      c.controller_id("test/controller");
-      c.law("ftsmc");
-      ASSERT_TRUE(commands.write(c));
-    }
-    if (batch.empty()) waker.wait_for_change(g, std::chrono::milliseconds(20));
-  }
+  testing::drive_lockstep_plant(group, domain, [&](const msg::PlantState& s, std::vector<double>* u) {
+    const std::uint64_t k = s.header().seq();
+    copies[k].push_back(s);
+    u->assign(8, 0.0);
+    return !((k == 0 || k == 5) && copies[k].size() == 1);  // the first copy of 0 and 5: "missed"
+  });
   ASSERT_TRUE(group.wait_all(std::chrono::seconds(30))) << group.report();
   EXPECT_EQ(group.processes().front().status, 0) << group.report();
 

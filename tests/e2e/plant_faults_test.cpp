@@ -22,6 +22,7 @@
 
 #include "common/runtime/participant.h"
 #include "tests/common/test_domain.h"
+#include "tests/e2e/lockstep_plant.h"
 #include "tests/e2e/process_group.h"
 
 namespace skyarm {
@@ -154,46 +155,14 @@ TEST(PlantFaults, BadCommandsAreRejectedAndAStaleStreamGoesHoldingThenSafeThenRe
 // summary, publishes the states as they are (every reader rejects them), and ends its run (exit 0)
 TEST(PlantFaults, ADivergingLoopIsNamedOnceWithTheTimeItHappened) {
   testing::TempDir tmp;
-  const std::string cfg = tmp.path() + "/plant.yaml";
-  std::ofstream(cfg) << "plant:\n  duration: 0.01\nlockstep:\n  command_timeout: 30\n";
-  const std::string profiles = std::string(SKYARM_SOURCE_DIR) + "/deploy/qos/skyarm_profiles.xml";
   const int domain = e2e_domain();
   testing::ProcessGroup group;
-  group.start("plant",
-              {bin("plant"), "--mode", "lockstep", "--domain", std::to_string(domain), "--profiles", profiles,
-               "--scenario", std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/paper.yaml", "--config", cfg,
-               "--startup-timeout", "60"},
-              tmp.path() + "/plant.log");
-  runtime::ParticipantOptions po;
-  po.profiles_file = profiles;
-  po.domain_id = domain;
-  po.name = "test/controller";
-  runtime::Participant participant(po);
-  runtime::Waker waker;
-  runtime::Reader<msg::PlantState> states(participant, ClockMode::kLockstep, &waker, runtime::ReaderMode::kQueue);
-  runtime::Writer<msg::ControlCommand> commands(participant, ClockMode::kLockstep, {}, -1, &waker);
-
-  std::vector<msg::PlantState> got, batch;
-  std::uint64_t seq = 0;
-  const auto until = Clock::now() + std::chrono::seconds(60);
-  while (!group.wait_all(std::chrono::seconds(0)) && Clock::now() < until) {
-    const auto g = waker.generation();
-    batch.clear();
-    states.take_all(&batch);
-    for (const auto& s : batch) {
-      got.push_back(s);
-      msg::ControlCommand c;
-      c.header().seq(seq++);
-      c.header().epoch(s.header().epoch());
-      c.header().state_seq(s.header().seq());
-      c.header().source_id("test/controller");
-      c.u(std::vector<double>(8, 1e300));
-      c.controller_id("test/controller");
-      c.law("ftsmc");
-      ASSERT_TRUE(commands.write(c));
-    }
-    if (batch.empty()) waker.wait_for_change(g, std::chrono::milliseconds(20));
-  }
+  testing::start_lockstep_plant(group, tmp.path(), domain, "plant:\n  duration: 0.01\nlockstep:\n  command_timeout: 30\n");
+  const std::vector<msg::PlantState> got =
+      testing::drive_lockstep_plant(group, domain, [](const msg::PlantState&, std::vector<double>* u) {
+        u->assign(8, 1e300);
+        return true;
+      });
   ASSERT_TRUE(group.wait_all(std::chrono::seconds(30))) << group.report();
   EXPECT_EQ(group.processes().front().status, 0) << group.report();
 

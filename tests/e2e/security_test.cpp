@@ -82,6 +82,27 @@ std::vector<std::string> with(const char* name, std::vector<std::string> common,
   return a;
 }
 
+/// A secured realtime plant that waits for one state reader (and a command writer); log
+/// <dir>/plant.log.
+void start_secured_plant(testing::ProcessGroup& group, const std::string& dir, int domain, const std::string& ks,
+                         const std::vector<std::string>& extra = {}) {
+  const std::string cfg = dir + "/plant.yaml";
+  std::ofstream(cfg) << "plant:\n  min_state_readers: 1\n";
+  std::vector<std::string> flags{"--config", cfg};
+  flags.insert(flags.end(), extra.begin(), extra.end());
+  group.start("plant", with("plant", common_args(domain, "realtime", ks), flags), dir + "/plant.log");
+}
+
+/// Options of a participant in this test process with keystore identity `name`.
+runtime::ParticipantOptions secured_options(int domain, const std::string& name, const std::string& ks) {
+  runtime::ParticipantOptions o;
+  o.profiles_file = src("deploy/qos/skyarm_profiles.xml");
+  o.domain_id = domain;
+  o.name = name;
+  o.security_dir = ks;
+  return o;
+}
+
 std::vector<std::vector<double>> read_csv(const std::string& path) {
   std::ifstream in(path);
   std::vector<std::vector<double>> rows;
@@ -209,18 +230,11 @@ TEST(Intruders, GetNoneOfTheirCommandsAppliedByASecuredPlant) {
     EXPECT_FALSE(testing::smime_verifies(echo + "/permissions.p7s", ks + "/permissions_ca.pem"));
   }
 
-  const std::string plant_cfg = tmp.path() + "/plant.yaml";
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 1\n";
   testing::ProcessGroup group;
-  group.start("plant", with("plant", common_args(domain, "realtime", ks), {"--config", plant_cfg, "--duration", "3"}),
-              tmp.path() + "/plant.log");
+  start_secured_plant(group, tmp.path(), domain, ks, {"--duration", "3"});
 
   // The observer: the logger's identity, every state.
-  runtime::ParticipantOptions spy_options;
-  spy_options.profiles_file = src("deploy/qos/skyarm_profiles.xml");
-  spy_options.domain_id = domain;
-  spy_options.name = "logger";
-  spy_options.security_dir = ks;
+  const runtime::ParticipantOptions spy_options = secured_options(domain, "logger", ks);
   runtime::Participant spy(spy_options);
   runtime::Waker waker;
   runtime::Reader<msg::PlantState> states(spy, ClockMode::kRealtime, &waker, ReaderMode::kQueue,
@@ -468,19 +482,11 @@ TEST(SecuredTools, TopicEchoAndSwitchWorkOnASecuredDomainWithTheKeystoreAndSeeNo
   const std::string ks = tmp.path() + "/keystore";
   testing::create_keystore(ks, "plant,controller/test,skyarm/topic-echo,skyarm-switch");
   const int domain = testing::acquire_test_domain();
-  const std::string plant_cfg = tmp.path() + "/plant.yaml";
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 1\n";
   testing::ProcessGroup plant;
-  plant.start("plant", with("plant", common_args(domain, "realtime", ks), {"--config", plant_cfg}),
-              tmp.path() + "/plant.log");
+  start_secured_plant(plant, tmp.path(), domain, ks);
   // A secured command writer, so the plant starts (it then republishes state 0, waiting for a
   // first command that never comes).
-  runtime::ParticipantOptions po;
-  po.profiles_file = src("deploy/qos/skyarm_profiles.xml");
-  po.domain_id = domain;
-  po.name = "controller/test";
-  po.security_dir = ks;
-  runtime::Participant controller(po);
+  runtime::Participant controller(secured_options(domain, "controller/test", ks));
   runtime::Writer<msg::ControlCommand> commands(controller, ClockMode::kRealtime);
   // Its status (telemetry: best-effort, volatile), every 20 ms: what `skyarm switch` looks for.
   runtime::Writer<msg::ControllerStatus> status(controller, ClockMode::kRealtime);
