@@ -26,6 +26,7 @@ ParticipantOptions CommonOptions::participant(const std::string& name) const {
   p.name = name;
   p.netem = netem;
   p.security_dir = security;
+  p.shared_memory = !no_shared_memory;
   return p;
 }
 
@@ -87,6 +88,10 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
   app.add_option("--security", o->security_flag,
                  "DDS Security keystore directory (env SKYARM_SECURITY), made by `skyarm keystore "
                  "create`; the identity is chosen by the participant name");
+  app.add_flag("--no-shared-memory", o->no_shared_memory,
+               "no shared memory with the other processes (UDPv4 only, data sharing off): for a "
+               "process that may be killed or stopped while the others fly on, e.g. a failover "
+               "controller (Fast DDS 2.9.1 cannot recover a lock it held in a peer's shared memory)");
   app.add_flag("--check", o->check, "parse the flags, the config and the scenario, then exit 0");
 }
 

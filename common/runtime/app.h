@@ -57,6 +57,7 @@ struct CommonOptions {
   /// security.h), checked by run_component before the body; nullopt = unsecured. Copied into
   /// every participant().
   std::optional<std::string> security;
+  bool no_shared_memory = false;  ///< --no-shared-memory (ParticipantOptions::shared_memory = false)
 
   ClockMode clock_mode() const;
   /// ParticipantOptions for a participant named `name`.

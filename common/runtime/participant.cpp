@@ -7,6 +7,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
 #include "common/netem/latency_injection.h"
@@ -137,6 +138,12 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
     netem::apply_latency_injection(qos, *options_.netem,
                                    [](const std::string& line) { spdlog::info("{}", line); });
   }
+  if (!options_.shared_memory && !options_.netem) {
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.clear();
+    qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+    spdlog::info("no shared memory: UDPv4 only, data sharing off");
+  }
   std::optional<security::KeystorePaths> keystore;  // DDS Security (security.h)
   if (options_.security_dir) {
     keystore = security::keystore_paths(*options_.security_dir, options_.name);
@@ -261,7 +268,7 @@ dds::DataWriter* create_writer(Participant& participant, const char* topic_name,
                                dds::DataWriterListener* listener) {
   dds::DataWriterQos qos = participant.writer_qos(profile);
   if (strength >= 0) qos.ownership_strength().value = static_cast<std::uint32_t>(strength);
-  if (participant.options().netem) netem::apply_latency_injection(qos);  // data sharing off
+  if (participant.options().netem || !participant.options().shared_memory) qos.data_sharing().off();
   dds::Topic* topic = participant.topic(topic_name, type);
   dds::DataWriter* w =
       participant.publisher()->create_datawriter(topic, qos, listener, dds::StatusMask::all());
@@ -277,7 +284,7 @@ dds::DataWriter* create_writer(Participant& participant, const char* topic_name,
 dds::DataReader* create_reader(Participant& participant, const char* topic_name, dds::TypeSupport type,
                                const std::string& profile, dds::DataReaderListener* listener) {
   dds::DataReaderQos qos = participant.reader_qos(profile);
-  if (participant.options().netem) netem::apply_latency_injection(qos);  // data sharing off
+  if (participant.options().netem || !participant.options().shared_memory) qos.data_sharing().off();
   dds::Topic* topic = participant.topic(topic_name, type);
   dds::DataReader* r =
       participant.subscriber()->create_datareader(topic, qos, listener, dds::StatusMask::all());

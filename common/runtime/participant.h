@@ -76,6 +76,12 @@ struct ParticipantOptions {
   /// file, exit 2) and that security is really active after creation (DdsError otherwise).
   /// nullopt = unsecured.
   std::optional<std::string> security_dir;
+  /// false: the participant uses no shared memory at all: UDPv4 only (the profile's transports
+  /// are replaced, unless `netem` already did) and data sharing off on every Writer/Reader it
+  /// makes. For a process that may be killed or stopped while its peers fly on (a controller
+  /// kept for failover): Fast DDS 2.9.1 does not recover a lock such a process held in a peer's
+  /// shared memory ("Interprocess mutex timeout", docs/decisions.md).
+  bool shared_memory = true;
   /// Optional last word on the participant QoS loaded from the profile, before creation: the
   /// hook for things a profile cannot express, e.g. a latency-injecting transport decorator
   /// (issue 4) replacing the user transports. Not for QoS that belongs in the profiles file.

@@ -47,18 +47,7 @@ std::string bin(const char* name) { return std::string(SKYARM_BINARY_DIR) + "/bi
 const std::string kScenario = std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/paper.yaml";
 const std::string kProfiles = std::string(SKYARM_SOURCE_DIR) + "/deploy/qos/skyarm_profiles.xml";
 
-std::vector<std::string> args(const char* name, int domain, const std::vector<std::string>& extra) {
-  std::vector<std::string> a{bin(name), "--mode", "lockstep", "--domain", std::to_string(domain), "--profiles",
-                             kProfiles, "--scenario", kScenario, "--startup-timeout", "60", "--log-level", "info"};
-  a.insert(a.end(), extra.begin(), extra.end());
-  return a;
-}
-
-void start_loop(testing::ProcessGroup& group, int domain, const std::string& dir, double duration) {
-  testing::start_lockstep_loop(
-      group, [domain](const char* name, const std::vector<std::string>& extra) { return args(name, domain, extra); },
-      dir, duration);
-}
+using testing::lockstep_args;
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -93,9 +82,9 @@ class ExportRun : public ::testing::Test {
     const int domain = testing::acquire_test_domain();
     const std::string dir = tmp_->path();
     testing::ProcessGroup group;
-    group.start("logger", args("logger", domain, {"--out", dir + "/out", "--no-plots", "--mcap", dir + "/run.mcap"}),
+    group.start("logger", lockstep_args("logger", domain, {"--out", dir + "/out", "--no-plots", "--mcap", dir + "/run.mcap"}),
                 dir + "/logger.log");
-    start_loop(group, domain, dir, 2.0);
+    testing::start_lockstep_loop(group, domain, dir, 2.0);
     ok_ = group.wait_all(std::chrono::seconds(300));
     report_ = group.report();
     for (const auto& p : group.processes()) ok_ = ok_ && p.status == 0;

@@ -393,8 +393,13 @@ TEST(HotSwap, SwitchFtsmcToPtAftsmcMidRunAppliesOnlyTheNewOwnerAndKeepsThePromis
 }
 
 
+/// A controller this test kills or stops shares no memory with the others (--no-shared-memory):
+/// killed or stopped inside a lock it holds in a peer's shared memory, it wedges that peer
+/// (Fast DDS 2.9.1: "Interprocess mutex timeout"; seen in CI, docs/decisions.md).
+const std::vector<std::string> kNoSharedMemory{"--no-shared-memory"};
+
 TEST(HotSwap, SigkillOfTheActiveControllerFailsOverWithinTheDeadlineAndARestartAtLowerStrengthStaysStandby) {
-  const ControllerSpec ftsmc{"ftsmc", 30, {}, ""}, pt{"pt-aftsmc", 20, {}, ""};
+  const ControllerSpec ftsmc{"ftsmc", 30, kNoSharedMemory, ""}, pt{"pt-aftsmc", 20, {}, ""};
   Loop loop({ftsmc, pt}, 14.0);
   ASSERT_TRUE(loop.wait_for_time(1.5, 30)) << loop.report();
   const pid_t victim = loop.pid("ftsmc");
@@ -406,7 +411,7 @@ TEST(HotSwap, SigkillOfTheActiveControllerFailsOverWithinTheDeadlineAndARestartA
   // UDP only: once in CI a controller restarted in the domain of a SIGKILLed one (default
   // profile, shared memory + UDP) discovered nobody for 20 s; the killed process's stale
   // shared-memory port is the suspect (Fast DDS 2.9.1), not yet confirmed.
-  const ControllerSpec again{"ftsmc", 10, {"--participant-profile", "skyarm_participant_udp"}, ""};
+  const ControllerSpec again{"ftsmc", 10, kNoSharedMemory, ""};
   loop.start_controller(again, "ftsmc-restarted");
   ASSERT_TRUE(loop.finish(40)) << loop.report();
   for (const auto& p : loop.group().processes()) {
@@ -440,7 +445,7 @@ TEST(HotSwap, SigkillOfTheActiveControllerFailsOverWithinTheDeadlineAndARestartA
 }
 
 TEST(HotSwap, SigstoppedOwnerLosesTheStreamAndNeverTakesItBackWithStaleState) {
-  const ControllerSpec aftsmc{"aftsmc", 30, {}, ""}, pt{"pt-aftsmc", 20, {}, ""};
+  const ControllerSpec aftsmc{"aftsmc", 30, kNoSharedMemory, ""}, pt{"pt-aftsmc", 20, {}, ""};
   Loop loop({aftsmc, pt}, 6.0);
   ASSERT_TRUE(loop.wait_for_time(1.5, 30)) << loop.report();
   const pid_t victim = loop.pid("aftsmc");

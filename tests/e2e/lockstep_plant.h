@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "common/runtime/participant.h"
+#include "tests/e2e/lockstep_loop.h"
 #include "tests/e2e/process_group.h"
 
 namespace skyarm::testing {
@@ -22,12 +23,7 @@ namespace skyarm::testing {
 inline void start_lockstep_plant(ProcessGroup& group, const std::string& dir, int domain, const std::string& config) {
   const std::string cfg = dir + "/plant.yaml";
   std::ofstream(cfg) << config;
-  const std::string source = SKYARM_SOURCE_DIR;
-  group.start("plant",
-              {std::string(SKYARM_BINARY_DIR) + "/bin/plant", "--mode", "lockstep", "--domain", std::to_string(domain),
-               "--profiles", source + "/deploy/qos/skyarm_profiles.xml", "--scenario",
-               source + "/deploy/scenarios/paper.yaml", "--config", cfg, "--startup-timeout", "60"},
-              dir + "/plant.log");
+  group.start("plant", lockstep_args("plant", domain, {"--config", cfg}), dir + "/plant.log");
 }
 
 /// What the test controller does with a state: false leaves it unanswered, true sends `*u`.

@@ -29,6 +29,7 @@
 #include "common/convert/convert.h"
 #include "common/runtime/participant.h"
 #include "tests/common/test_domain.h"
+#include "tests/e2e/lockstep_loop.h"
 #include "tests/e2e/lockstep_plant.h"
 #include "tests/e2e/process_group.h"
 
@@ -39,16 +40,9 @@ using Clock = std::chrono::steady_clock;
 using runtime::ClockMode;
 using runtime::ReaderMode;
 
-std::string bin(const char* name) { return std::string(SKYARM_BINARY_DIR) + "/bin/" + name; }
-const std::string kScenario = std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/paper.yaml";
 const std::string kProfiles = std::string(SKYARM_SOURCE_DIR) + "/deploy/qos/skyarm_profiles.xml";
 
-std::vector<std::string> args(const char* name, int domain, const std::vector<std::string>& extra) {
-  std::vector<std::string> a{bin(name), "--mode", "lockstep", "--domain", std::to_string(domain),
-                             "--profiles", kProfiles, "--scenario", kScenario, "--startup-timeout", "60"};
-  a.insert(a.end(), extra.begin(), extra.end());
-  return a;
-}
+using testing::lockstep_args;
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path);
@@ -120,7 +114,7 @@ TEST(LockstepRepublish, ARepublishIntervalNotShorterThanTheCommandTimeoutExitsTw
   const std::string cfg = tmp.path() + "/plant.yaml";
   std::ofstream(cfg) << "lockstep:\n  command_timeout: 1\n  republish_after: 1\n";
   testing::ProcessGroup group;
-  group.start("plant", args("plant", testing::acquire_test_domain(), {"--config", cfg}), tmp.path() + "/plant.log");
+  group.start("plant", lockstep_args("plant", testing::acquire_test_domain(), {"--config", cfg}), tmp.path() + "/plant.log");
   ASSERT_TRUE(group.wait_all(std::chrono::seconds(30))) << group.report();
   EXPECT_EQ(group.processes().front().status, 2) << group.report();
   const std::string log = read_text(tmp.path() + "/plant.log");
@@ -142,9 +136,9 @@ TEST(LockstepRepublish, EachStageAnswersARepeatedStateWithTheSameSampleAndComput
   testing::TempDir tmp;
   const int domain = testing::acquire_test_domain();
   testing::ProcessGroup group;
-  group.start("reference", args("reference", domain, {}), tmp.path() + "/reference.log");
-  group.start("observer", args("observer", domain, {}), tmp.path() + "/observer.log");
-  group.start("controller", args("controller", domain, {"--law", "pt-aftsmc"}), tmp.path() + "/controller.log");
+  group.start("reference", lockstep_args("reference", domain, {}), tmp.path() + "/reference.log");
+  group.start("observer", lockstep_args("observer", domain, {}), tmp.path() + "/observer.log");
+  group.start("controller", lockstep_args("controller", domain, {"--law", "pt-aftsmc"}), tmp.path() + "/controller.log");
 
   runtime::Participant participant = make_participant(domain, "test/plant");
   runtime::Waker waker;

@@ -41,28 +41,9 @@ namespace skyarm {
 namespace {
 
 std::string bin(const char* name) { return std::string(SKYARM_BINARY_DIR) + "/bin/" + name; }
-const std::string kScenario = std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/paper.yaml";
 const std::string kProfiles = std::string(SKYARM_SOURCE_DIR) + "/deploy/qos/skyarm_profiles.xml";
 
-std::vector<std::string> common_args(int domain) {
-  return {"--mode", "lockstep", "--domain", std::to_string(domain), "--profiles", kProfiles,
-          "--scenario", kScenario, "--startup-timeout", "60", "--log-level", "info"};
-}
-
-std::vector<std::string> args(const char* name, int domain, const std::vector<std::string>& extra) {
-  std::vector<std::string> a{bin(name)};
-  const auto c = common_args(domain);
-  a.insert(a.end(), c.begin(), c.end());
-  a.insert(a.end(), extra.begin(), extra.end());
-  return a;
-}
-
-/// Starts observer, reference, controller and plant (lockstep, `duration` s) in `group`.
-void start_loop(testing::ProcessGroup& group, int domain, const std::string& dir, double duration) {
-  testing::start_lockstep_loop(
-      group, [domain](const char* name, const std::vector<std::string>& extra) { return args(name, domain, extra); },
-      dir, duration);
-}
+using testing::lockstep_args;
 
 struct Recorded {
   std::string topic;
@@ -103,10 +84,10 @@ class RecorderLockstep : public ::testing::Test {
     const std::string dir = tmp_->path();
     testing::ProcessGroup group;
     group.start("logger",
-                args("logger", domain_, {"--out", dir + "/out", "--no-plots", "--exact-csv", dir + "/exact.csv",
+                lockstep_args("logger", domain_, {"--out", dir + "/out", "--no-plots", "--exact-csv", dir + "/exact.csv",
                                          "--mcap", dir + "/run.mcap"}),
                 dir + "/logger.log");
-    start_loop(group, domain_, dir, 3.0);
+    testing::start_lockstep_loop(group, domain_, dir, 3.0);
     const bool done = group.wait_all(std::chrono::seconds(300));
     report_ = group.report();
     ok_ = done;
@@ -240,7 +221,7 @@ TEST_F(RecorderLockstep, PlayAtRate2TakesHalfTheTimeAndKeepsTheOrderOfEveryTopic
   const std::string dir = tmp_->path() + "/play";
   std::filesystem::create_directories(dir);
   testing::ProcessGroup group;
-  std::vector<std::string> logger = args("logger", domain, {"--out", dir + "/out", "--no-plots", "--mcap", dir + "/run.mcap"});
+  std::vector<std::string> logger = lockstep_args("logger", domain, {"--out", dir + "/out", "--no-plots", "--mcap", dir + "/run.mcap"});
   logger[2] = "realtime";  // --mode
   group.start("logger", logger, dir + "/logger.log");
   group.start("play",
@@ -294,8 +275,8 @@ TEST(RecorderCrash, SigkillLeavesEveryClosedChunkReadableUpToTheLastSecond) {
   const std::string dir = tmp.path();
   const std::string path = dir + "/run.mcap";
   testing::ProcessGroup group;
-  group.start("logger", args("logger", domain, {"--out", dir + "/out", "--no-plots", "--mcap", path}), dir + "/logger.log");
-  start_loop(group, domain, dir, 60.0);
+  group.start("logger", lockstep_args("logger", domain, {"--out", dir + "/out", "--no-plots", "--mcap", path}), dir + "/logger.log");
+  testing::start_lockstep_loop(group, domain, dir, 60.0);
   // Let it record a few chunks (the file grows at every flush), then kill it.
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (file_size(path) < 2'000'000 && std::chrono::steady_clock::now() < until) {
@@ -344,7 +325,7 @@ TEST(RecorderErrors, UnwritableMcapPathExitsNonZeroNamingIt) {
   const std::string blocker = tmp.path() + "/not_a_dir";
   std::ofstream(blocker) << "x";
   const std::string path = blocker + "/run.mcap";
-  test::Subprocess logger(args("logger", domain, {"--out", tmp.path() + "/out", "--no-plots", "--mcap", path}));
+  test::Subprocess logger(lockstep_args("logger", domain, {"--out", tmp.path() + "/out", "--no-plots", "--mcap", path}));
   auto st = logger.wait(60);
   ASSERT_TRUE(st.has_value()) << "the logger did not exit";
   EXPECT_NE(WEXITSTATUS(*st), 0);

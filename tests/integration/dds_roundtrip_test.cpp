@@ -6,6 +6,7 @@
 #include <chrono>
 #include <thread>
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <gtest/gtest.h>
 
 #include "common/runtime/participant.h"
@@ -226,6 +227,62 @@ TEST(Deadline, MissesAreCountedOnBothSidesWhenThePublisherStopsAndNeverBeforeThe
   // THEN both sides counted misses (the timer re-arms: several, not one).
   EXPECT_GE(writer.deadline_missed(), 1u);
   EXPECT_GE(reader.deadline_missed(), 1u);
+}
+
+// GIVEN a participant without shared memory (ParticipantOptions::shared_memory = false, the
+// components' --no-shared-memory) and a default one on the same host
+// WHEN they exchange states both ways
+// THEN every endpoint of the first has data sharing off, its only transport is UDPv4, and
+// samples still pass both ways (in one process possibly by intraprocess delivery; the e2e
+// hot-swap tests run it across processes).
+TEST(NoSharedMemory, UdpOnlyDataSharingOffAndStillTalksToADefaultParticipant) {
+  const int domain = testing::unique_domain();
+  runtime::ParticipantOptions lone = testing::test_participant(domain, "test/no-shm");
+  lone.shared_memory = false;
+  Participant a(lone);
+  Participant b(testing::test_participant(domain, "test/default"));
+  Waker wa, wb;
+  Writer<msg::PlantState> wa_state(a, ClockMode::kRealtime, {}, -1, &wa);
+  Reader<msg::PlantState> ra_state(a, ClockMode::kRealtime, &wa, ReaderMode::kQueue, runtime::profile::kRecorderReader);
+  Writer<msg::PlantState> wb_state(b, ClockMode::kRealtime, {}, -1, &wb);
+  Reader<msg::PlantState> rb_state(b, ClockMode::kRealtime, &wb, ReaderMode::kQueue, runtime::profile::kRecorderReader);
+
+  EXPECT_EQ(wa_state.native()->get_qos().data_sharing().kind(), eprosima::fastdds::dds::OFF);
+  EXPECT_EQ(ra_state.native()->get_qos().data_sharing().kind(), eprosima::fastdds::dds::OFF);
+  EXPECT_NE(wb_state.native()->get_qos().data_sharing().kind(), eprosima::fastdds::dds::OFF);
+  const auto transport = a.native()->get_qos().transport();
+  EXPECT_FALSE(transport.use_builtin_transports);
+  ASSERT_EQ(transport.user_transports.size(), 1u);
+  EXPECT_NE(dynamic_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor*>(transport.user_transports[0].get()),
+            nullptr);
+
+  // Both ways: a's state reaches b's reader and b's reaches a's (each reader also hears its own
+  // participant's writer; the source id tells them apart).
+  msg::PlantState sa, sb;
+  fill(sa, 1);
+  sa.header().source_id("test/no-shm");
+  fill(sb, 2);
+  sb.header().source_id("test/default");
+  bool a_got_b = false, b_got_a = false;
+  std::vector<msg::PlantState> got;
+  auto heard = [&](Reader<msg::PlantState>& r, const char* from) {
+    got.clear();
+    r.take_all(&got);
+    for (const auto& s : got) {
+      if (s.header().source_id().to_string() == from) return true;
+    }
+    return false;
+  };
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (!(a_got_b && b_got_a) && std::chrono::steady_clock::now() < until) {
+    wa_state.write(sa);
+    wb_state.write(sb);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    a_got_b = heard(ra_state, "test/default") || a_got_b;
+    b_got_a = heard(rb_state, "test/no-shm") || b_got_a;
+  }
+  EXPECT_TRUE(a_got_b) << "the participant without shared memory received nothing";
+  EXPECT_TRUE(b_got_a) << "the default participant received nothing from the one without shared memory";
 }
 
 }  // namespace

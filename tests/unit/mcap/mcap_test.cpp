@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -34,6 +35,36 @@ std::string payload(std::size_t i) {
   for (std::size_t k = 0; k < (i * 37) % 200; ++k) s.push_back(static_cast<char>((i * 31 + k * 7) & 0xFF));
   return s;
 }
+
+/// A forked child's report (the text it sent back) and waitpid status.
+struct ChildResult {
+  std::string report;
+  int status = 0;
+};
+
+/// Runs `child(fd)` in a forked process, so that what it does to itself (a file-size limit,
+/// SIGKILL) stays there; it writes its report to `fd` (send()). The child exits 0 when `child`
+/// returns. status -1: no pipe or no fork.
+ChildResult run_in_child(const std::function<void(int fd)>& child) {
+  int fds[2];
+  if (::pipe(fds) != 0) return {"pipe failed", -1};
+  const pid_t pid = ::fork();
+  if (pid < 0) return {"fork failed", -1};
+  if (pid == 0) {
+    ::close(fds[0]);
+    child(fds[1]);
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  ChildResult r;
+  char buf[4096];
+  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) r.report.append(buf, static_cast<std::size_t>(n));
+  ::close(fds[0]);
+  ::waitpid(pid, &r.status, 0);
+  return r;
+}
+
+void send(int fd, const std::string& text) { (void)!::write(fd, text.data(), text.size()); }
 
 struct Written {
   std::vector<Message> messages;
@@ -417,12 +448,7 @@ TEST(McapWriter, UnknownSchemaOrChannelIdIsAnError) {
 TEST(McapWriter, DiskFullFailsTheWriterAndKeepsEveryClosedChunk) {
   TempDir dir;
   const std::string path = dir.file("full.mcap");
-  int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
-  pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::close(fds[0]);
+  const ChildResult child = run_in_child([&](int fd) {
     ::signal(SIGXFSZ, SIG_IGN);
     rlimit lim{64 * 1024, 64 * 1024};
     ::setrlimit(RLIMIT_FSIZE, &lim);
@@ -445,17 +471,10 @@ TEST(McapWriter, DiskFullFailsTheWriterAndKeepsEveryClosedChunk) {
     } catch (const McapError& e) {
       report = std::to_string(chunks) + "|" + e.what();
     }
-    (void)!::write(fds[1], report.data(), report.size());
-    ::_exit(0);
-  }
-  ::close(fds[1]);
-  std::string report;
-  char buf[512];
-  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) report.append(buf, static_cast<std::size_t>(n));
-  ::close(fds[0]);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
+    send(fd, report);
+  });
+  ASSERT_TRUE(child.status >= 0 && WIFEXITED(child.status)) << child.report;
+  const std::string& report = child.report;
   const auto bar = report.find('|');
   ASSERT_NE(bar, std::string::npos) << report;
   const std::size_t chunks = std::stoul(report.substr(0, bar));
@@ -477,12 +496,7 @@ TEST(McapWriter, DiskFullFailsTheWriterAndKeepsEveryClosedChunk) {
 // two chunk periods in 13-byte steps, one fresh file per limit.
 TEST(McapWriter, MessagesInFileIsWhatAReaderGetsWhereverTheDiskFills) {
   TempDir dir;
-  int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
-  pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::close(fds[0]);
+  const ChildResult child = run_in_child([&](int fd) {
     ::signal(SIGXFSZ, SIG_IGN);
     std::string report;
     int cases = 0, in_chunk = 0, after_chunk = 0;
@@ -535,29 +549,16 @@ TEST(McapWriter, MessagesInFileIsWhatAReaderGetsWhereverTheDiskFills) {
     if (in_chunk == 0 || after_chunk == 0) {
       report += ", in a chunk " + std::to_string(in_chunk) + ", after one " + std::to_string(after_chunk);
     }
-    (void)!::write(fds[1], report.data(), report.size());
-    ::_exit(0);
-  }
-  ::close(fds[1]);
-  std::string report;
-  char buf[4096];
-  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) report.append(buf, static_cast<std::size_t>(n));
-  ::close(fds[0]);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(report, "cases 677");
+    send(fd, report);
+  });
+  ASSERT_TRUE(child.status >= 0 && WIFEXITED(child.status)) << child.report;
+  EXPECT_EQ(child.report, "cases 677");
 }
 
 TEST(McapWriter, SigkilledWriterLeavesEveryFlushedChunkReadable) {
   TempDir dir;
   const std::string path = dir.file("killed.mcap");
-  int fds[2];
-  ASSERT_EQ(::pipe(fds), 0);
-  pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::close(fds[0]);
+  const ChildResult child = run_in_child([&](int fd) {
     WriterOptions opt;
     opt.flush_period = 0.2;
     opt.compression = Compression::kZstd;
@@ -574,19 +575,12 @@ TEST(McapWriter, SigkilledWriterLeavesEveryFlushedChunkReadable) {
         w.flush_if_due();  // messages 0..14 are flushed; 15..19 stay in the open chunk
       }
     }
-    const std::string chunks = std::to_string(w.statistics().chunk_count);
-    (void)!::write(fds[1], chunks.data(), chunks.size());
-    ::close(fds[1]);
+    send(fd, std::to_string(w.statistics().chunk_count));
+    ::close(fd);
     ::raise(SIGKILL);
-  }
-  ::close(fds[1]);
-  std::string chunks;
-  char buf[64];
-  for (ssize_t n; (n = ::read(fds[0], buf, sizeof buf)) > 0;) chunks.append(buf, static_cast<std::size_t>(n));
-  ::close(fds[0]);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  ASSERT_TRUE(WIFSIGNALED(status));
+  });
+  ASSERT_TRUE(child.status >= 0 && WIFSIGNALED(child.status)) << child.report;
+  const std::string& chunks = child.report;
   ASSERT_FALSE(chunks.empty());
   FileSummary s;
   const auto got = read_messages(path, &s);
