@@ -145,11 +145,7 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
     spdlog::info("no shared memory: UDPv4 only, data sharing off");
   }
   std::optional<security::KeystorePaths> keystore;  // DDS Security (security.h)
-  if (options_.security_dir) {
-    keystore = security::keystore_paths(*options_.security_dir, options_.name);
-    security::preflight_identity(*keystore);
-    security::apply_security(qos, *keystore);
-  }
+  if (options_.security_dir) keystore = security::secure_participant_qos(qos, *options_.security_dir, options_.name);
   if (options_.customize_qos) options_.customize_qos(qos);
   listener_ = std::make_unique<DiscoveryListener>(this);
   // The participant listener handles no entity status (StatusMask::none): every writer and

@@ -283,6 +283,14 @@ std::vector<std::pair<std::string, std::string>> security_properties(const Keyst
   };
 }
 
+KeystorePaths secure_participant_qos(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& dir,
+                                     const std::string& participant_name) {
+  KeystorePaths paths = keystore_paths(dir, participant_name);
+  preflight_identity(paths);
+  apply_security(qos, paths);
+  return paths;
+}
+
 void apply_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const KeystorePaths& p) {
   auto& props = qos.properties().properties();
   props.erase(std::remove_if(props.begin(), props.end(),

@@ -99,6 +99,10 @@ void preflight_identity(const KeystorePaths& paths);
 std::vector<std::pair<std::string, std::string>> security_properties(const KeystorePaths& paths);
 /// Adds security_properties(paths) to the QoS (replacing any dds.sec.* already there).
 void apply_security(eprosima::fastdds::dds::DomainParticipantQos& qos, const KeystorePaths& paths);
+/// What every secured participant does before creation: keystore_paths(dir, participant_name),
+/// preflight_identity, apply_security. Returns the paths (for verify_security_active after).
+KeystorePaths secure_participant_qos(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& dir,
+                                     const std::string& participant_name);
 /// Throws DdsError (exit 1) unless `participant`'s QoS carries every property of
 /// security_properties(paths) with the same value. Returns a one-line description for the log.
 std::string verify_security_active(const eprosima::fastdds::dds::DomainParticipant& participant,

@@ -108,10 +108,7 @@ ToolParticipant::ToolParticipant(const DdsToolOptions& options, const std::strin
   // DDS Security as runtime::Participant applies it (common/runtime/security.h).
   std::optional<runtime::security::KeystorePaths> keystore;
   if (const std::optional<std::string> dir = options_.security_dir()) {
-    runtime::security::preflight_keystore(*dir);
-    keystore = runtime::security::keystore_paths(*dir, name);
-    runtime::security::preflight_identity(*keystore);
-    runtime::security::apply_security(qos, *keystore);
+    keystore = runtime::security::secure_participant_qos(qos, *dir, name);
   }
   // Discovery callbacks are delivered whatever the mask; data statuses stay with the readers'
   // own listeners.

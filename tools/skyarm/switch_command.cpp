@@ -37,7 +37,6 @@
 
 #include "common/runtime/app.h"
 #include "common/runtime/participant.h"
-#include "common/runtime/security.h"
 #include "tools/skyarm/commands.h"
 #include "tools/skyarm/dds_tool.h"
 
@@ -83,8 +82,7 @@ int run_switch(const SwitchOptions& o) {
   po.participant_profile = o.dds.participant_profile.empty() ? profile::kParticipant : o.dds.participant_profile;
   po.domain_id = o.dds.domain;
   po.name = "skyarm-switch";
-  po.security_dir = o.dds.security_dir();
-  if (po.security_dir) security::preflight_keystore(*po.security_dir);
+  po.security_dir = o.dds.security_dir();  // the Participant checks the keystore
   Waker waker;
   Participant participant(po);
   Reader<msg::ControllerStatus> status_reader(participant, ClockMode::kRealtime, &waker, ReaderMode::kQueue);
