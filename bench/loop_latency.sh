@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Loop latency of the real distributed loop vs a bare Fast DDS ping-pong, one command.
 #
-#   bench/loop_latency.sh [--seconds S] [--variants "default shm udp"] [--hops N] [--build DIR]
+#   bench/loop_latency.sh [--seconds S] [--variants "default shm udp"] [--rt "off on"] [--hops N] [--build DIR]
 #
 # For each transport variant (bench/qos_variant.py):
 #   default  the shipped profiles: builtin transports (shared memory + UDPv4), data-sharing AUTO
@@ -17,23 +17,29 @@
 #             relays answering in the DDS listener
 #   handoff   (first variant only) the same ping-pong with relays that latch in the listener and
 #             publish from a loop thread, the components' pattern: isolates what that costs
-# and writes bench/results/loop_latency.md (ratios real/baseline; goals p50 <= 1.3x,
-# p99 <= 1.5x) plus the raw JSON next to it. Needs a build with the components and
-# bench_loop_pingpong (default build dir: $SKYARM_BUILD_DIR or build/).
+# Each of those runs twice by default (--rt "off on"): without realtime execution, and with
+# every process SCHED_FIFO and memory locked (docs/realtime.md; needs root, else each process
+# says it was refused and runs without). Next to every run, bench/proc_cpu.py measures the CPU
+# of each process over the run (after 3 s of start-up).
+# It writes bench/results/loop_latency.md (ratios real/baseline in the same run; goals p50 <=
+# 1.1x, p99 <= 1.2x; CPU per process) plus the raw JSON next to it. Needs a build with the
+# components and bench_loop_pingpong (default build dir: $SKYARM_BUILD_DIR or build/).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${SKYARM_BUILD_DIR:-$root/build}"
 seconds=60
 variants="default shm udp"
+rt_modes="off on"
 hops=3
-domain_base=80  # 80-85: clear of the tests (60-69 e2e, 100-232 integration)
+domain_base=80  # 80-91; the tests take their domains from a lock file per id (tests/common/test_domain.h)
 
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --variants) variants="$2"; shift 2 ;;
+    --rt) rt_modes="$2"; shift 2 ;;
     --hops) hops="$2"; shift 2 ;;
     --build) build="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
@@ -41,7 +47,10 @@ while [ $# -gt 0 ]; do
   esac
 done
 case "$seconds" in ''|*[!0-9]*) echo "loop_latency.sh: --seconds must be a positive integer, got '$seconds'" >&2; exit 2 ;; esac
-[ "$seconds" -ge 1 ] || { echo "loop_latency.sh: --seconds must be >= 1" >&2; exit 2; }
+[ "$seconds" -ge 5 ] || { echo "loop_latency.sh: --seconds must be >= 5 (the CPU window starts after 3 s)" >&2; exit 2; }
+for r in $rt_modes; do
+  case "$r" in off|on) ;; *) echo "loop_latency.sh: --rt takes off and/or on, got '$r'" >&2; exit 2 ;; esac
+done
 case "$hops" in 2|3) ;; *) echo "loop_latency.sh: --hops must be 2 or 3, got '$hops'" >&2; exit 2 ;; esac
 for v in $variants; do
   case "$v" in default|shm|udp) ;; *) echo "loop_latency.sh: unknown variant '$v' (default, shm, udp)" >&2; exit 2 ;; esac
@@ -58,91 +67,133 @@ trap 'rm -rf "$work"' EXIT
 rm -f "$results_dir"/loop_latency_*.json "$results_dir"/loop_latency_*_plant_summary.txt
 py=/usr/bin/python3
 
+# run NAME LAUNCH DOMAIN LOG [--set ...]: one launch, with the CPU of its processes measured.
+run() {
+  local name="$1" launch="$2" domain="$3" log="$4"; shift 4
+  "$py" "$root/bench/proc_cpu.py" --domain "$domain" --delay 3 --window $((seconds - 2)) \
+    --out "$work/$name.cpu.json" &
+  local cpu_pid=$!
+  if ! "$skyarm" launch "$launch" -q --domain "$domain" --out "$work/$name" --set seconds="$seconds" "$@" > "$log" 2>&1; then
+    kill "$cpu_pid" 2>/dev/null || true
+    echo "[loop_latency] $name failed:" >&2; tail -20 "$log" >&2; exit 1
+  fi
+  wait "$cpu_pid" || { echo "[loop_latency] $name: CPU sampling failed" >&2; exit 1; }
+}
+
 i=0
 for v in $variants; do
   participant=skyarm_participant
   [ "$v" = udp ] && participant=skyarm_participant_udp
   profiles="$work/$v.xml"
   "$py" "$root/bench/qos_variant.py" "$root/deploy/qos/skyarm_profiles.xml" "$profiles" "$v"
-  mkdir -p "$work/$v"
-  echo "[loop_latency] $v: real loop, ${seconds} s"
-  "$skyarm" launch "$root/bench/launch/loop.yaml" -q --domain $((domain_base + 2 * i)) --out "$work/$v" \
-    --set seconds="$seconds" --set profiles="$profiles" --set participant_profile="$participant" \
-    > "$work/$v/real.log" 2>&1 || { echo "[loop_latency] $v: real loop failed:" >&2; tail -20 "$work/$v/real.log" >&2; exit 1; }
-  grep -h "summary:" "$work/$v/real.log" | grep "^\[plant\]" > "$work/$v/plant_summary.txt" || true
-  echo "[loop_latency] $v: baseline ping-pong ($hops hops), ${seconds} s"
-  "$skyarm" launch "$root/bench/launch/pingpong.yaml" -q --domain $((domain_base + 2 * i + 1)) --out "$work/$v" \
-    --set seconds="$seconds" --set hops="$hops" --set profiles="$profiles" --set participant_profile="$participant" \
-    > "$work/$v/baseline.log" 2>&1 || { echo "[loop_latency] $v: baseline failed:" >&2; tail -20 "$work/$v/baseline.log" >&2; exit 1; }
-  if [ "$i" -eq 0 ]; then
-    echo "[loop_latency] $v: baseline ping-pong with thread hand-off ($hops hops), ${seconds} s"
-    "$skyarm" launch "$root/bench/launch/pingpong.yaml" -q --domain $((domain_base + 2 * i + 1)) --out "$work/$v" \
-      --set seconds="$seconds" --set hops="$hops" --set profiles="$profiles" --set participant_profile="$participant" \
-      --set handoff=true --set result=handoff.json \
-      > "$work/$v/handoff.log" 2>&1 || { echo "[loop_latency] $v: hand-off baseline failed:" >&2; tail -20 "$work/$v/handoff.log" >&2; exit 1; }
-    cp "$work/$v/handoff.json" "$results_dir/loop_latency_${v}_handoff.json"
-  fi
-  cp "$work/$v/loop.json" "$results_dir/loop_latency_${v}_real.json"
-  cp "$work/$v/baseline.json" "$results_dir/loop_latency_${v}_baseline.json"
-  cp "$work/$v/plant_summary.txt" "$results_dir/loop_latency_${v}_plant_summary.txt"
-  i=$((i + 1))
+  for r in $rt_modes; do
+    policy=other; lock=false
+    [ "$r" = on ] && { policy=fifo; lock=true; }
+    tag="${v}_rt${r}"
+    mkdir -p "$work/$tag" "$work/${tag}_baseline" "$work/${tag}_handoff"
+    common=(--set profiles="$profiles" --set participant_profile="$participant" --set sched_policy="$policy" --set lock_memory="$lock")
+    echo "[loop_latency] $v, realtime execution $r: real loop, ${seconds} s"
+    run "$tag" "$root/bench/launch/loop.yaml" $((domain_base + i)) "$work/$tag/real.log" "${common[@]}"
+    grep -h "summary:" "$work/$tag/real.log" | grep "^\[plant\]" > "$work/$tag/plant_summary.txt" || true
+    echo "[loop_latency] $v, realtime execution $r: baseline ping-pong ($hops hops), ${seconds} s"
+    run "${tag}_baseline" "$root/bench/launch/pingpong.yaml" $((domain_base + i + 1)) "$work/$tag/baseline.log" \
+      "${common[@]}" --set hops="$hops"
+    if [ "$i" -eq 0 ]; then
+      echo "[loop_latency] $v, realtime execution $r: baseline ping-pong with thread hand-off ($hops hops), ${seconds} s"
+      run "${tag}_handoff" "$root/bench/launch/pingpong.yaml" $((domain_base + i + 1)) "$work/$tag/handoff.log" \
+        "${common[@]}" --set hops="$hops" --set handoff=true
+      cp "$work/${tag}_handoff/baseline.json" "$results_dir/loop_latency_${tag}_handoff.json"
+    fi
+    cp "$work/$tag/loop.json" "$results_dir/loop_latency_${tag}_real.json"
+    cp "$work/${tag}_baseline/baseline.json" "$results_dir/loop_latency_${tag}_baseline.json"
+    cp "$work/$tag/plant_summary.txt" "$results_dir/loop_latency_${tag}_plant_summary.txt"
+    for k in "$tag" "${tag}_baseline"; do cp "$work/$k.cpu.json" "$results_dir/loop_latency_${k}_cpu.json"; done
+    i=$((i + 2))
+  done
 done
 
-"$py" - "$results_dir" "$seconds" "$hops" "$variants" "$*" <<'EOF'
-import json, os, platform, re, subprocess, sys, time
-results, seconds, hops, variants = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4].split()
-rows = []
-for v in variants:
-    real = json.load(open(os.path.join(results, "loop_latency_%s_real.json" % v)))
-    base = json.load(open(os.path.join(results, "loop_latency_%s_baseline.json" % v)))
-    summary = open(os.path.join(results, "loop_latency_%s_plant_summary.txt" % v)).read().strip()
-    # The plant's end-of-run summary covers the whole run exactly; the probe's last PlantStatus
-    # (up to 0.2 s older) is the fallback.
+"$py" - "$results_dir" "$seconds" "$hops" "$variants" "$rt_modes" <<'EOF'
+import json, os, platform, re, sys, time
+results, seconds, hops, variants, rt_modes = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4].split(), sys.argv[5].split()
+LOOP = ("plant", "reference", "observer", "controller")
+
+def load(name):
+    path = os.path.join(results, "loop_latency_%s.json" % name)
+    return json.load(open(path)) if os.path.exists(path) else None
+
+def cpu(name):
+    c = load(name + "_cpu")
+    return c["cpu_percent_of_one_core"] if c else {}
+
+def summary_figures(summary):
+    f = {}
     m = re.search(r"loop latency n=(\d+) p50=([0-9.]+) ms p99=([0-9.]+) ms max=([0-9.]+) ms", summary)
     if m:
-        real = {"count": int(m.group(1)), "p50_s": float(m.group(2)) * 1e-3,
-                "p99_s": float(m.group(3)) * 1e-3, "max_s": float(m.group(4)) * 1e-3}
-    handoff_path = os.path.join(results, "loop_latency_%s_handoff.json" % v)
-    handoff = json.load(open(handoff_path)) if os.path.exists(handoff_path) else None
-    rows.append((v, real, base, summary, handoff))
+        f["real"] = {"count": int(m.group(1)), "p50_s": float(m.group(2)) * 1e-3,
+                     "p99_s": float(m.group(3)) * 1e-3, "max_s": float(m.group(4)) * 1e-3}
+    m = re.search(r"timer lateness n=\d+ p50=([0-9.]+) ms p99=([0-9.]+) ms max=([0-9.]+) ms", summary)
+    if m:
+        f["lateness"] = "%s / %s / %s" % m.groups()
+    m = re.search(r"command \(reader\) (\d+)", summary)
+    if m:
+        f["command_misses"] = int(m.group(1))
+    m = re.search(r"scheduling ([^;]*)$", summary)
+    f["scheduling"] = m.group(1).strip() if m else "?"
+    return f
+
 ms = lambda s: "%.3f" % (s * 1e3)
 lines = [
-    "# Loop latency: distributed SkyArm loop vs bare Fast DDS ping-pong",
+    "# Loop latency and CPU: distributed SkyArm loop vs bare Fast DDS ping-pong",
     "",
-    "Generated by `bench/loop_latency.sh --seconds %s --hops %s --variants \"%s\"` on %s (%s, %d cores)."
-    % (seconds, hops, " ".join(variants), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    "Generated by `bench/loop_latency.sh --seconds %s --hops %s --variants \"%s\" --rt \"%s\"` on %s (%s, %d cores)."
+    % (seconds, hops, " ".join(variants), " ".join(rt_modes), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
        platform.platform(), os.cpu_count()),
+    "Load average at the end: %s." % " ".join(open("/proc/loadavg").read().split()[:3]),
     "",
     "Loop latency = state k published -> command computed from state k received, on the plant's "
     "monotonic clock, at 1 kHz for %s s. *real*: the plant's own measurement (its end-of-run summary, "
     "whole run; plant, reference, observer, PT-AFTSMC controller, each its own process). *baseline*: "
     "bench_loop_pingpong through the same %s hops with the same types, payload sizes, XML profiles "
     "and participant profile, relays answering in the DDS listener (*thread hand-off*: relays latch in "
-    "the listener and publish from a loop thread, the components' pattern). Histogram bins: 1.2 %% "
-    "(runtime::LatencyHistogram, both sides)." % (seconds, hops),
+    "the listener and publish from a loop thread). *rt on*: every process SCHED_FIFO (plant 50, observer "
+    "and controller 48, reference 46) with memory locked; *rt off*: SCHED_OTHER. Histogram bins: 1.2 %% "
+    "(runtime::LatencyHistogram, both sides). CPU: percent of one core over the run after 3 s of "
+    "start-up, from /proc/PID/stat (bench/proc_cpu.py)." % (seconds, hops),
     "",
-    "| transport | system | latency samples | p50 ms | p99 ms | max ms | p50 ratio | p99 ratio | goals (1.3x / 1.5x) |",
-    "|---|---|---|---|---|---|---|---|---|",
+    "| transport | rt | system | samples | p50 ms | p99 ms | max ms | p50 ratio | p99 ratio | goals (1.1x / 1.2x) | CPU % of one core |",
+    "|---|---|---|---|---|---|---|---|---|---|---|",
 ]
-best = None
-for v, real, base, _, handoff in rows:
-    r50 = real["p50_s"] / base["p50_s"] if base["p50_s"] > 0 else float("inf")
-    r99 = real["p99_s"] / base["p99_s"] if base["p99_s"] > 0 else float("inf")
-    goals = "%s / %s" % ("met" if r50 <= 1.3 else "NOT met", "met" if r99 <= 1.5 else "NOT met")
-    lines.append("| %s | real | %d | %s | %s | %s | %.2f | %.2f | %s |"
-                 % (v, real["count"], ms(real["p50_s"]), ms(real["p99_s"]), ms(real["max_s"]), r50, r99, goals))
-    lines.append("| %s | baseline | %d (lost %d) | %s | %s | %s | | | |"
-                 % (v, base["count"], base["lost"], ms(base["p50_s"]), ms(base["p99_s"]), ms(base["max_s"])))
-    if handoff:
-        lines.append("| %s | baseline, thread hand-off | %d (lost %d) | %s | %s | %s | %.2f | %.2f | (vs baseline) |"
-                     % (v, handoff["count"], handoff["lost"], ms(handoff["p50_s"]), ms(handoff["p99_s"]),
-                        ms(handoff["max_s"]), handoff["p50_s"] / base["p50_s"], handoff["p99_s"] / base["p99_s"]))
-    if best is None or real["p50_s"] < best[1]["p50_s"]:
-        best = (v, real)
-lines += ["", "Lowest real-loop p50: **%s**." % best[0], "", "Plant end-of-run summaries (whole run):", ""]
-for v, _, _, summary, _ in rows:
-    lines.append("- %s: `%s`" % (v, summary or "(no summary line found)"))
-lines.append("")
+notes, summaries = [], []
+for v in variants:
+    for r in rt_modes:
+        tag = "%s_rt%s" % (v, r)
+        real, base, handoff = load(tag + "_real"), load(tag + "_baseline"), load(tag + "_handoff")
+        summary = open(os.path.join(results, "loop_latency_%s_plant_summary.txt" % tag)).read().strip()
+        summaries.append("- %s, rt %s: `%s`" % (v, r, summary or "(no summary line found)"))
+        f = summary_figures(summary)
+        real = f.get("real", real)  # the plant's whole-run summary; the probe's last status as fallback
+        rc, bc = cpu(tag), cpu(tag + "_baseline")
+        loop_cpu = sum(rc.get(n, 0.0) for n in LOOP)
+        r50 = real["p50_s"] / base["p50_s"] if base["p50_s"] > 0 else float("inf")
+        r99 = real["p99_s"] / base["p99_s"] if base["p99_s"] > 0 else float("inf")
+        goals = "%s / %s" % ("met" if r50 <= 1.1 else "NOT met", "met" if r99 <= 1.2 else "NOT met")
+        per = ", ".join("%s %.1f" % (n, rc.get(n, float("nan"))) for n in LOOP)
+        lines.append("| %s | %s | real | %d | %s | %s | %s | %.2f | %.2f | %s | %.1f (%s) |"
+                     % (v, r, real["count"], ms(real["p50_s"]), ms(real["p99_s"]), ms(real["max_s"]), r50, r99,
+                        goals, loop_cpu, per))
+        lines.append("| %s | %s | baseline | %d (lost %d) | %s | %s | %s | | | | %.1f |"
+                     % (v, r, base["count"], base["lost"], ms(base["p50_s"]), ms(base["p99_s"]), ms(base["max_s"]),
+                        sum(bc.values())))
+        if handoff:
+            hc = cpu(tag + "_handoff")
+            lines.append("| %s | %s | baseline, thread hand-off | %d (lost %d) | %s | %s | %s | %.2f | %.2f | (vs baseline) | %s |"
+                         % (v, r, handoff["count"], handoff["lost"], ms(handoff["p50_s"]), ms(handoff["p99_s"]),
+                            ms(handoff["max_s"]), handoff["p50_s"] / base["p50_s"], handoff["p99_s"] / base["p99_s"],
+                            "%.1f" % sum(hc.values()) if hc else ""))
+        notes.append("- %s, rt %s: timer lateness p50/p99/max %s ms, command-reader deadline misses %s; %s"
+                     % (v, r, f.get("lateness", "?"), f.get("command_misses", "?"), f.get("scheduling", "?")))
+lines += ["", "Plant timer and scheduling (its end-of-run summary):", ""] + notes
+lines += ["", "Plant end-of-run summaries (whole run):", ""] + summaries + [""]
 open(os.path.join(results, "loop_latency.md"), "w").write("\n".join(lines))
 print("\n".join(lines))
 EOF

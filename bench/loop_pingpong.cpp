@@ -50,6 +50,7 @@
 
 #include "common/config/config_error.h"
 #include "common/runtime/clock.h"
+#include "common/runtime/scheduling.h"
 #include "common/runtime/shutdown.h"
 #include "common/stats/latency_histogram.h"
 #include "common/runtime/topics.h"
@@ -486,6 +487,17 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--rate", o.rate_hz, "plant: state rate, Hz")->check(CLI::Range(1.0, 10000.0))->capture_default_str();
   app.add_option("--out", o.out, "plant/probe: JSON result file");
+  // The same realtime execution as the components (runtime/scheduling.h), so that a baseline
+  // with it on compares with a loop with it on.
+  std::string sched_policy = "other", cpus;
+  int sched_priority = 0;
+  bool lock_memory = false;
+  app.add_option("--sched-policy", sched_policy, "other | fifo | rr")
+      ->check(CLI::IsMember({"other", "fifo", "rr"}))
+      ->capture_default_str();
+  app.add_option("--sched-priority", sched_priority, "1..99 for fifo/rr")->check(CLI::Range(0, 99));
+  app.add_flag("--lock-memory", lock_memory, "mlockall");
+  app.add_option("--cpus", cpus, "CPU affinity, e.g. 0,1");
   skyarm::tools::add_dds_tool_options(&app, &o.dds);
   try {
     app.parse(argc, argv);
@@ -494,6 +506,14 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
   try {
+    rt::SchedulingOptions sched;
+    sched.policy = sched_policy == "fifo" ? rt::SchedPolicy::kFifo
+                   : sched_policy == "rr" ? rt::SchedPolicy::kRoundRobin
+                                          : rt::SchedPolicy::kOther;
+    sched.priority = sched_priority;
+    sched.lock_memory = lock_memory;
+    sched.cpus = rt::SchedulingOptions::parse_cpus(cpus, "--cpus");
+    rt::apply_scheduling(sched);  // before the participant: its threads inherit it
     skyarm::tools::ToolParticipant participant(o.dds, "bench/" + o.role);
     if (o.role == "plant") {
       PlantRole role;
@@ -510,6 +530,9 @@ int main(int argc, char** argv) {
     ProbeRole role;
     return role.run(participant, o);
   } catch (const skyarm::config::ConfigError& e) {
+    std::cerr << "bench_loop_pingpong: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
     std::cerr << "bench_loop_pingpong: " << e.what() << "\n";
     return 2;
   } catch (const std::exception& e) {

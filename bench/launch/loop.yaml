@@ -6,6 +6,10 @@
 name: loop
 grace_period: 5
 vars:
+  # Realtime execution (docs/realtime.md), set by bench/loop_latency.sh --rt: fifo with the
+  # priorities below and locked memory, or other.
+  sched_policy: other
+  lock_memory: "false"
   seconds: "60"
   scenario: ${launch_dir}/../../deploy/scenarios/paper.yaml
   profiles: ${launch_dir}/../../deploy/qos/skyarm_profiles.xml
@@ -20,17 +24,20 @@ processes:
            --participant-profile, "${participant_profile}"]
   - name: reference
     executable: reference
-    args: [--mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", "--lock-memory=${lock_memory}",
+           --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/reference.yaml",
            --log-level, "${log_level}"]
   - name: observer
     executable: observer
-    args: [--mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/observer.yaml",
            --log-level, "${log_level}"]
   - name: controller
     executable: controller
-    args: [--mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/controller.yaml",
            --log-level, "${log_level}", --law, pt-aftsmc]
   # Its exit after `seconds` of (realtime) simulated time ends the run; the probe keeps the
@@ -39,6 +46,7 @@ processes:
     executable: plant
     start_delay: 0.5
     exit_ends_launch: true
-    args: [--mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
+           --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/plant.yaml",
            --log-level, "${plant_log_level}", --duration, "${seconds}"]

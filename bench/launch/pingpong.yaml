@@ -11,18 +11,24 @@ vars:
   result: baseline.json
   profiles: ${launch_dir}/../../deploy/qos/skyarm_profiles.xml
   participant_profile: skyarm_participant
+  # Realtime execution, as in bench/launch/loop.yaml (docs/realtime.md): fifo or other.
+  sched_policy: other
+  lock_memory: "false"
 processes:
   - name: observer
     executable: bench_loop_pingpong
-    args: [--role, observer, "--handoff=${handoff}", --domain, "${domain}", --profiles, "${profiles}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --role, observer, "--handoff=${handoff}", --domain, "${domain}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}"]
   - name: controller
     executable: bench_loop_pingpong
-    args: [--role, controller, "--handoff=${handoff}", --hops, "${hops}", --domain, "${domain}", --profiles, "${profiles}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --role, controller, "--handoff=${handoff}", --hops, "${hops}", --domain, "${domain}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}"]
   - name: plant
     executable: bench_loop_pingpong
-    args: [--role, plant, --hops, "${hops}", --duration, "${seconds}", --out, "${out}/${result}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
+           --role, plant, --hops, "${hops}", --duration, "${seconds}", --out, "${out}/${result}",
            --domain, "${domain}", --profiles, "${profiles}", --participant-profile, "${participant_profile}"]
     exit_ends_launch: true
     start_delay: 0.5

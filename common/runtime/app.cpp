@@ -92,6 +92,17 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
                "no shared memory with the other processes (UDPv4 only, data sharing off): for a "
                "process that may be killed or stopped while the others fly on, e.g. a failover "
                "controller (Fast DDS 2.9.1 cannot recover a lock it held in a peer's shared memory)");
+  app.add_option("--sched-policy", o->sched_policy_flag,
+                 "scheduling policy of the process's threads: other, fifo or rr (config: "
+                 "scheduling.policy); refused without root or RLIMIT_RTPRIO, then one warning")
+      ->check(CLI::IsMember({"other", "fifo", "rr"}));
+  app.add_option("--sched-priority", o->sched_priority_flag,
+                 "realtime priority 1..99 for --sched-policy fifo|rr (config: scheduling.priority)")
+      ->check(CLI::Range(0, 99));
+  app.add_flag("--lock-memory", o->lock_memory_flag,
+               "lock the process's memory (mlockall), so no page fault stalls the loop (config: "
+               "scheduling.lock_memory)");
+  app.add_option("--cpus", o->cpus_flag, "CPU affinity, e.g. 1 or 0,2-3 (config: scheduling.cpus)");
   app.add_flag("--check", o->check, "parse the flags, the config and the scenario, then exit 0");
 }
 
@@ -123,6 +134,18 @@ int run_component(int argc, char** argv, const std::string& component,
     common.security = security::select_security_dir(
         security_flag->count() > 0 ? std::optional<std::string>(common.security_flag) : std::nullopt);
     if (common.security) security::preflight_keystore(*common.security);
+    common.scheduling = SchedulingOptions::from_config(common.config);
+    if (app.get_option("--sched-policy")->count() > 0) {
+      const std::string& p = common.sched_policy_flag;
+      common.scheduling.policy = p == "fifo" ? SchedPolicy::kFifo : p == "rr" ? SchedPolicy::kRoundRobin : SchedPolicy::kOther;
+    }
+    if (app.get_option("--sched-priority")->count() > 0) common.scheduling.priority = common.sched_priority_flag;
+    if (app.get_option("--lock-memory")->count() > 0) common.scheduling.lock_memory = common.lock_memory_flag;
+    if (app.get_option("--cpus")->count() > 0) {
+      common.scheduling.cpus = SchedulingOptions::parse_cpus(common.cpus_flag, "--cpus");
+    }
+    common.scheduling.validate();
+    if (!common.check) apply_scheduling(common.scheduling);
     return body();
   } catch (const config::ConfigError& e) {
     spdlog::error("configuration: {}", e.what());

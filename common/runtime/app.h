@@ -15,7 +15,12 @@
 /// other exception). Signal handling is installed before anything else.
 ///
 /// Common flags: --config, --profiles, --participant-profile, --domain, --mode,
-/// --startup-timeout, --log-level, --check, --scenario, --netem, --security.
+/// --startup-timeout, --log-level, --check, --scenario, --netem, --security, --no-shared-memory,
+/// and the realtime-execution flags --sched-policy, --sched-priority, --lock-memory, --cpus.
+///
+/// Realtime execution (scheduling.h) is applied to the main thread after the flags and the
+/// config's `scheduling` section are read and before the body runs, so the participant the body
+/// creates, and every Fast DDS thread, inherits it.
 ///
 /// --security DIR (env SKYARM_SECURITY when the flag is absent): every participant of the
 /// process runs with DDS Security from the keystore DIR (`skyarm keystore create`), its identity
@@ -35,6 +40,7 @@
 
 #include "common/netem/netem_config.h"
 #include "common/runtime/participant.h"
+#include "common/runtime/scheduling.h"
 
 namespace skyarm::runtime {
 
@@ -58,6 +64,14 @@ struct CommonOptions {
   /// every participant().
   std::optional<std::string> security;
   bool no_shared_memory = false;  ///< --no-shared-memory (ParticipantOptions::shared_memory = false)
+  /// Realtime execution in force: the config's `scheduling` section overridden by the
+  /// --sched-policy, --sched-priority, --lock-memory and --cpus flags (scheduling.h). Resolved
+  /// by run_component before the body; applied there too, unless --check.
+  SchedulingOptions scheduling;
+  std::string sched_policy_flag;  ///< --sched-policy as given
+  int sched_priority_flag = 0;    ///< --sched-priority as given
+  bool lock_memory_flag = false;  ///< --lock-memory
+  std::string cpus_flag;          ///< --cpus as given
 
   ClockMode clock_mode() const;
   /// ParticipantOptions for a participant named `name`.

@@ -278,13 +278,21 @@ struct Received {
 template <class T>
 class Reader {
  public:
-  /// `profile` empty = Topic<T>::reader_profile(mode). `waker` is notified on every sample
-  /// and on match/liveliness changes; it may be shared by several readers.
+  /// Runs on the Fast DDS thread that delivered a sample, after it is latched: the event-driven
+  /// hot path (the observer and the controller compute and publish there).
+  using DataHook = std::function<void()>;
+
+  /// `profile` empty = Topic<T>::reader_profile(mode). `waker` is notified on match/liveliness
+  /// changes and, unless `on_data` is set, on every sample; it may be shared by several readers.
+  /// `on_data` (kLatest only), when set, is called instead of notifying on every sample, on
+  /// the listener thread, with no lock of this Reader held: it may take_newer() and write to
+  /// other writers, and must be quick (it delays the next delivery on that thread).
   Reader(Participant& participant, ClockMode mode, Waker* waker, ReaderMode reader_mode,
-         std::string profile = {})
+         std::string profile = {}, DataHook on_data = {})
       : participant_(participant),
         profile_(profile.empty() ? Topic<T>::reader_profile(mode) : std::move(profile)),
         mode_(reader_mode),
+        on_data_(std::move(on_data)),
         listener_(this, waker) {
     reader_ = detail::create_reader(participant_, Topic<T>::kName,
                                     eprosima::fastdds::dds::TypeSupport(new typename Topic<T>::PubSubType()),
@@ -353,6 +361,10 @@ class Reader {
           ++owner_->latch_.count;
         }
         owner_->counters_.received += taken;
+        if (taken > 0 && owner_->on_data_) {
+          owner_->on_data_();
+          return;
+        }
       }
       if (waker_) waker_->notify();
     }
@@ -396,6 +408,7 @@ class Reader {
   Participant& participant_;
   std::string profile_;
   ReaderMode mode_;
+  DataHook on_data_;
   ReaderCounters counters_;
   mutable std::mutex latch_mutex_;
   Received<T> latch_;

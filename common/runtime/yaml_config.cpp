@@ -1,5 +1,6 @@
 #include "common/runtime/yaml_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -147,10 +148,41 @@ void YamlReader::vector(const std::string& key, std::vector<double>* out, std::s
   *out = std::move(v);
 }
 
+void YamlReader::integers(const std::string& key, std::vector<int>* out, int min, int max) {
+  YAML::Node n = get(key);
+  if (!n) return;
+  if (!n.IsSequence()) fail(key, "must be a list of whole numbers");
+  std::vector<int> v;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    const std::string k = key + "[" + std::to_string(i) + "]";
+    long long x = 0;
+    bool ok = n[i].IsScalar();
+    if (ok) {
+      try {
+        x = n[i].as<long long>();
+      } catch (const YAML::Exception&) {
+        ok = false;
+      }
+    }
+    if (!ok) fail(k, "must be a whole number");
+    if (x < min || x > max) fail(k, "= " + std::to_string(x) + ": must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    v.push_back(static_cast<int>(x));
+  }
+  *out = std::move(v);
+}
+
+const std::vector<std::string>& YamlReader::common_sections() {
+  static const std::vector<std::string> sections{"scheduling"};
+  return sections;
+}
+
 void YamlReader::finish() const {
+  const auto& common = common_sections();
   for (const auto& kv : node_) {
     const std::string key = kv.first.as<std::string>();
-    if (!consumed_->count(key)) fail(key, "unknown key");
+    if (consumed_->count(key)) continue;
+    if (prefix_.empty() && std::find(common.begin(), common.end(), key) != common.end()) continue;
+    fail(key, "unknown key");
   }
 }
 

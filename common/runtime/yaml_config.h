@@ -46,10 +46,18 @@ class YamlReader {
   void vector(const std::string& key, std::vector<double>* out, std::size_t size,
               const NumberRule& rule = {});
 
+  /// A list of whole numbers in [min, max], of any length.
+  void integers(const std::string& key, std::vector<int>* out, int min, int max);
+
   bool has(const std::string& key) const;
 
-  /// Throws ConfigError for the first key of this map that no accessor consumed.
+  /// Throws ConfigError for the first key of this map that no accessor consumed. At the root,
+  /// the sections in common_sections() count as consumed: the common code reads them.
   void finish() const;
+
+  /// Root-level sections every component config may have, read by runtime::run_component
+  /// (scheduling.h: "scheduling"), not by the component's own reader.
+  static const std::vector<std::string>& common_sections();
 
   const std::string& file() const { return file_; }
   std::string path_of(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }

@@ -1,6 +1,8 @@
 #include "components/controller/node.h"
 
+#include <functional>
 #include <map>
+#include <mutex>
 
 #include <spdlog/spdlog.h>
 
@@ -59,6 +61,13 @@ struct ControllerNode::Impl {
 
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
+  // The event-driven hot path (realtime): the state, estimate and reference listeners run
+  // on_input(), which acts as soon as the state and the estimate computed from it are both
+  // there; the loop handles switch requests, stalls, shutdown and the estimate_wait fallback.
+  // step_mutex guards everything below the readers; `live` is false until run() starts the
+  // loop and after it ends.
+  std::mutex step_mutex;
+  bool live = false;
   runtime::Participant participant;
   Reader<msg::PlantState> state_reader;
   Reader<msg::DisturbanceEstimate> estimate_reader;
@@ -102,6 +111,8 @@ struct ControllerNode::Impl {
   double contract_t0 = 0.0;                    // status t0: arm or takeover time
   double takeover_time = -1.0;
   std::uint64_t switches = 0, takeovers = 0, demotions = 0, idle_steps = 0;
+  std::int64_t stall_ns = 0;                   // stall_after in ns
+  const std::int64_t estimate_wait_ns = static_cast<std::int64_t>(cfg.estimate_wait * 1e9);
 
   std::uint64_t commands = 0, rejected = 0, stale_skips = 0, estimate_late = 0, write_failures = 0;
   RateLimitedLog reject_log{std::chrono::seconds(1)};
@@ -110,9 +121,9 @@ struct ControllerNode::Impl {
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), h(s.control_period), nominal(s.model),
         controller(control::make_controller(c.law, nominal, s.controller)),
         participant(o.participant(cfg.id)),
-        state_reader(participant, mode, &waker, ReaderMode::kLatest),
-        estimate_reader(participant, mode, &waker, ReaderMode::kLatest),
-        reference_reader(participant, mode, &waker, ReaderMode::kLatest),
+        state_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
+        estimate_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
+        reference_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         peer_reader(participant, mode, &waker, ReaderMode::kLatest),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         switch_reader(participant, mode, &waker, ReaderMode::kQueue),
@@ -124,6 +135,33 @@ struct ControllerNode::Impl {
     status_msg.law(control::to_string(cfg.law));
     strength = c.strength;
     law_running = cfg.shadow;
+  }
+
+  /// Realtime: the inputs' listeners run on_input(). Lockstep: the loop does, since a reliable
+  /// write may block until acknowledged, and acknowledgments may arrive on that listener thread.
+  std::function<void()> input_hook() {
+    if (mode != ClockMode::kRealtime) return {};
+    return [this] { on_input(); };
+  }
+
+  /// Listener thread: a state, an estimate or a reference was latched.
+  void on_input() {
+    std::lock_guard<std::mutex> lock(step_mutex);
+    if (!live) return;
+    const std::int64_t now = runtime::monotonic_ns();
+    // The loop is overdue by more than stall_after: this process was stopped or starved, and
+    // the loop, not a listener, decides what is stale (on_stall).
+    if (prev_top_ns > 0 && now - prev_top_ns - prev_wait_ns > stall_ns) {
+      waker.notify();
+      return;
+    }
+    if (now < recover_until_ns) return;
+    poll_inputs();
+    if (ready()) {
+      act();
+    } else if (have_state && !acted_on_newest) {
+      waker.notify();  // the loop acts at the estimate_wait fallback
+    }
   }
 
   void reject(const char* what, const std::string& why) {
@@ -263,7 +301,7 @@ struct ControllerNode::Impl {
              estimate_rx.sample.header().epoch() == sh.epoch() && reference_rx.sample.header().epoch() == sh.epoch();
     }
     if (estimate_rx.sample.header().state_seq() == k && estimate_rx.sample.header().epoch() == sh.epoch()) return true;
-    return runtime::monotonic_ns() - state_rx.receive_ns >= static_cast<std::int64_t>(cfg.estimate_wait * 1e9);
+    return runtime::monotonic_ns() - state_rx.receive_ns >= estimate_wait_ns;
   }
 
   void act() {
@@ -423,10 +461,12 @@ struct ControllerNode::Impl {
     // plain CPU starvation with eight 1 kHz processes on 2 cores and demoted a healthy owner;
     // states older than max_input_age are still never acted on (act()), and the plant rejects
     // commands from states older than its stale.hold_after (50 ms).
-    const std::int64_t stall_ns = static_cast<std::int64_t>(cfg.stall_after * 1e9);
+    stall_ns = static_cast<std::int64_t>(cfg.stall_after * 1e9);
     // Idle waits are capped at max_input_age / 2, so that a stall is always seen as the loop
     // not having run (node.h "Stalls").
     const long idle_wait_us = std::max<long>(1000, static_cast<long>(cfg.max_input_age * 1e6 / 2));
+    std::unique_lock<std::mutex> lock(step_mutex);
+    live = true;
     while (!runtime::stop_requested()) {
       const auto g = waker.generation();
       const std::int64_t top = runtime::monotonic_ns();
@@ -450,13 +490,19 @@ struct ControllerNode::Impl {
         act();
         continue;
       }
-      // Realtime: wake in time for the estimate_wait fallback.
-      const auto timeout = (mode == ClockMode::kRealtime && have_state && !acted_on_newest)
-                               ? std::chrono::microseconds(std::max<long>(50, static_cast<long>(cfg.estimate_wait * 1e6 / 4)))
-                               : std::chrono::microseconds(mode == ClockMode::kRealtime ? idle_wait_us : 100000);
-      prev_wait_ns = timeout.count() * 1000;
+      // Realtime: a state waits for its estimate; wake once, when the estimate_wait fallback
+      // is due (the estimate's listener acts before that if the estimate comes).
+      std::chrono::nanoseconds timeout = std::chrono::microseconds(mode == ClockMode::kRealtime ? idle_wait_us : 100000);
+      if (mode == ClockMode::kRealtime && have_state && !acted_on_newest) {
+        const std::int64_t due = state_rx.receive_ns + estimate_wait_ns - runtime::monotonic_ns();
+        timeout = std::chrono::nanoseconds(std::max<std::int64_t>(due, 20000));
+      }
+      prev_wait_ns = timeout.count();
+      lock.unlock();
       waker.wait_for_change(g, timeout);
+      lock.lock();
     }
+    live = false;  // no listener acts from here on (the writers go before the readers)
     return 0;
   }
 };

@@ -20,7 +20,7 @@ int main(int argc, char** argv) {
           }
           components::ObserverNode node(cfg, scenario, common);
           const int rc = node.run();
-          spdlog::info("summary: {}", node.summary());
+          spdlog::info("summary: {}; {}", node.summary(), runtime::applied_scheduling());
           runtime::arm_teardown_watchdog(rc);
           return rc;
         };

@@ -1,5 +1,7 @@
 #include "components/observer/node.h"
 
+#include <mutex>
+
 #include <spdlog/spdlog.h>
 
 #include "common/control/observer.h"
@@ -40,6 +42,11 @@ struct ObserverNode::Impl {
 
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
+  // The event-driven hot path: the state reader's listener computes and publishes the
+  // estimate (on_state_sample); the loop only does shutdown and status. step_mutex guards
+  // everything below the readers; `live` is false until the node is constructed and after run().
+  std::mutex step_mutex;
+  bool live = false;
   runtime::Participant participant;
   Reader<msg::PlantState> state_reader;
   Reader<msg::SimControl> control_reader;
@@ -63,10 +70,24 @@ struct ObserverNode::Impl {
   Impl(const ObserverConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), h(s.control_period), nominal(s.model),
         observer(nominal, s.observer), participant(o.participant(cfg.source_id)),
-        state_reader(participant, mode, &waker, ReaderMode::kLatest),
+        state_reader(participant, mode, &waker, ReaderMode::kLatest, {}, hook([this] { on_state_sample(); })),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         estimate_writer(participant, mode, {}, -1, &waker),
         status_writer(participant, mode) {}
+
+  /// Realtime: the hot path runs in the state reader's listener. Lockstep: the loop runs it,
+  /// since a reliable write may block there until acknowledged, and acknowledgments may arrive
+  /// on that very listener thread.
+  Reader<msg::PlantState>::DataHook hook(Reader<msg::PlantState>::DataHook f) const {
+    return mode == ClockMode::kRealtime ? std::move(f) : Reader<msg::PlantState>::DataHook{};
+  }
+
+  /// Listener thread: a state was latched.
+  void on_state_sample() {
+    std::lock_guard<std::mutex> lock(step_mutex);
+    if (!live) return;
+    if (state_reader.take_newer(&state_rx, &state_seen)) on_state();
+  }
 
   void publish_status() {
     convert::HeaderFields hf;
@@ -148,7 +169,15 @@ struct ObserverNode::Impl {
     wait.require_writer_for(state_reader, "the plant");
     wait.require_readers_of(estimate_writer, "a controller");
     if (!wait.wait(common.startup_timeout, waker)) return 0;
-    publish_status();
+    {
+      std::lock_guard<std::mutex> lock(step_mutex);
+      live = true;
+      publish_status();
+      // A state that arrived during the startup wait was latched, not computed on.
+      if (state_reader.take_newer(&state_rx, &state_seen)) on_state();
+    }
+    const auto status_period = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::duration<double>(cfg.status_period));
     while (!runtime::stop_requested()) {
       const auto g = waker.generation();
       if (control_reader.take_newer(&control_rx, &control_seen) &&
@@ -156,15 +185,18 @@ struct ObserverNode::Impl {
         spdlog::info("shutdown requested by '{}'", control_rx.sample.header().source_id().to_string());
         break;
       }
-      if (state_reader.take_newer(&state_rx, &state_seen)) {
-        on_state();
-        continue;
-      }
-      if (runtime::monotonic_ns() - last_status_ns > static_cast<std::int64_t>(cfg.status_period * 1e9)) {
-        publish_status();
+      {
+        std::lock_guard<std::mutex> lock(step_mutex);
+        if (state_reader.take_newer(&state_rx, &state_seen)) {  // lockstep (realtime: the listener took it)
+          on_state();
+          continue;
+        }
+        if (runtime::monotonic_ns() - last_status_ns > status_period.count()) publish_status();
       }
       waker.wait_for_change(g, std::chrono::milliseconds(100));
     }
+    std::lock_guard<std::mutex> lock(step_mutex);
+    live = false;  // no listener computes from here on (the writers go before the readers)
     return 0;
   }
 };

@@ -143,6 +143,9 @@ struct PlantNode::Impl {
   std::int64_t last_status_ns = 0;
   std::int64_t run_start_ns = 0;
   std::int64_t run_end_ns = 0;
+  // The command reader's deadline misses when the loop ended: the controllers fall silent on
+  // SIM_SHUTDOWN, and the misses of that silence are not the loop's.
+  std::uint64_t command_misses_in_run = 0;
   std::uint64_t timer_skipped = 0;
   std::string timer_lateness;
 
@@ -569,6 +572,7 @@ struct PlantNode::Impl {
       maybe_status();
     }
     run_end_ns = runtime::monotonic_ns();
+    command_misses_in_run = command_reader.deadline_missed();
     publish_status();
     return 0;
   }
@@ -647,6 +651,7 @@ struct PlantNode::Impl {
       if (last_k >= 0 && k >= last_k) break;
     }
     run_end_ns = runtime::monotonic_ns();
+    command_misses_in_run = command_reader.deadline_missed();
     timer_skipped = timer.skipped_ticks();
     timer_lateness = timer.lateness().summary_ms();
     publish_status();
@@ -688,7 +693,7 @@ std::string PlantNode::summary() const {
                 static_cast<unsigned long long>(m.rejected_stale),
                 static_cast<unsigned long long>(m.holding_steps),
                 static_cast<unsigned long long>(m.safe_steps),
-                static_cast<unsigned long long>(m.command_reader.deadline_missed()),
+                static_cast<unsigned long long>(m.command_misses_in_run),
                 static_cast<unsigned long long>(m.state_writer.deadline_missed()));
   std::string s = buf;
   s += "; loop latency " + m.loop_latency.summary_ms();

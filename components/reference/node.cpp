@@ -1,6 +1,9 @@
 #include "components/reference/node.h"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <mutex>
 
 #include <spdlog/spdlog.h>
 
@@ -38,6 +41,10 @@ struct ReferenceNode::Impl {
 
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
+  // Realtime: the state reader's listener publishes (on_state_sample). step_mutex guards what
+  // follows the readers; `live` is false before run_realtime() and after it.
+  std::mutex step_mutex;
+  bool live = false;
   runtime::Participant participant;
   Reader<msg::PlantState> state_reader;
   Reader<msg::SimControl> control_reader;
@@ -49,16 +56,18 @@ struct ReferenceNode::Impl {
   msg::Reference ref_msg;
   std::uint64_t published = 0;
   std::uint64_t resent = 0;  ///< lockstep: references sent again for a republished state
-  bool have_state = false;
-  std::uint64_t newest_state = msg::kNoInput;
+  std::uint64_t rejected = 0;  ///< states with a non-finite time
   std::uint32_t epoch = 0;
+  std::uint64_t newest_state = msg::kNoInput;
   std::int64_t offset_ns = std::numeric_limits<std::int64_t>::max();
   bool offset_running = false;  // offset_ns comes from states k >= 1 (the plant's timer runs)
 
   Impl(const ReferenceConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), h(s.control_period),
         participant(o.participant(cfg.source_id)),
-        state_reader(participant, mode, &waker, ReaderMode::kLatest),
+        state_reader(participant, mode, &waker, ReaderMode::kLatest, {},
+                     mode == ClockMode::kRealtime ? Reader<msg::PlantState>::DataHook([this] { on_state_sample(); })
+                                                  : Reader<msg::PlantState>::DataHook{}),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         writer(participant, mode, {}, -1, &waker) {}
 
@@ -89,28 +98,41 @@ struct ReferenceNode::Impl {
     return false;
   }
 
-  void take_state() {
-    while (state_reader.take_newer(&state_rx, &state_seen)) {
-      const auto& hdr = state_rx.sample.header();
-      if (!std::isfinite(hdr.sim_time())) continue;
-      if (hdr.epoch() != epoch) {  // reset: new time base
-        offset_ns = std::numeric_limits<std::int64_t>::max();
-        offset_running = false;
-      }
-      epoch = hdr.epoch();
-      have_state = true;
-      newest_state = hdr.seq();
-      const std::int64_t off = hdr.publish_time_ns() - static_cast<std::int64_t>(std::llround(hdr.sim_time() * 1e9));
-      if (hdr.seq() == 0) {
-        // State 0 is republished until the loop closes: its newest copy is the best estimate,
-        // and no copy of it says when the plant's timer really started.
-        if (!offset_running) offset_ns = off;
-      } else {
-        if (!offset_running) offset_ns = off;  // the timer is running: forget the waiting phase
-        offset_running = true;
-        offset_ns = std::min(offset_ns, off);
-      }
+  /// Realtime: the plant's time base (wall time minus sim time) from a state.
+  void note_state(const msg::SampleHeader& hdr) {
+    if (hdr.epoch() != epoch) {  // reset: new time base
+      offset_ns = std::numeric_limits<std::int64_t>::max();
+      offset_running = false;
     }
+    epoch = hdr.epoch();
+    newest_state = hdr.seq();
+    const std::int64_t off = hdr.publish_time_ns() - static_cast<std::int64_t>(std::llround(hdr.sim_time() * 1e9));
+    if (hdr.seq() == 0) {
+      // State 0 is republished until the loop closes: its newest copy is the best estimate,
+      // and no copy of it says when the plant's timer really started.
+      if (!offset_running) offset_ns = off;
+    } else {
+      if (!offset_running) offset_ns = off;  // the timer is running: forget the waiting phase
+      offset_running = true;
+      offset_ns = std::min(offset_ns, off);
+    }
+  }
+
+  /// Realtime, listener thread: a state was latched. The reference is published at once, at
+  /// this process's current time on the plant's time base (docs/decisions.md: a controller not
+  /// told about latency compares its state with eta_d at its own current time): one sample per
+  /// state, in step with the plant, with no timer of its own to wake up.
+  void on_state_sample() {
+    std::lock_guard<std::mutex> lock(step_mutex);
+    if (!live || !state_reader.take_newer(&state_rx, &state_seen)) return;
+    const auto& hdr = state_rx.sample.header();
+    if (!std::isfinite(hdr.sim_time())) {
+      ++rejected;
+      return;
+    }
+    note_state(hdr);
+    const double t = static_cast<double>(runtime::wall_ns() - offset_ns) * 1e-9;
+    publish(std::max(0.0, t), published, newest_state);
   }
 
   int run_lockstep() {
@@ -143,22 +165,18 @@ struct ReferenceNode::Impl {
   }
 
   int run_realtime() {
-    // Wait for the plant's first state: it sets the time base.
-    while (!have_state) {
-      const auto g = waker.generation();
-      if (runtime::stop_requested() || shutdown_requested()) return 0;
-      take_state();
-      if (!have_state) waker.wait_for_change(g, std::chrono::milliseconds(100));
+    {
+      std::lock_guard<std::mutex> lock(step_mutex);
+      live = true;
     }
-    runtime::PeriodicTimer timer(static_cast<std::int64_t>(std::llround(h * 1e9)));
-    timer.start();
+    on_state_sample();  // a state latched during the startup wait
     while (!runtime::stop_requested()) {
-      if (timer.wait_next() < 0) break;
+      const auto g = waker.generation();
       if (shutdown_requested()) break;
-      take_state();
-      const double t = static_cast<double>(runtime::wall_ns() - offset_ns) * 1e-9;
-      publish(std::max(0.0, t), published, newest_state);
+      waker.wait_for_change(g, std::chrono::milliseconds(100));
     }
+    std::lock_guard<std::mutex> lock(step_mutex);
+    live = false;  // no listener publishes from here on (the writer goes before the readers)
     return 0;
   }
 
@@ -178,7 +196,7 @@ ReferenceNode::~ReferenceNode() = default;
 int ReferenceNode::run() { return impl_->run(); }
 std::string ReferenceNode::summary() const {
   return "references published " + std::to_string(impl_->published) + " (resent " + std::to_string(impl_->resent) +
-         "), state deadline misses (reader) " +
+         "), states rejected " + std::to_string(impl_->rejected) + ", state deadline misses (reader) " +
          std::to_string(impl_->state_reader.deadline_missed());
 }
 

@@ -18,6 +18,12 @@
 name: hotswap
 grace_period: 5
 vars:
+  # Realtime execution (docs/realtime.md): the loop's processes run SCHED_FIFO with the
+  # priorities below and locked memory where they may (root, or RLIMIT_RTPRIO and
+  # RLIMIT_MEMLOCK); elsewhere each says so in one warning and runs as it would without.
+  # --set sched_policy=other --set lock_memory=false turns it off.
+  sched_policy: fifo
+  lock_memory: "true"
   out: ${launch_dir}/../../out/hotswap
   scenario: ${launch_dir}/../scenarios/paper.yaml
   profiles: ${launch_dir}/../qos/skyarm_profiles.xml
@@ -36,45 +42,52 @@ processes:
   # anyway (startup requirements), the delays only keep the start-up log readable.
   - name: logger
     executable: logger
-    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "20", "--lock-memory=${lock_memory}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${recorder_participant_profile}",
            --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --out, "${out}"]
     exit_ends_launch: true
   - name: reference
     executable: reference
-    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", "--lock-memory=${lock_memory}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/reference.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}"]
   - name: observer
     executable: observer
-    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/observer.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}"]
   - name: ftsmc
     executable: controller
-    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --law, ftsmc, --id, controller/ftsmc, --strength, "30"]
   - name: aftsmc
     executable: controller
-    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --law, aftsmc, --id, controller/aftsmc, --strength, "20"]
   - name: pt-aftsmc
     executable: controller
-    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --law, pt-aftsmc, --id, controller/pt-aftsmc, --strength, "10"]
   - name: plant
     executable: plant
     start_delay: 0.5
-    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/plant.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}"]

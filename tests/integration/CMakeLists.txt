@@ -10,3 +10,10 @@ add_subdirectory(netem)
 # docker/ without a Docker engine (issue 7): docker-compose config, every service's command through --check, Dockerfile lint.
 add_test(NAME docker_config_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docker_config_test.py --source ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR})
 set_tests_properties(docker_config_test PROPERTIES LABELS integration TIMEOUT 300)
+
+# Realtime execution options: no DDS participant, but the runtime library (label unit).
+skyarm_add_test(scheduling_test
+  SOURCES scheduling_test.cpp
+  LIBS skyarm_runtime
+  LABELS unit
+  TIMEOUT 30)

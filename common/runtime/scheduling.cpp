@@ -1,0 +1,204 @@
+#include "common/runtime/scheduling.h"
+
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <mutex>
+#include <stdexcept>
+
+#include <spdlog/spdlog.h>
+
+namespace skyarm::runtime {
+
+const char* to_string(SchedPolicy p) {
+  switch (p) {
+    case SchedPolicy::kOther: return "other";
+    case SchedPolicy::kFifo: return "fifo";
+    case SchedPolicy::kRoundRobin: return "rr";
+  }
+  return "?";
+}
+
+namespace {
+
+const char* kernel_name(SchedPolicy p) {
+  switch (p) {
+    case SchedPolicy::kOther: return "SCHED_OTHER";
+    case SchedPolicy::kFifo: return "SCHED_FIFO";
+    case SchedPolicy::kRoundRobin: return "SCHED_RR";
+  }
+  return "?";
+}
+
+int kernel_policy(SchedPolicy p) {
+  switch (p) {
+    case SchedPolicy::kFifo: return SCHED_FIFO;
+    case SchedPolicy::kRoundRobin: return SCHED_RR;
+    case SchedPolicy::kOther: break;
+  }
+  return SCHED_OTHER;
+}
+
+std::string cpu_list(const std::vector<int>& cpus) {
+  std::string s;
+  for (std::size_t i = 0; i < cpus.size(); ++i) s += (i ? "," : "") + std::to_string(cpus[i]);
+  return s;
+}
+
+std::mutex g_mutex;
+std::string g_applied = "scheduling SCHED_OTHER (not requested)";
+
+}  // namespace
+
+std::vector<int> SchedulingOptions::parse_cpus(const std::string& text, const std::string& what) {
+  std::vector<int> cpus;
+  if (text.empty()) return cpus;
+  std::vector<std::string> items;
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = text.find(',', start);
+    items.push_back(text.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  auto number = [&](const std::string& s) {
+    std::size_t used = 0;
+    int v = -1;
+    try {
+      v = std::stoi(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != s.size() || s.empty() || v < 0 || v >= CPU_SETSIZE) {
+      throw std::invalid_argument(what + ": '" + s + "' is not a CPU number (0.." +
+                                  std::to_string(CPU_SETSIZE - 1) + ") in '" + text + "'");
+    }
+    return v;
+  };
+  for (const std::string& item : items) {
+    const auto dash = item.find('-');
+    if (dash == std::string::npos) {
+      cpus.push_back(number(item));
+      continue;
+    }
+    const int a = number(item.substr(0, dash)), b = number(item.substr(dash + 1));
+    if (a > b) throw std::invalid_argument(what + ": range '" + item + "' runs backwards in '" + text + "'");
+    for (int c = a; c <= b; ++c) cpus.push_back(c);
+  }
+  if (cpus.empty()) throw std::invalid_argument(what + ": no CPU in '" + text + "'");
+  return cpus;
+}
+
+void SchedulingOptions::validate() const {
+  if (policy != SchedPolicy::kOther && (priority < 1 || priority > 99)) {
+    throw std::invalid_argument("scheduling: priority " + std::to_string(priority) + " is outside 1..99 for policy " +
+                                to_string(policy));
+  }
+  for (int c : cpus) {
+    if (c < 0 || c >= CPU_SETSIZE) throw std::invalid_argument("scheduling: CPU " + std::to_string(c) + " is invalid");
+  }
+}
+
+SchedulingOptions SchedulingOptions::from_config(const std::string& path) {
+  SchedulingOptions o;
+  YamlReader root(path);
+  auto s = root.section("scheduling");
+  std::string policy = to_string(o.policy);
+  s.string("policy", &policy, {"other", "fifo", "rr"});
+  o.policy = policy == "fifo" ? SchedPolicy::kFifo : policy == "rr" ? SchedPolicy::kRoundRobin : SchedPolicy::kOther;
+  s.integer("priority", &o.priority, 0, 99);
+  s.boolean("lock_memory", &o.lock_memory);
+  s.integers("cpus", &o.cpus, 0, CPU_SETSIZE - 1);
+  s.finish();
+  try {
+    o.validate();
+  } catch (const std::invalid_argument& e) {
+    throw config::ConfigError(path, "scheduling", e.what());
+  }
+  return o;
+}
+
+std::string SchedulingOptions::describe() const {
+  std::string s = kernel_name(policy);
+  if (policy != SchedPolicy::kOther) s += " " + std::to_string(priority);
+  s += lock_memory ? ", memory locked" : ", memory not locked";
+  s += cpus.empty() ? ", every CPU" : ", CPUs " + cpu_list(cpus);
+  return s;
+}
+
+SchedulingResult apply_scheduling(const SchedulingOptions& options) {
+  options.validate();
+  SchedulingResult r;
+  r.requested = options;
+  r.applied.policy = SchedPolicy::kOther;
+
+  if (!options.cpus.empty()) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    for (int c : options.cpus) CPU_SET(c, &set);
+    if (sched_setaffinity(0, sizeof(set), &set) == 0) {
+      r.applied.cpus = options.cpus;
+    } else {
+      r.refused.push_back("CPU affinity " + cpu_list(options.cpus) + ": " + std::strerror(errno) +
+                          " (a CPU that is not online?)");
+    }
+  }
+  if (options.lock_memory) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+      r.applied.lock_memory = true;
+    } else {
+      rlimit lim{};
+      getrlimit(RLIMIT_MEMLOCK, &lim);
+      r.refused.push_back(std::string("mlockall: ") + std::strerror(errno) + " (RLIMIT_MEMLOCK " +
+                          (lim.rlim_cur == RLIM_INFINITY ? std::string("unlimited") : std::to_string(lim.rlim_cur)) +
+                          " bytes; run as root or raise it)");
+    }
+  }
+  if (options.policy != SchedPolicy::kOther) {
+    sched_param p{};
+    p.sched_priority = options.priority;
+    if (sched_setscheduler(0, kernel_policy(options.policy), &p) == 0) {
+      r.applied.policy = options.policy;
+      r.applied.priority = options.priority;
+    } else {
+      const int err = errno;
+      rlimit lim{};
+      getrlimit(RLIMIT_RTPRIO, &lim);
+      r.refused.push_back(std::string(kernel_name(options.policy)) + " " + std::to_string(options.priority) + ": " +
+                          std::strerror(err) + " (needs root or RLIMIT_RTPRIO >= " + std::to_string(options.priority) +
+                          ", which is " + std::to_string(lim.rlim_cur) + ")");
+    }
+  }
+
+  std::string text = "scheduling " + r.applied.describe();
+  if (!r.refused.empty()) {
+    std::string why;
+    for (const auto& x : r.refused) why += (why.empty() ? "" : "; ") + x;
+    spdlog::warn("realtime execution refused, running without it: {}", why);
+    text += " (refused: " + why + ")";
+  }
+  if (options.policy == SchedPolicy::kOther && options.priority != 0) {
+    spdlog::info("scheduling: priority {} is not used with policy other (it applies to fifo and rr)",
+                 options.priority);
+  }
+  if (options.policy != SchedPolicy::kOther || options.lock_memory || !options.cpus.empty()) {
+    spdlog::info("{}", "scheduling: " + r.applied.describe());
+  } else {
+    text = "scheduling SCHED_OTHER (not requested)";
+  }
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    g_applied = text;
+  }
+  return r;
+}
+
+std::string applied_scheduling() {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  return g_applied;
+}
+
+}  // namespace skyarm::runtime

@@ -1,0 +1,70 @@
+#pragma once
+/// @file
+/// Realtime execution of a component: scheduling policy and priority, memory locking, CPU
+/// affinity (docs/realtime.md).
+///
+/// Every component reads a `scheduling` section from its YAML config (a root-level section the
+/// common code checks, so every component accepts it) and the flags --sched-policy,
+/// --sched-priority, --lock-memory and --cpus, which override it:
+///
+///     scheduling:
+///       policy: fifo        # other | fifo | rr
+///       priority: 60        # 1..99 for fifo/rr; not used with other (a log line says so)
+///       lock_memory: true   # mlockall(MCL_CURRENT | MCL_FUTURE)
+///       cpus: [1]           # CPU affinity; [] = every CPU
+///
+/// It is applied by runtime::run_component to the main thread before the component creates its
+/// DDS participant, so every thread created afterwards (Fast DDS's receive threads, which run
+/// the observer's and controller's compute path, its event thread, the plant's timer loop)
+/// inherits it. Threads created before (the signal thread) stay SCHED_OTHER.
+///
+/// Where the process may not (no root, RLIMIT_RTPRIO too low, RLIMIT_MEMLOCK too small, a CPU
+/// that is not there), one warning line says what was refused and why, and the component runs
+/// as it would without it: asking for realtime is never a reason not to fly. What was really
+/// applied is in applied_scheduling(), which each component appends to its summary line.
+
+#include <string>
+#include <vector>
+
+#include "common/runtime/yaml_config.h"
+
+namespace skyarm::runtime {
+
+enum class SchedPolicy { kOther, kFifo, kRoundRobin };
+
+const char* to_string(SchedPolicy p);
+
+struct SchedulingOptions {
+  SchedPolicy policy = SchedPolicy::kOther;
+  int priority = 0;
+  bool lock_memory = false;
+  std::vector<int> cpus;  ///< empty = every CPU
+
+  /// Reads the root-level `scheduling` section of a component config (absent = defaults).
+  /// Throws config::ConfigError naming the key (unknown policy, priority out of range, ...).
+  static SchedulingOptions from_config(const std::string& path);
+  /// Parses a CPU list "0,2-3" (flag syntax). Throws std::invalid_argument naming `what`.
+  static std::vector<int> parse_cpus(const std::string& text, const std::string& what);
+  /// Throws std::invalid_argument if the priority is outside 1..99 for fifo or rr.
+  void validate() const;
+  /// "SCHED_FIFO 60, memory locked, CPUs 1" style text.
+  std::string describe() const;
+};
+
+/// What apply_scheduling() achieved.
+struct SchedulingResult {
+  SchedulingOptions requested;
+  SchedulingOptions applied;   ///< what is in force (policy falls back to other, ...)
+  std::vector<std::string> refused;  ///< one entry per refused part, with the reason
+};
+
+/// Applies `options` to the calling thread (and so to every thread it creates later) and to the
+/// process's memory. Logs one info line with what is in force, and one warning line if a part
+/// was refused. Never throws for a refusal; throws std::invalid_argument for invalid options.
+SchedulingResult apply_scheduling(const SchedulingOptions& options);
+
+/// The result of the last apply_scheduling() of this process as text, for summary lines:
+/// "scheduling SCHED_FIFO 60, memory locked" or "scheduling SCHED_OTHER (not requested)".
+std::string applied_scheduling();
+
+}  // namespace skyarm::runtime
