@@ -1,5 +1,6 @@
 #include "common/runtime/app.h"
 
+#include <cerrno>
 #include <cstdlib>
 #include <iostream>
 
@@ -39,22 +40,25 @@ std::string default_config_file(const std::string& component) {
   return std::string(SKYARM_DEFAULT_CONFIG_DIR) + "/" + component + ".yaml";
 }
 
-namespace {
-int default_domain() {
-  if (const char* env = std::getenv("SKYARM_DOMAIN"); env && *env) {
+std::optional<int> domain_from_environment() {
+  for (const char* name : {"SKYARM_DOMAIN", "ROS_DOMAIN_ID"}) {
+    const char* env = std::getenv(name);
+    if (!env || !*env) continue;
     char* end = nullptr;
+    errno = 0;
     const long v = std::strtol(env, &end, 10);
-    if (end && *end == '\0' && v >= 0 && v <= 232) return static_cast<int>(v);
+    if (errno != 0 || !end || *end != '\0' || v < 0 || v > 232) {
+      throw std::invalid_argument(std::string(name) + "='" + env + "' is not a DDS domain id (a whole number in 0..232)");
+    }
+    return static_cast<int>(v);
   }
-  return 0;
+  return std::nullopt;
 }
-}  // namespace
 
 void add_common_options(CLI::App& app, CommonOptions* o, const std::string& component) {
   o->config = default_config_file(component);
   o->profiles = default_profiles_file();
   o->scenario = default_scenario_file();
-  o->domain = default_domain();
   app.add_option("--config", o->config, "component YAML configuration")->capture_default_str();
   app.add_option("--profiles", o->profiles,
                  "Fast DDS XML QoS profiles file (env SKYARM_PROFILES)")
@@ -63,9 +67,9 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
                  std::string("participant profile in the profiles file: ") + profile::kParticipant +
                      " (shared memory + UDPv4) or " + profile::kParticipantUdp + " (UDPv4 only)")
       ->capture_default_str();
-  app.add_option("--domain", o->domain, "DDS domain id, 0..232 (env SKYARM_DOMAIN)")
-      ->check(CLI::Range(0, 232))
-      ->capture_default_str();
+  app.add_option("--domain", o->domain,
+                 "DDS domain id, 0..232 (default: env SKYARM_DOMAIN, else ROS_DOMAIN_ID, else 0)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--mode", o->mode,
                  "clock mode: realtime (the plant runs on a wall-clock timer) or lockstep (every "
                  "step waits for the command computed from its state)")
@@ -127,6 +131,9 @@ int run_component(int argc, char** argv, const std::string& component,
   }
   try {
     init_logging(component, common.log_level);
+    if (app.get_option("--domain")->count() == 0) {
+      if (const auto d = domain_from_environment()) common.domain = *d;
+    }
     const CLI::Option* netem_flag = app.get_option("--netem");
     common.netem = netem::select_netem_config(
         netem_flag->count() > 0 ? std::optional<std::string>(common.netem_spec) : std::nullopt);

@@ -83,6 +83,11 @@ std::string default_profiles_file();
 std::string default_scenario_file();
 std::string default_config_file(const std::string& component);
 
+/// The DDS domain the environment names: SKYARM_DOMAIN, else ROS_DOMAIN_ID (ROS 2's variable,
+/// accepted as a fallback), else nullopt. A value that is not a whole number in 0..232 throws
+/// std::invalid_argument naming the variable and the value: never a silent default.
+std::optional<int> domain_from_environment();
+
 /// Adds the common flags to `app`, with defaults for `component`.
 void add_common_options(CLI::App& app, CommonOptions* options, const std::string& component);
 

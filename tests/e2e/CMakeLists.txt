@@ -79,3 +79,7 @@ add_dependencies(recorder_disk_full_e2e_test skyarm plant observer controller re
 skyarm_add_test(export_run_e2e_test SOURCES export_run_test.cpp
   LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 300)
 add_dependencies(export_run_e2e_test skyarm plant observer controller reference logger)
+
+# Bad command-line and environment input, and the ROS 2 spellings accepted on purpose.
+skyarm_add_test(cli_input_test SOURCES cli_input_test.cpp LABELS integration TIMEOUT 120)
+add_dependencies(cli_input_test skyarm plant observer)

@@ -14,6 +14,7 @@
 #include "common/config/config_error.h"
 #include "tools/skyarm/commands.h"
 #include "tools/skyarm/launch_file.h"
+#include "common/runtime/app.h"
 #include "tools/skyarm/launcher.h"
 #include "tools/skyarm/topic_commands.h"
 
@@ -51,7 +52,7 @@ void register_launch_command(CLI::App& app, int* exit_code) {
       "their names, stop them all on Ctrl-C/SIGTERM (exit 0); if one dies unexpectedly, stop "
       "the others and exit 1 naming it. Bad launch file: exit 2.");
   cmd->add_option("FILE", o->file, "launch file, e.g. deploy/launch/demo.yaml")->required();
-  cmd->add_option("--domain", o->domain, "DDS domain id, ${domain} in the file (default: its vars.domain, else 0)")
+  cmd->add_option("--domain", o->domain, "DDS domain id, ${domain} in the file (default: env SKYARM_DOMAIN, else ROS_DOMAIN_ID, else its vars.domain, else 0)")
       ->check(CLI::Range(0, 232));
   cmd->add_option("--out", o->out, "output directory, ${out} in the file (created if missing)");
   cmd->add_option("--set", o->sets, "KEY=VALUE for ${KEY} in the file (repeatable)");
@@ -65,13 +66,19 @@ void register_launch_command(CLI::App& app, int* exit_code) {
   cmd->callback([o, exit_code] {
     LaunchVariables vars;
     vars["bin"] = own_bin_dir();
-    if (o->domain >= 0) vars["domain"] = std::to_string(o->domain);
+    if (o->domain >= 0) {
+      vars["domain"] = std::to_string(o->domain);
+    } else if (const auto d = runtime::domain_from_environment()) {
+      vars["domain"] = std::to_string(*d);
+    }
     for (const auto& kv : o->sets) {
       const auto eq = kv.find('=');
       if (eq == std::string::npos || eq == 0) {
-        throw config::ConfigError("(command line)", "--set", "expected KEY=VALUE, got '" + kv + "'");
+        throw config::ConfigError("(command line)", "--set", "expected KEY=VALUE (or KEY:=VALUE), got '" + kv + "'");
       }
-      const std::string key = kv.substr(0, eq);
+      // ROS 2's launch arguments are spelled KEY:=VALUE; accept that spelling too.
+      const std::string key = kv.substr(0, eq > 0 && kv[eq - 1] == ':' ? eq - 1 : eq);
+      if (key.empty()) throw config::ConfigError("(command line)", "--set", "no KEY in '" + kv + "'");
       if (key == "bin" || key == "launch_dir" || key == "domain" || key == "out") {
         throw config::ConfigError("(command line)", "--set " + key,
                                   "built in; use --domain / --out or leave it to the launcher");

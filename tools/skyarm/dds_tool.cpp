@@ -58,9 +58,9 @@ std::string liveliness_name(dds::LivelinessQosPolicyKind kind) {
 void add_dds_tool_options(CLI::App* command, DdsToolOptions* options, bool security) {
   options->profiles = runtime::default_profiles_file();
   options->participant_profile = runtime::profile::kParticipant;
-  command->add_option("--domain", options->domain, "DDS domain id")
-      ->check(CLI::Range(0, 232))
-      ->capture_default_str();
+  command->add_option("--domain", options->domain,
+                      "DDS domain id, 0..232 (default: env SKYARM_DOMAIN, else ROS_DOMAIN_ID, else 0)")
+      ->check(CLI::Range(0, 232));
   command->add_option("--profiles", options->profiles, "Fast DDS XML profiles file")
       ->capture_default_str();
   command
@@ -94,8 +94,13 @@ void load_profiles_file(const std::string& file) {
   loaded.insert(file);
 }
 
+int DdsToolOptions::resolved_domain() const {
+  return domain >= 0 ? domain : runtime::domain_from_environment().value_or(0);
+}
+
 ToolParticipant::ToolParticipant(const DdsToolOptions& options, const std::string& name)
     : options_(options) {
+  options_.domain = options.resolved_domain();
   load_profiles_file(options_.profiles);
   auto* factory = dds::DomainParticipantFactory::get_instance();
   dds::DomainParticipantQos qos;

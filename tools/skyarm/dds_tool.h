@@ -38,11 +38,15 @@ namespace skyarm::tools {
 
 /// Where and how the tool joins the DDS domain.
 struct DdsToolOptions {
-  int domain = 0;
+  int domain = -1;                  ///< -1: runtime::domain_from_environment(), else 0
   std::string profiles;             ///< default: runtime::default_profiles_file()
   std::string participant_profile;  ///< default: runtime::profile::kParticipant
   std::string security_flag;        ///< --security as given
   bool security_given = false;      ///< --security was on the command line (even empty)
+
+  /// --domain, else runtime::domain_from_environment(), else 0. Throws std::invalid_argument
+  /// (exit 2) for a bad SKYARM_DOMAIN / ROS_DOMAIN_ID.
+  int resolved_domain() const;
 
   /// The DDS Security keystore: --security, else SKYARM_SECURITY, else none, exactly as the
   /// components choose it. Throws runtime::security::SecurityError (exit 2) for an empty flag.

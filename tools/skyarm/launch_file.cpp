@@ -196,6 +196,20 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
       vars[name] = substitute_variables(raw, vars, path, key);
     }
   }
+  // A value given for a variable the file does not declare would be silently unused (a typo).
+  for (const auto& kv : command_line_vars) {
+    const std::string& name = kv.first;
+    if (name == "bin" || name == "launch_dir" || name == "domain" || name == "out") continue;
+    const YAML::Node file_vars = root["vars"];
+    if (file_vars && file_vars[name]) continue;
+    std::string declared;
+    if (file_vars) {
+      for (const auto& d : file_vars) declared += (declared.empty() ? "" : ", ") + d.first.as<std::string>();
+    }
+    throw ConfigError("(command line)", "--set " + name,
+                      "the launch file " + path + " declares no variable '" + name + "' (its variables: " +
+                          (declared.empty() ? "none" : declared) + ")");
+  }
 
   const YAML::Node processes = root["processes"];
   if (!processes) throw ConfigError(path, "processes", "missing (a list of processes to start)");

@@ -4,6 +4,7 @@
 
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -26,6 +27,19 @@ int main(int argc, char** argv) {
   skyarm::tools::register_switch_commands(app, &exit_code);
   skyarm::tools::register_sweep_commands(app, &exit_code);
 #endif
+  if (argc > 1 && argv[1][0] != '-') {
+    // CLI11 says "A subcommand is required" for any unknown word; name it and list the commands.
+    std::string known;
+    bool found = false;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      found = found || sub->get_name() == argv[1];
+      known += (known.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!found) {
+      std::cerr << "skyarm: unknown command '" << argv[1] << "' (commands: " << known << "; skyarm --help)\n";
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {

@@ -189,7 +189,7 @@ int play(const PlayOptions& o) {
   runtime::ParticipantOptions po;
   po.profiles_file = o.dds.profiles;
   po.participant_profile = o.dds.participant_profile;
-  po.domain_id = o.dds.domain;
+  po.domain_id = o.dds.resolved_domain();
   po.name = "skyarm/play";
   runtime::Participant participant(po);
   std::map<std::uint16_t, std::unique_ptr<RawWriter>> writers;  // channel id -> writer

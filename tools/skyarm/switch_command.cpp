@@ -80,7 +80,7 @@ int run_switch(const SwitchOptions& o) {
   ParticipantOptions po;
   po.profiles_file = o.dds.profiles.empty() ? default_profiles_file() : o.dds.profiles;
   po.participant_profile = o.dds.participant_profile.empty() ? profile::kParticipant : o.dds.participant_profile;
-  po.domain_id = o.dds.domain;
+  po.domain_id = o.dds.resolved_domain();
   po.name = "skyarm-switch";
   po.security_dir = o.dds.security_dir();  // the Participant checks the keystore
   Waker waker;
@@ -109,7 +109,7 @@ int run_switch(const SwitchOptions& o) {
   }
   if (known.count(o.id) == 0) {
     std::cerr << "skyarm switch: unknown controller '" << o.id << "': no status from it in " << o.wait_s
-              << " s on domain " << o.dds.domain << "; known controllers: " << known_list(known) << "\n";
+              << " s on domain " << o.dds.resolved_domain() << "; known controllers: " << known_list(known) << "\n";
     return 2;
   }
 
@@ -119,7 +119,7 @@ int run_switch(const SwitchOptions& o) {
   const auto state_until = after(o.wait_s);
   while (!state_reader.take_newer(&state, &state_seen)) {
     if (Clock::now() > state_until) {
-      std::cerr << "skyarm switch: no plant state in " << o.wait_s << " s on domain " << o.dds.domain
+      std::cerr << "skyarm switch: no plant state in " << o.wait_s << " s on domain " << o.dds.resolved_domain()
                 << " (is the plant running?)\n";
       return 1;
     }

@@ -465,7 +465,10 @@ int with_topic_type(const std::string& topic, F&& f) {
   throw std::invalid_argument("unknown topic '" + topic + "' (SkyArm topics: " + known_topics() + ")");
 }
 
-void check_topic(const std::string& topic) {
+/// Checks a topic name given on the command line. A leading '/' (as ROS 2 users type topic
+/// names) is accepted and removed: DDS topic names here have none.
+void check_topic(std::string& topic) {
+  if (!topic.empty() && topic[0] == '/') topic.erase(0, 1);
   if (find_topic(topic) == nullptr) {
     throw std::invalid_argument("unknown topic '" + topic + "' (SkyArm topics: " + known_topics() + ")");
   }
@@ -495,7 +498,12 @@ void register_topic_commands(CLI::App& app, int* exit_code) {
   CLI::App* echo_cmd = topic->add_subcommand("echo", "Print the samples of a topic (YAML documents)");
   echo_cmd->add_option("TOPIC", echo_options->topic, "topic name, e.g. skyarm/plant/state")->required();
   echo_cmd->add_option("--count", echo_options->count, "exit after N samples (0: until Ctrl-C)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            const bool whole = !v.empty() && v.find_first_not_of("0123456789") == std::string::npos && v.size() <= 12;
+            return whole ? std::string() : "--count must be a whole number of samples >= 0, got '" + v + "'";
+          },
+          "N >= 0"))
       ->capture_default_str();
   echo_cmd->add_option("--wait", echo_options->wait_s, "s to wait for a writer to appear (0: forever)")
       ->check(CLI::NonNegativeNumber)
