@@ -4,6 +4,8 @@ add_subdirectory(control)
 # The in-process simulator and YAML configuration (yaml-cpp, no DDS).
 add_subdirectory(config)
 add_subdirectory(sim)
+# Monte Carlo verification and worst-case search over the simulator (no DDS).
+add_subdirectory(verify)
 # Latency statistics (no dependencies), shared by the monitor core and the runtime.
 add_subdirectory(stats)
 # The guarantee monitor's checks (no DDS): components/monitor and skyarm recheck.

@@ -6,6 +6,11 @@ target_sources(skyarm PRIVATE info_command.cpp)  # MCAP engineer: skyarm info, s
 target_link_libraries(skyarm PRIVATE skyarm_mcap_info $<$<BOOL:${SKYARM_WITH_DDS}>:skyarm_mcap_export>
   $<$<BOOL:${SKYARM_WITH_DDS}>:skyarm_mcap_export_run>)
 target_include_directories(skyarm PRIVATE ${PROJECT_SOURCE_DIR})
+# skyarm verify (no DDS): the batch engine is common/verify; plots by tools/plot/plot_verify.py.
+target_sources(skyarm PRIVATE verify_command.cpp)
+target_link_libraries(skyarm PRIVATE skyarm_verify)
+set_source_files_properties(verify_command.cpp PROPERTIES COMPILE_DEFINITIONS
+  SKYARM_VERIFY_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_verify.py")
 if(SKYARM_WITH_DDS)
   target_sources(skyarm PRIVATE dds_commands.cpp)
   target_link_libraries(skyarm PRIVATE skyarm_runtime)

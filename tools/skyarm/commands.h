@@ -11,6 +11,8 @@ namespace skyarm::tools {
 
 /// `skyarm sim`: the in-process simulator (no DDS).
 void register_sim_commands(CLI::App& app, int* exit_code);
+/// `skyarm verify`, `skyarm verify merge`: Monte Carlo verification (verify_command.cpp).
+void register_verify_commands(CLI::App& app, int* exit_code);
 /// `skyarm info`, `skyarm export` (DDS builds): MCAP recordings (info_command.cpp).
 void register_mcap_commands(CLI::App& app, int* exit_code);
 

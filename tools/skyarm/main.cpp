@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int exit_code = 0;
   skyarm::tools::register_sim_commands(app, &exit_code);
+  skyarm::tools::register_verify_commands(app, &exit_code);
   skyarm::tools::register_mcap_commands(app, &exit_code);
 #ifdef SKYARM_WITH_DDS
   skyarm::tools::register_dds_commands(app, &exit_code);
