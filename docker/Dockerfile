@@ -57,6 +57,7 @@ COPY --from=build /out/skyarm_profiles.docker.xml /opt/skyarm/deploy/qos/skyarm_
 COPY deploy/qos/ /opt/skyarm/deploy/qos/
 COPY deploy/config/ /opt/skyarm/deploy/config/
 COPY deploy/scenarios/ /opt/skyarm/deploy/scenarios/
+COPY deploy/verify/ /opt/skyarm/deploy/verify/
 COPY docker/config/ /opt/skyarm/docker/config/
 COPY docker/entrypoint.sh /opt/skyarm/docker/entrypoint.sh
 ENV PATH=/opt/skyarm/bin:$PATH \
