@@ -3,8 +3,11 @@
 #   1. throughput: N runs of the 20 s paper scenario with --jobs 1 and --jobs 2 (runs/s, ratio)
 #   2. memory: max RSS (GNU time -v) for 10^2 and 10^4 runs of a 0.5 s scenario
 #   3. 10^4 runs of the 20 s paper scenario: measured when FULL=1, else estimated from (1)
-# Heavy work runs under nice -n 19; the load average is printed before and after each step.
-#   bench/verify_scaling.sh [build dir]       (env: N_THROUGHPUT=40, FULL=0)
+# Heavy work runs under nice -n ${NICE:-19}; the load average is printed before each step.
+# On a machine busy with un-niced work, nice 19 gets no CPU at all (bench/RESULTS.md says when
+# NICE=0 was used instead). User CPU seconds are printed too: runs per CPU-second does not
+# depend on the load, wall-clock runs/s does.
+#   bench/verify_scaling.sh [build dir]       (env: N_THROUGHPUT=40, FULL=0, NICE=19)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${1:-$root/build}"
@@ -17,8 +20,8 @@ echo "# $(date -u '+%F %T UTC'), $(nproc) cores, outputs in $out"
 run() {  # label, then skyarm verify arguments
   local label="$1"; shift
   echo "## $label: load $(cut -d' ' -f1-3 /proc/loadavg)"
-  nice -n 19 /usr/bin/time -v "$skyarm" verify "$@" --no-plots 2>"$out/$label.time" | grep -E "runs/s|held" || true
-  grep -E "Maximum resident|Elapsed \(wall" "$out/$label.time" | sed 's/^\s*/  /'
+  nice -n "${NICE:-19}" /usr/bin/time -v "$skyarm" verify "$@" --no-plots 2>"$out/$label.time" | grep -E "runs/s|held" || true
+  grep -E "Maximum resident|Elapsed \(wall|User time" "$out/$label.time" | sed 's/^\s*/  /'
   echo "  runs/s (timing.json): $(sed -n 's/.*"runs_per_second": \([0-9.e+-]*\).*/\1/p' "${@: -1}/timing.json")"
 }
 

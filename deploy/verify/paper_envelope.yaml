@@ -1,12 +1,12 @@
-# skyarm verify: where the paper's promises stop holding. The paper's §5 scenario (PT-AFTSMC)
-# with everything the theorems assume varied at once, over declared ranges:
-#   - initial state: as in paper_initial_states.yaml;
+# skyarm verify: where the paper's promises stop holding. The paper's §5 scenario (PT-AFTSMC,
+# its own initial state) with what the theorems assume varied over declared ranges:
 #   - disturbance: amplitudes x [0.5, 2] and rates x [0.5, 2] (||d delta/dt|| up to 4 x 1.69,
 #     above the observer's sigma = 2 for the upper part: Theorem 1's assumption fails there);
-#   - model error: masses and inertias x [0.9, 1.1] (the nominal model is then wrong);
 #   - state and command delay: 0..10 ms each (whole 1 ms periods; no compensation);
 #   - actuator limit: [0.25, 4] x actuator_limit_base (a limit the paper does not have).
-# The report bins the residual after Tc2 + Tc3 by each dimension (the envelope plots).
+# The report bins the residual after Tc2 + Tc3 by each dimension (the envelope plots). Model
+# error (model.mass_scale, model.inertia_scale) is left out: it breaks the observer's sigma
+# assumption at once (README, model_error.yaml) and would hide the rest; add it to see that.
 #   build/bin/skyarm verify --config deploy/verify/paper_envelope.yaml --out verify-out/envelope
 name: paper-envelope
 scenario: ../scenarios/paper.yaml
@@ -15,13 +15,8 @@ law: pt-aftsmc
 runs: 1000
 seed: 2
 dimensions:
-  eta.position: {distribution: uniform, min: -50, max: 50}
-  eta.angles: {distribution: uniform, min: -1, max: 1}
-  eta_dot.all: {distribution: uniform, min: -5, max: 5}
   disturbance.amplitude_scale: {distribution: uniform, min: 0.5, max: 2}
   disturbance.rate_scale: {distribution: uniform, min: 0.5, max: 2}
-  model.mass_scale: {distribution: uniform, min: 0.9, max: 1.1}
-  model.inertia_scale: {distribution: uniform, min: 0.9, max: 1.1}
   delay.state: {distribution: uniform, min: 0, max: 0.010}
   delay.command: {distribution: uniform, min: 0, max: 0.010}
   actuator.limit_scale: {distribution: uniform, min: 0.25, max: 4}

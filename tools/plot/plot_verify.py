@@ -6,8 +6,8 @@
     settling_cdf.png         its cumulative distribution (fraction of runs settled by t)
     envelope_<dim>.png       per varying dimension: each run's residual (worst max_i |w_i|
                              after Tc2 + Tc3) against the dimension, the per-bin maximum and the
-                             tracking band; delays and the actuator limit are the ones the issue
-                             asks about, the others come for free
+                             tracking band. The initial-state coordinates (eta.*, eta_dot.*) are
+                             plotted only when nothing else varies (report.json has them all)
 
 Exit 3 when numpy or matplotlib cannot be imported (the caller says so), 2 on bad input.
 """
@@ -89,7 +89,9 @@ def settling_plots(report, dir_):
 def envelope_plots(report, rows, dir_):
     band = report["bounds"]["tracking_band"]
     period = report["config"]["control_period_s"]
-    for env in report["envelope"]:
+    envelopes = report["envelope"]
+    others = [e for e in envelopes if not e["dimension"].startswith("eta")]
+    for env in others or envelopes:
         dim = env["dimension"]
         xs, ys = [], []
         for r in rows:
