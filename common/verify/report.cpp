@@ -463,7 +463,11 @@ std::string markdown(const VerifyConfig& c, const nlohmann::json& j) {
   for (const char* name : {"observer", "pt-aftsmc"}) {
     if (!j["promises"].contains(name)) continue;
     const auto& p = j["promises"][name];
-    md << "| " << name << " (" << s(p["quantity"]) << ") | " << s(p["deadline_s"]) << " s | " << s(p["band"])
+    std::string quantity = s(p["quantity"]);  // its bars would split the table's cells
+    for (std::size_t at = quantity.find('|'); at != std::string::npos; at = quantity.find('|', at + 2)) {
+      quantity.replace(at, 1, "\\|");
+    }
+    md << "| " << name << " (" << quantity << ") | " << s(p["deadline_s"]) << " s | " << s(p["band"])
        << " | " << s(p["runs"]) << " | " << s(p["held"]) << " | " << s(p["violated"]) << " | "
        << s(p["not_evaluated"]) << " | " << s(p["fraction_held"]) << " | [" << s(p["ci95_wilson"][0])
        << ", " << s(p["ci95_wilson"][1]) << "] |\n";
