@@ -12,8 +12,10 @@ foreach(component plant observer controller reference logger)
   target_link_libraries(${component} PRIVATE skyarm_${component}_node)
 endforeach()
 # Recorder engineer: the logger records every topic to MCAP through pass-through types.
-target_sources(skyarm_logger_node PRIVATE logger/raw_topic.cpp logger/recorder_schemas.cpp)
-target_link_libraries(skyarm_logger_node PUBLIC skyarm_mcap skyarm_mcap_schemas)
+# skyarm_recording: the pass-through types and the per-topic schemas, shared with the bridge.
+add_library(skyarm_recording STATIC logger/raw_topic.cpp logger/recorder_schemas.cpp)
+target_link_libraries(skyarm_recording PUBLIC skyarm_component_common skyarm_mcap_schemas)
+target_link_libraries(skyarm_logger_node PUBLIC skyarm_recording skyarm_mcap skyarm_mcap_schemas)
 # Latency-sensitivity engineer: the controller's latency compensation (issue 4).
 target_sources(skyarm_controller_node PRIVATE controller/compensation.cpp)
 # Rebuilding the simulator's outputs from a run's samples (the logger and `skyarm export`).
