@@ -14,6 +14,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "common/dynamics/inertia_blocks.h"
+#include "common/dynamics/kinematics.h"
 #include "common/dynamics/model.h"
 #include "tests/unit/dynamics/reference_model.h"
 #include "tests/unit/dynamics/test_states.h"
@@ -547,6 +548,54 @@ TEST(ModelParamsScaled, GivenNonPositiveOrNonFiniteScalesThenRejectedWithTheKey)
     EXPECT_STREQ(e.what(), "inertia_scale = nan: must be finite");
   }
   EXPECT_THROW((void)p.scaled(1.0, -2.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace skyarm::dynamics
+
+namespace skyarm::dynamics {
+namespace {
+
+// body_poses() (kinematics.h): the display kinematics are the model's own. The centres of mass it returns
+// give the model's potential energy, the links form a chain (link 1's distal end is link 2's
+// joint, link 1's joint is the airframe's centre), and the rotations are proper.
+TEST(BodyPoses, GivenRandomStatesThenTheyGiveTheModelsPotentialEnergyAndAClosedChain) {
+  const ModelParams params;
+  const Model model(params);
+  testing::StateSampler sampler(31);
+  for (int n = 0; n < kSamples; ++n) {
+    const VectorN eta = sampler.eta();
+    const auto poses = body_poses(params, eta);
+    double u = params.airframe_mass * poses[0].position.z();
+    for (int j = 0; j < kNumJoints; ++j) u += params.link_mass[j] * poses[1 + j].position.z();
+    EXPECT_NEAR(params.gravity * u, model.potential_energy(eta), 1e-9 * std::max(1.0, std::abs(u)))
+        << "eta = " << eta.transpose();
+    EXPECT_LT((poses[0].position - eta.head<3>()).norm(), 1e-15);
+    for (int k = 0; k < 1 + kNumJoints; ++k) {
+      EXPECT_LT((poses[k].rotation.transpose() * poses[k].rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+      EXPECT_NEAR(poses[k].rotation.determinant(), 1.0, 1e-12);
+    }
+    const auto end_of = [&](int j, double sign) {  // joint (-1) or distal end (+1) of link j
+      return Eigen::Vector3d(poses[1 + j].position +
+                             sign * 0.5 * params.link_length[j] * poses[1 + j].rotation.col(0));
+    };
+    EXPECT_LT((end_of(0, -1.0) - poses[0].position).norm(), 1e-12);
+    EXPECT_LT((end_of(0, 1.0) - end_of(1, -1.0)).norm(), 1e-12);
+    // Each link turns about the airframe's y axis (the joints' axis).
+    EXPECT_LT((poses[1].rotation.col(1) - poses[0].rotation.col(1)).norm(), 1e-12);
+  }
+}
+
+TEST(BodyPoses, GivenTheHoverPoseThenTheArmHangsAlongBodyXWithQZero) {
+  const ModelParams params;
+  const Model model(params);
+  VectorN eta = VectorN::Zero();
+  eta(0) = 1.0;
+  eta(2) = 5.0;
+  const auto poses = body_poses(params, eta);
+  EXPECT_NEAR(poses[1].position.x(), 1.0 + 0.5 * params.link_length[0], 1e-15);
+  EXPECT_NEAR(poses[2].position.x(), 1.0 + params.link_length[0] + 0.5 * params.link_length[1], 1e-15);
+  EXPECT_NEAR(poses[2].position.z(), 5.0, 1e-15);
 }
 
 }  // namespace
