@@ -346,6 +346,9 @@ RolePermissions role_permissions(const std::string& name) {
           t::kSwitch}};
   } else if (first == "logger" || first == "recorder") {
     r = {"logger", {}, kEverything};
+  } else if (first == "bridge") {
+    // The Foxglove bridge relays every topic and publishes nothing (components/bridge).
+    r = {"bridge", {}, kEverything};
   } else if (first == "monitor") {
     r = {"monitor", {t::kMonitorAlarm}, kEverything};
   } else if (name == "skyarm-switch" || name == "skyarm/switch") {
@@ -360,7 +363,7 @@ RolePermissions role_permissions(const std::string& name) {
 
 std::string known_roles() {
   return "plant, reference, observer, controller/<id>, logger[/<id>], recorder[/<id>], "
-         "monitor[/<id>], skyarm-switch, skyarm/<tool>";
+         "monitor[/<id>], bridge[/<id>], skyarm-switch, skyarm/<tool>";
 }
 
 std::vector<std::string> default_components() {
@@ -368,6 +371,7 @@ std::vector<std::string> default_components() {
   for (const auto& c : expand_component("controller")) all.push_back(c);
   all.push_back("logger");
   all.push_back("monitor");
+  all.push_back("bridge");
   for (const auto& c : expand_component("tools")) all.push_back(c);
   return all;
 }

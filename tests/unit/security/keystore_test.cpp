@@ -99,7 +99,7 @@ class KeystoreTest : public ::testing::Test {
   static void SetUpTestSuite() {
     tmp_ = new testing::TempDir();
     dir_ = tmp_->path() + "/ks";
-    testing::create_keystore(dir_, "plant,controller,observer,logger,monitor,skyarm-switch", 3);
+    testing::create_keystore(dir_, "plant,controller,observer,logger,monitor,skyarm-switch,bridge", 3);
   }
   static void TearDownTestSuite() { delete tmp_; }
   static std::string id(const std::string& name) {
@@ -167,6 +167,11 @@ TEST_F(KeystoreTest, PermissionsFilesCarryEachRolesRules) {
   EXPECT_NE(publish_block("plant").find(state), std::string::npos);
   EXPECT_EQ(publish_block("controller/pt-aftsmc").find(state), std::string::npos);
   EXPECT_EQ(publish_block("logger"), "");  // reads only
+  EXPECT_EQ(publish_block("bridge"), "");  // the Foxglove bridge reads only, every topic
+  const std::string bridge = testing::slurp(id("bridge") + "/permissions.xml");
+  for (const auto& t : runtime::kAllTopics) {
+    EXPECT_NE(bridge.find(std::string("<topic>") + t.name + "</topic>"), std::string::npos) << t.name;
+  }
   const std::string gov = testing::slurp(dir_ + "/governance.xml");
   for (const char* rule : {"<allow_unauthenticated_participants>false", "<enable_join_access_control>true",
                            "<rtps_protection_kind>ENCRYPT", "<discovery_protection_kind>ENCRYPT",
