@@ -5,6 +5,7 @@
 #
 #   build/bin/skyarm launch deploy/launch/demo.yaml --out out/distributed [--domain N]
 #       [--set law=aftsmc] [--set participant_profile=skyarm_participant_udp]
+#       [--set bridge=1 [--set bridge_port=8765]]   # live Foxglove view (docs/bridge.md)
 #
 # The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger then
 # writes its outputs (and the MCAP recording of every topic, <out>/run.mcap) and its exit ends
@@ -26,6 +27,10 @@ vars:
   mode: realtime
   startup_timeout: "30"
   log_level: info
+  # The Foxglove WebSocket bridge (components/bridge/node.h): off unless --set bridge=1.
+  bridge: "0"
+  bridge_port: "8765"
+  bridge_address: 127.0.0.1
 processes:
   # Readers first, so nothing the plant publishes is missed; the plant waits for its readers
   # anyway (startup requirements), the delays only keep the start-up log readable.
@@ -45,6 +50,14 @@ processes:
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
            --report, "${out}/monitor_report.json"]
+  # Optional: the live view. UDPv4 only, like the recorder (its readers have data-sharing off).
+  - name: bridge
+    executable: bridge
+    enabled: "${bridge}"
+    args: [--domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${recorder_participant_profile}",
+           --config, "${config_dir}/bridge.yaml", --log-level, "${log_level}",
+           --address, "${bridge_address}", --port, "${bridge_port}"]
   - name: reference
     executable: reference
     args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",

@@ -80,11 +80,41 @@ TEST(LoadLaunchFile, ShippedLaunchFilesLoad) {
     // Components resolve against the build's bin dir.
     const LaunchSpec spec =
         load_launch_file(file, {{"bin", std::string(SKYARM_BINARY_DIR) + "/bin"}, {"out", "/tmp/x"}});
-    EXPECT_EQ(spec.processes.size(), 6u) << name;  // + the guarantee monitor (issue 4)
+    EXPECT_EQ(spec.processes.size(), 6u) << name;  // + the guarantee monitor; the bridge is optional
     bool ends = false;
     for (const auto& p : spec.processes) ends = ends || p.exit_ends_launch;
     EXPECT_TRUE(ends) << name << ": something must end the launch";
   }
+}
+
+TEST(LoadLaunchFile, EnabledLeavesAnOptionalProcessOutAndRejectsANonBoolean) {
+  test::TempDir dir;
+  const std::string file = dir.file("l.yaml", R"(
+vars:
+  extra: "0"
+processes:
+  - {name: a, executable: sh}
+  - {name: b, executable: /nonexistent/not-checked-when-disabled, enabled: "${extra}"}
+)");
+  EXPECT_EQ(load_launch_file(file, {}).processes.size(), 1u);
+  const std::string on = dir.file("on.yaml", "processes:\n  - {name: a, executable: sh}\n"
+                                             "  - {name: b, executable: sh, enabled: \"${extra}\"}\n");
+  EXPECT_EQ(load_launch_file(on, {{"extra", "1"}}).processes.size(), 2u);
+  try {
+    load_launch_file(on, {{"extra", "maybe"}});
+    FAIL() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "processes[1].enabled");
+    EXPECT_NE(e.problem().find("'maybe'"), std::string::npos) << e.problem();
+  }
+  // demo.yaml: the bridge only with --set bridge=1.
+  const std::string demo = std::string(SKYARM_SOURCE_DIR) + "/deploy/launch/demo.yaml";
+  const LaunchVariables vars{{"bin", std::string(SKYARM_BINARY_DIR) + "/bin"}, {"out", "/tmp/x"}, {"bridge", "1"}};
+  const LaunchSpec with = load_launch_file(demo, vars);
+  ASSERT_EQ(with.processes.size(), 7u);
+  bool has_bridge = false;
+  for (const auto& p : with.processes) has_bridge = has_bridge || p.name == "bridge";
+  EXPECT_TRUE(has_bridge);
 }
 
 }  // namespace

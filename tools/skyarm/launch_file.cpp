@@ -208,7 +208,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     const YAML::Node node = processes[i];
     const std::string where = "processes[" + std::to_string(i) + "]";
     if (!node.IsMap()) throw ConfigError(path, where, "expected a map, got " + node_kind(node));
-    check_keys(node, {"name", "executable", "args", "env", "exit_ends_launch", "start_delay"},
+    check_keys(node, {"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "enabled"},
                path, where);
     LaunchProcess process;
     if (!node["name"]) throw ConfigError(path, where + ".name", "missing");
@@ -219,6 +219,15 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     }
     if (!names.insert(process.name).second) {
       throw ConfigError(path, where + ".name", "duplicate process name '" + process.name + "'");
+    }
+    if (node["enabled"]) {
+      // An optional process: `enabled: "${bridge}"` with `--set bridge=1` starts it.
+      const std::string key = where + ".enabled";
+      const std::string text = substitute_variables(scalar(node["enabled"], path, key), vars, path, key);
+      if (text == "0" || text == "false" || text == "False" || text == "no") continue;
+      if (text != "1" && text != "true" && text != "True" && text != "yes") {
+        throw ConfigError(path, key, "expected true or false (or 1 or 0), got '" + text + "'");
+      }
     }
     if (!node["executable"]) throw ConfigError(path, where + ".executable", "missing");
     const std::string exe = substitute_variables(

@@ -17,6 +17,8 @@
 ///         exit_ends_launch: false      # optional; true: its exit with status 0 ends the launch
 ///                                      #   (the others are stopped, exit 0)
 ///         start_delay: 0.5             # optional, s after the launch starts (default 0)
+///         enabled: "${bridge}"         # optional, substituted: true|1 (default) starts it,
+///                                      #   false|0 leaves it out (its executable is not checked)
 ///
 /// Substitutions `${name}` apply to `executable`, `args`, `env` values and `vars` values;
 /// `$$` is a literal `$`. Built-in variables: `bin` (the directory holding `skyarm`),
