@@ -24,3 +24,5 @@ target_link_libraries(skyarm_loop_records PUBLIC skyarm_component_common)
 target_link_libraries(skyarm_logger_node PUBLIC skyarm_loop_records)
 # The guarantee monitor (issue 4): components/monitor/CMakeLists.txt.
 add_subdirectory(monitor)
+# The Foxglove WebSocket bridge: components/bridge/CMakeLists.txt.
+add_subdirectory(bridge)

@@ -16,6 +16,7 @@ skyarm_packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen openjdk-17-jre-headless  # fastddsgen runs on java
   python3 python3-numpy python3-matplotlib
   libzstd-dev zlib1g-dev libssl-dev iproute2 openssl procps
+  libwebsocketpp-dev libasio-dev  # components/bridge: the Foxglove WebSocket server (header-only)
   docker-compose  # tests/integration/docker_config_test.py: `docker-compose config` (no engine needed)
 )
 

@@ -26,6 +26,7 @@ if(SKYARM_WITH_DDS)
   target_sources(skyarm PRIVATE keystore_command.cpp)  # security engineer: skyarm keystore
   target_sources(skyarm PRIVATE record_commands.cpp)  # recorder engineer: play, replay, recheck
   target_sources(skyarm PRIVATE sweep_command.cpp sweep.cpp)  # latency engineer: skyarm sweep
+  target_sources(skyarm PRIVATE bridge_command.cpp)  # skyarm bridge: runs components/bridge
   target_link_libraries(skyarm PRIVATE skyarm_logger_node skyarm_mcap skyarm_monitor)
   target_link_libraries(skyarm PRIVATE skyarm_launch skyarm_dds_tools)
 endif()

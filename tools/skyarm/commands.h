@@ -23,6 +23,8 @@ void register_keystore_commands(CLI::App& app, int* exit_code);
 void register_record_commands(CLI::App& app, int* exit_code);
 /// `skyarm switch <controller-id>`: hot swap (switch_command.cpp).
 void register_switch_commands(CLI::App& app, int* exit_code);
+/// `skyarm bridge ...`: runs the Foxglove bridge component (bridge_command.cpp).
+void register_bridge_commands(CLI::App& app, int* exit_code);
 /// `skyarm sweep`: latency sweep of the distributed loop (sweep_command.cpp, sweep.h).
 void register_sweep_commands(CLI::App& app, int* exit_code);
 #endif

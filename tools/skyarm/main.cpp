@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   skyarm::tools::register_record_commands(app, &exit_code);
   skyarm::tools::register_switch_commands(app, &exit_code);
   skyarm::tools::register_sweep_commands(app, &exit_code);
+  skyarm::tools::register_bridge_commands(app, &exit_code);
 #endif
   try {
     app.parse(argc, argv);

@@ -1,0 +1,316 @@
+#include "components/bridge/node.h"
+
+#include <arpa/inet.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <spdlog/spdlog.h>
+
+#include "common/config/config_error.h"
+#include "common/runtime/clock.h"
+#include "common/runtime/participant.h"
+#include "common/runtime/shutdown.h"
+#include "common/runtime/waker.h"
+#include "common/runtime/yaml_config.h"
+#include "components/bridge/foxglove_server.h"
+#include "components/bridge/views.h"
+#include "components/common/node_util.h"
+#include "components/logger/raw_topic.h"
+#include "components/logger/recorder_schemas.h"
+
+namespace skyarm::components {
+
+namespace dds = eprosima::fastdds::dds;
+using bridge::ChannelSpec;
+using bridge::FoxgloveServer;
+
+namespace {
+
+/// Reader profiles that never slow a writer (node.h): best-effort for every periodic and
+/// lockstep topic, the topic's own reliable reader for status, alarms and requests.
+std::string bridge_profile(const runtime::TopicDescription& t) {
+  const std::string own = t.realtime_reader;
+  if (own == runtime::profile::kCommandReader) return runtime::profile::kRecorderCommandReader;
+  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kReferenceReader ||
+      own == runtime::profile::kTelemetryReader) {
+    return runtime::profile::kRecorderReader;
+  }
+  return own;
+}
+
+std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+  if (t.seconds() < 0) return 0;
+  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ull + t.nanosec();
+}
+
+class RelayReader : public dds::DataReaderListener {
+ public:
+  RelayReader(runtime::Participant& participant, const runtime::TopicDescription& topic)
+      : participant_(participant), topic_(topic), profile_(bridge_profile(topic)) {
+    reader_ = runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
+  }
+  ~RelayReader() override { runtime::detail::delete_reader(participant_, reader_); }
+
+  template <class F>
+  std::size_t take(F&& f) {
+    std::size_t n = 0;
+    dds::SampleInfo info;
+    while (reader_->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::uint64_t t = to_ns(info.reception_timestamp);
+      if (t == 0) t = static_cast<std::uint64_t>(runtime::wall_ns());
+      f(sample_, t);
+      ++n;
+    }
+    taken_ += n;
+    return n;
+  }
+
+  const runtime::TopicDescription& topic() const { return topic_; }
+  int matched() const { return counters_.matched.load(); }
+  std::uint64_t taken() const { return taken_; }
+  std::uint64_t dds_lost() const { return counters_.samples_lost.load(); }
+
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
+    runtime::detail::on_reader_matched(&counters_, s);
+  }
+  void on_sample_lost(dds::DataReader*, const dds::SampleLostStatus& s) override {
+    counters_.samples_lost += static_cast<std::uint64_t>(s.total_count_change);
+  }
+
+  std::uint32_t channel = 0;  ///< 0: not advertised
+
+ private:
+  runtime::Participant& participant_;
+  const runtime::TopicDescription& topic_;
+  std::string profile_;
+  runtime::ReaderCounters counters_;
+  dds::DataReader* reader_ = nullptr;
+  RawSample sample_;
+  std::uint64_t taken_ = 0;
+};
+
+bridge::ServerOptions server_options(const BridgeConfig& c) {
+  bridge::ServerOptions o;
+  o.address = c.address;
+  o.port = c.port;
+  o.max_client_buffer = static_cast<std::size_t>(c.max_client_buffer);
+  o.name = "SkyArm bridge (" + c.source_id + ")";
+  return o;
+}
+
+std::unique_ptr<FoxgloveServer> open_server(const BridgeConfig& c) {
+  try {
+    return std::make_unique<FoxgloveServer>(server_options(c));
+  } catch (const std::invalid_argument& e) {
+    throw config::ConfigError("(command line)", "--address", e.what());
+  }
+}
+
+}  // namespace
+
+BridgeConfig BridgeConfig::load(const std::string& path) {
+  BridgeConfig c;
+  runtime::YamlReader r(path);
+  auto s = r.section("bridge");
+  s.string("address", &c.address);
+  s.integer("port", &c.port, 0, 65535);
+  s.number("scene_rate", &c.scene_rate, runtime::YamlReader::in_range(0.1, 1000.0));
+  s.number("series_rate", &c.series_rate, runtime::YamlReader::in_range(0.1, 1000.0));
+  s.integer("max_client_buffer", &c.max_client_buffer, 4096, 1ll << 32);
+  s.number("poll_period", &c.poll_period, runtime::YamlReader::in_range(0.0001, 0.1));
+  s.string("source_id", &c.source_id);
+  s.finish();
+  r.finish();
+  return c;
+}
+
+void BridgeConfig::validate(const std::string& source) const {
+  auto bad = [&](const char* key, const std::string& problem) { throw config::ConfigError(source, key, problem); };
+  if (port < 0 || port > 65535) bad("--port", std::to_string(port) + ": must be in [0, 65535]");
+  in6_addr a6{};
+  in_addr a4{};
+  if (::inet_pton(AF_INET, address.c_str(), &a4) != 1 && ::inet_pton(AF_INET6, address.c_str(), &a6) != 1) {
+    bad("--address", "'" + address + "' is not an IPv4 or IPv6 address");
+  }
+  if (!(scene_rate >= 0.1 && scene_rate <= 1000.0)) bad("--scene-rate", "must be in [0.1, 1000] Hz");
+  if (!(series_rate >= 0.1 && series_rate <= 1000.0)) bad("--series-rate", "must be in [0.1, 1000] Hz");
+  if (max_client_buffer < 4096) bad("--max-client-buffer", "must be >= 4096 bytes");
+}
+
+struct BridgeNode::Impl {
+  BridgeConfig cfg;
+  std::unique_ptr<FoxgloveServer> server;  // first: a port in use fails before DDS starts
+  runtime::Waker waker;
+  runtime::ScopedWakerAttach attach{&waker};
+  runtime::Participant participant;
+  std::vector<std::unique_ptr<RelayReader>> readers;
+  bridge::Views views;
+  std::uint32_t tf_channel = 0, scene_channel = 0, tracking_channel = 0, alarm_channel = 0;
+  std::int64_t last_scene_ns = 0, last_series_ns = 0;
+  std::uint64_t undecodable = 0;
+  std::uint64_t states_drawn = 0;
+  RateLimitedLog bad_sample_log{std::chrono::seconds(2)};
+
+  Impl(const BridgeConfig& c, const sim::Scenario& scenario, const runtime::CommonOptions& common)
+      : cfg(c), server(open_server(c)), participant(common.participant(c.source_id)),
+        views(scenario.true_model_params(), scenario.metrics) {
+    for (const auto& t : runtime::kAllTopics) readers.push_back(std::make_unique<RelayReader>(participant, t));
+    tf_channel = server->add_channel({"skyarm/bridge/tf", "json", "foxglove.FrameTransforms",
+                                      bridge::frame_transforms_schema(), "jsonschema"});
+    scene_channel = server->add_channel({"skyarm/bridge/scene", "json", "foxglove.SceneUpdate",
+                                         bridge::scene_update_schema(), "jsonschema"});
+    tracking_channel = server->add_channel({"skyarm/bridge/tracking", "json", "skyarm.bridge.Tracking",
+                                            bridge::tracking_schema(), "jsonschema"});
+    alarm_channel = server->add_channel({"skyarm/bridge/alarms", "json", "foxglove.Log", bridge::log_schema(),
+                                         "jsonschema"});
+    spdlog::info("bridge: serving foxglove.websocket.v1 on ws://{}:{} (3D at most {} Hz, tracking at most {} Hz)",
+                 cfg.address, server->port(), cfg.scene_rate, cfg.series_rate);
+  }
+
+  /// Relayed channels follow their topic's writers.
+  void update_advertisements() {
+    for (auto& r : readers) {
+      const bool live = r->matched() > 0;
+      if (live && r->channel == 0) {
+        const RecorderSchema s = recorder_schema(r->topic());
+        r->channel = server->add_channel({r->topic().name, "cdr", s.name, s.data, s.encoding});
+        spdlog::info("bridge: advertising {} (channel {})", r->topic().name, r->channel);
+      } else if (!live && r->channel != 0) {
+        spdlog::info("bridge: {} has no writer any more: unadvertised (channel {})", r->topic().name, r->channel);
+        server->remove_channel(r->channel);
+        r->channel = 0;
+      }
+    }
+  }
+
+  template <class T>
+  bool decode_or_count(const RawSample& s, T* out, const char* topic) {
+    if (decode(s.bytes, out)) return true;
+    ++undecodable;
+    if (bad_sample_log.allow()) spdlog::warn("bridge: undecodable sample on {} ({} bytes): not drawn", topic, s.bytes.size());
+    return false;
+  }
+
+  void publish_json(std::uint32_t channel, std::uint64_t t, std::string text) {
+    if (text.empty()) return;
+    server->publish(channel, t, std::make_shared<const std::string>(std::move(text)));
+  }
+
+  /// Takes every queued sample, relays it, feeds the views. Returns how many were taken.
+  std::size_t drain() {
+    namespace tn = runtime::topic;
+    const bool want_3d = server->has_subscribers(tf_channel) || server->has_subscribers(scene_channel);
+    const bool want_series = server->has_subscribers(tracking_channel);
+    const bool want_alarms = server->has_subscribers(alarm_channel);
+    const msg::PlantState* newest_state = nullptr;
+    msg::PlantState state;
+    std::uint64_t state_time = 0;
+    std::size_t n = 0;
+    for (auto& r : readers) {
+      const std::string name = r->topic().name;
+      const std::uint32_t ch = r->channel;
+      n += r->take([&](const RawSample& s, std::uint64_t t) {
+        if (ch != 0 && server->has_subscribers(ch)) server->publish(ch, t, std::make_shared<const std::string>(s.bytes));
+        if (want_series) {
+          if (name == tn::kReference) {
+            msg::Reference m;
+            if (decode_or_count(s, &m, tn::kReference)) views.on_reference(m);
+          } else if (name == tn::kPlantTruth) {
+            msg::PlantTruth m;
+            if (decode_or_count(s, &m, tn::kPlantTruth)) views.on_truth(m);
+          } else if (name == tn::kEstimate) {
+            msg::DisturbanceEstimate m;
+            if (decode_or_count(s, &m, tn::kEstimate)) views.on_estimate(m);
+          } else if (name == tn::kControllerStatus) {
+            msg::ControllerStatus m;
+            if (decode_or_count(s, &m, tn::kControllerStatus)) views.on_controller_status(m);
+          }
+        } else if (want_3d && name == tn::kReference) {
+          msg::Reference m;
+          if (decode_or_count(s, &m, tn::kReference)) views.on_reference(m);
+        }
+        if (want_alarms && name == tn::kMonitorAlarm) {
+          msg::MonitorAlarm m;
+          if (decode_or_count(s, &m, tn::kMonitorAlarm)) publish_json(alarm_channel, t, bridge::Views::alarm_log(m, t));
+        }
+        if ((want_3d || want_series) && name == tn::kPlantState) {
+          // Only the newest state of a take is drawn (the views are throttled anyway).
+          if (decode_or_count(s, &state, tn::kPlantState)) {
+            newest_state = &state;
+            state_time = t;
+          }
+        }
+      });
+    }
+    if (newest_state != nullptr) {
+      const std::int64_t now = runtime::monotonic_ns();
+      const bool scene_due = want_3d && now - last_scene_ns >= static_cast<std::int64_t>(1e9 / cfg.scene_rate);
+      const bool series_due = want_series && now - last_series_ns >= static_cast<std::int64_t>(1e9 / cfg.series_rate);
+      if (scene_due || series_due) {
+        bridge::Views::StateViews v;
+        if (views.on_state(*newest_state, state_time, scene_due, series_due, &v)) {
+          if (scene_due) {
+            last_scene_ns = now;
+            ++states_drawn;
+            publish_json(tf_channel, state_time, std::move(v.transforms));
+            publish_json(scene_channel, state_time, std::move(v.scene));
+          }
+          if (series_due) {
+            last_series_ns = now;
+            publish_json(tracking_channel, state_time, std::move(v.tracking));
+          }
+        } else if (bad_sample_log.allow()) {
+          spdlog::warn("bridge: a state of the wrong size or with non-finite values: not drawn");
+        }
+      }
+    }
+    server->flush();
+    return n;
+  }
+
+  int run() {
+    const auto poll = std::chrono::nanoseconds(static_cast<std::int64_t>(cfg.poll_period * 1e9));
+    std::int64_t last_adverts = 0;
+    while (!runtime::stop_requested()) {
+      const std::int64_t now = runtime::monotonic_ns();
+      if (now - last_adverts > 50'000'000) {
+        update_advertisements();
+        last_adverts = now;
+      }
+      const auto g = waker.generation();
+      if (drain() == 0) waker.wait_for_change(g, poll);
+      else std::this_thread::sleep_for(poll);
+    }
+    server->stop();
+    return 0;
+  }
+};
+
+BridgeNode::BridgeNode(const BridgeConfig& config, const sim::Scenario& scenario, const runtime::CommonOptions& common)
+    : impl_(std::make_unique<Impl>(config, scenario, common)) {}
+BridgeNode::~BridgeNode() = default;
+int BridgeNode::run() { return impl_->run(); }
+int BridgeNode::port() const { return impl_->server->port(); }
+
+std::string BridgeNode::summary() const {
+  const Impl& m = *impl_;
+  std::string s = "taken:";
+  std::uint64_t lost = 0;
+  for (const auto& r : m.readers) {
+    if (r->taken() > 0) s += std::string(" ") + r->topic().name + " " + std::to_string(r->taken());
+    lost += r->dds_lost();
+  }
+  s += "; lost by DDS " + std::to_string(lost) + "; undecodable " + std::to_string(m.undecodable) +
+       "; states drawn " + std::to_string(m.states_drawn) + "; " + m.server->summary();
+  return s;
+}
+
+}  // namespace skyarm::components
