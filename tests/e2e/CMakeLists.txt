@@ -79,3 +79,8 @@ add_dependencies(recorder_disk_full_e2e_test skyarm plant observer controller re
 skyarm_add_test(export_run_e2e_test SOURCES export_run_test.cpp
   LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 300)
 add_dependencies(export_run_e2e_test skyarm plant observer controller reference logger)
+# The Foxglove bridge's DDS Security identity: reads every topic, may publish none.
+skyarm_add_test(bridge_security_e2e_test SOURCES bridge_security_test.cpp
+  LIBS skyarm_runtime skyarm_recording OpenSSL::Crypto LABELS e2e TIMEOUT 120)
+add_dependencies(bridge_security_e2e_test skyarm bridge)
+add_dependencies(launch_file_test bridge)  # demo.yaml with --set bridge=1
