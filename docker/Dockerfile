@@ -24,7 +24,7 @@ RUN apt-get update \
       cmake ninja-build g++ pkg-config \
       libeigen3-dev libyaml-cpp-dev libspdlog-dev libcli11-dev nlohmann-json3-dev \
       libfastrtps-dev libfastcdr-dev fastddsgen openjdk-17-jre-headless \
-      libzstd-dev zlib1g-dev \
+      libzstd-dev zlib1g-dev libwebsocketpp-dev libasio-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
 COPY CMakeLists.txt ./
@@ -36,7 +36,7 @@ COPY deploy/ deploy/
 COPY docker/ docker/
 RUN cmake -S /src -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release \
       -DSKYARM_BUILD_TESTS=OFF -DSKYARM_BUILD_BENCH=OFF \
- && targets="plant reference observer controller logger skyarm" \
+ && targets="plant reference observer controller logger bridge skyarm" \
  && if ninja -C /build -t targets all | grep -q '^monitor:'; then targets="$targets monitor"; fi \
  && ninja -C /build $targets \
  && mkdir -p /out/bin \

@@ -3,13 +3,14 @@
 #   docker build -f docker/Dockerfile -t skyarm:latest .
 #   SKYARM_NETEM=delay=10ms docker-compose -f docker/docker-compose.yml up    # from the repo root
 #   docker-compose -f docker/docker-compose.yml --profile monitor up          # with the monitor
+#   docker-compose -f docker/docker-compose.yml --profile bridge up           # with the Foxglove bridge
 #   docker-compose -f docker/docker-compose.yml -f docker/docker-compose.tc.yml up   # tc netem
 #
 # Networks (fixed addresses, so the unicast discovery peers in docker/initial-peers.xml hold):
 #   flight 172.28.1.0/24: observer (.20) only there; plant .10, reference .11, logger .12,
-#                         monitor .13, router .2
+#                         monitor .13, bridge .14, router .2
 #   ground 172.28.2.0/24: controller (.30) and controller-standby (.31) only there; plant .10,
-#                         reference .11, logger .12, monitor .13, router .2
+#                         reference .11, logger .12, monitor .13, bridge .14, router .2
 # DDS discovery across compose networks: SPDP is multicast, and multicast stays inside one
 # Docker bridge network; Docker also isolates bridge networks from each other, and DDS does not
 # relay samples for others. So a container on both networks (plant, reference, logger,
@@ -198,6 +199,30 @@ services:
       ground: {ipv4_address: 172.28.2.13}
     healthcheck:
       test: ["CMD-SHELL", "grep -qa monitor /proc/1/cmdline"]
+      interval: 5s
+      timeout: 3s
+      retries: 3
+
+  # The live Foxglove view (docs/bridge.md), with --profile bridge: ws://127.0.0.1:8765 on the
+  # host. It listens on every interface inside the container; the host publishes the port on
+  # loopback only (the protocol has no authentication).
+  bridge:
+    <<: *skyarm
+    profiles: [bridge]
+    environment: *env
+    command: [/opt/skyarm/bin/bridge, --domain, "${SKYARM_DOMAIN:-0}",
+              --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
+              --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
+              --participant-profile, skyarm_participant_udp,
+              --config, /opt/skyarm/deploy/config/bridge.yaml,
+              --address, 0.0.0.0, --port, "8765"]
+    ports:
+      - "127.0.0.1:8765:8765"
+    networks:
+      flight: {ipv4_address: 172.28.1.14}
+      ground: {ipv4_address: 172.28.2.14}
+    healthcheck:
+      test: ["CMD-SHELL", "grep -qa bridge /proc/1/cmdline"]
       interval: 5s
       timeout: 3s
       retries: 3
