@@ -257,8 +257,10 @@ bool Views::on_state(const msg::PlantState& s, std::uint64_t stamp_ns, bool want
     }
     out->transforms = json({{"transforms", tfs}}).dump();
 
-    const json meta = json::array({{{"key", "seq"}, {"value", std::to_string(seq)}},
-                                   {{"key", "sim_time"}, {"value", std::to_string(t)}}});
+    json meta = json::array({{{"key", "seq"}, {"value", std::to_string(seq)}},
+                             {{"key", "sim_time"}, {"value", json(t).dump()}}});
+    // How far the drawn reference was advanced from the newest sample at or before t.
+    if (ref) meta.push_back({{"key", "reference_dt"}, {"value", json(ref_dt).dump()}});
     json entities = json::array();
     json body = entity(stamp_ns, "airframe", "airframe", meta);
     body["cubes"].push_back(cube(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.5, 0.5, 0.08), color(0.2, 0.4, 0.9, 1.0)));

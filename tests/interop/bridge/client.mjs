@@ -192,8 +192,26 @@ for (const [id, ch] of mcap.channelsById) {
 for await (const m of mcap.readMessages()) {
   recorded.get(topicOf.get(m.channelId)).push({ bytes: m.data, msg: recReaders.get(m.channelId).readMessage(m.data) });
 }
-const stateBySeq = new Map(recorded.get("skyarm/plant/state").map((r) => [String(r.msg.header.seq), r]));
-const refByTime = new Map(recorded.get("skyarm/reference/trajectory").map((r) => [r.msg.header.sim_time, r.msg]));
+// A lockstep plant may write a state again (republish after a missed command): every recorded
+// sample of a seq counts.
+const statesBySeq = new Map();
+for (const r of recorded.get("skyarm/plant/state")) {
+  const k = String(r.msg.header.seq);
+  if (!statesBySeq.has(k)) statesBySeq.set(k, []);
+  statesBySeq.get(k).push(r);
+}
+const stateBySeq = new Map([...statesBySeq].map(([k, v]) => [k, v[v.length - 1]]));
+// eta_d the bridge used for a state at time t: the recorded reference at t - dt advanced by
+// eta_dot_d dt (dt = the reference_dt it reports; 0 when the reference of time t was there).
+const refs = recorded.get("skyarm/reference/trajectory").map((r) => r.msg).sort((a, b) => a.header.sim_time - b.header.sim_time);
+function referenceUsed(t, dt) {
+  const want = t - dt;
+  let lo = 0, hi = refs.length - 1;
+  while (lo < hi) { const mid = (lo + hi) >> 1; if (refs[mid].header.sim_time < want - 1e-9) lo = mid + 1; else hi = mid; }
+  const r = refs[lo];
+  if (!r || Math.abs(r.header.sim_time - want) > 1e-9) return undefined;
+  return Array.from(r.eta_d, (v, i) => v + r.eta_dot_d[i] * dt);
+}
 const truthBySeq = new Map(recorded.get("skyarm/plant/truth").map((r) => [String(r.msg.header.seq), r.msg]));
 const estimateByState = new Map(recorded.get("skyarm/observer/estimate").map((r) => [String(r.msg.header.state_seq), r.msg]));
 
@@ -208,9 +226,10 @@ let statesMatched = 0;
 for (const { bytes: b } of received.get("skyarm/plant/state")) {
   if (!stateReader) { fail("no state schema advertised"); break; }
   const msg = stateReader.readMessage(b);
-  const rec = stateBySeq.get(String(msg.header.seq));
-  if (!rec) { fail(`state seq ${msg.header.seq} is not in the recording`); continue; }
-  if (!sameBytes(b, rec.bytes)) fail(`state seq ${msg.header.seq}: relayed bytes differ from the recorded ones`);
+  const candidates = statesBySeq.get(String(msg.header.seq));
+  if (!candidates) { fail(`state seq ${msg.header.seq} is not in the recording`); continue; }
+  const rec = candidates.find((c) => sameBytes(b, c.bytes));
+  if (!rec) { fail(`state seq ${msg.header.seq}: relayed bytes differ from every recorded sample of that seq`); continue; }
   const a = JSON.stringify(msg, (k, v) => (typeof v === "bigint" ? v.toString() : v));
   const r = JSON.stringify(rec.msg, (k, v) => (typeof v === "bigint" ? v.toString() : v));
   if (a !== r) fail(`state seq ${msg.header.seq}: decoded message differs from the recording's`);
@@ -240,12 +259,15 @@ if (phase === "run") {
   const nearVec = (t, e, what) => { near(t.x, e[0], 1e-9, what + ".x"); near(t.y, e[1], 1e-9, what + ".y"); near(t.z, e[2], 1e-9, what + ".z"); };
 
   const scenes = new Map();
+  const sceneRefDt = new Map();
+  let exactReferences = 0;
   for (const { bytes: b } of received.get("skyarm/bridge/scene")) {
     const m = JSON.parse(new TextDecoder().decode(b));
     const airframe = m.entities.find((e) => e.id === "airframe");
     if (!airframe) { fail("scene without the airframe entity"); continue; }
     const seq = airframe.metadata.find((kv) => kv.key === "seq")?.value;
     scenes.set(`${airframe.timestamp.sec}.${airframe.timestamp.nsec}`, seq);
+    sceneRefDt.set(seq, airframe.metadata.find((kv) => kv.key === "reference_dt")?.value);
     for (const id of ["link1", "link2", "reference", "trails"]) {
       if (!m.entities.some((e) => e.id === id)) fail(`scene without the ${id} entity`);
     }
@@ -277,13 +299,16 @@ if (phase === "run") {
       nearVec(t.translation, [eta[0] + w[0], eta[1] + w[1], eta[2] + w[2]], `${what} ${name}`);
       sameRotation(t.rotation, qmul(qb, qaxis(1, ang)), `${what} ${name}`);
     }
-    const ref = refByTime.get(rec.msg.header.sim_time);
+    const dt = Number(sceneRefDt.get(seq));
+    const ref = Number.isFinite(dt) ? referenceUsed(rec.msg.header.sim_time, dt) : undefined;
     const tr = tf.get("reference");
-    if (ref && tr) nearVec(tr.translation, [ref.eta_d[0], ref.eta_d[1], ref.eta_d[2]], `${what} reference`);
-    else fail(`${what}: no reference transform or no recorded reference at t = ${rec.msg.header.sim_time}`);
+    if (ref && tr) nearVec(tr.translation, [ref[0], ref[1], ref[2]], `${what} reference`);
+    else fail(`${what}: no reference transform or no recorded reference at t = ${rec.msg.header.sim_time} - ${dt}`);
+    if (dt === 0) exactReferences++;
     tfChecked++;
   }
-  log(`transforms checked against the recording: ${tfChecked}`);
+  log(`transforms checked against the recording: ${tfChecked} (reference of the same time in ${exactReferences}, ` +
+      `else advanced from the previous one)`);
   if (tfChecked < 10) fail(`only ${tfChecked} transforms checked (need >= 10)`);
 
   const names = ["x", "y", "z", "phi", "theta", "psi", "q1", "q2"];
@@ -292,10 +317,12 @@ if (phase === "run") {
     const m = JSON.parse(new TextDecoder().decode(b));
     const rec = stateBySeq.get(String(m.seq));
     if (!rec) { fail(`tracking of state ${m.seq}: not in the recording`); continue; }
-    const ref = refByTime.get(rec.msg.header.sim_time);
-    if (!ref || !m.error) { fail(`tracking of state ${m.seq}: no reference`); continue; }
-    if (m.reference_dt !== 0) fail(`tracking of state ${m.seq}: reference_dt ${m.reference_dt} in lockstep`);
-    names.forEach((n, i) => near(m.error[n], rec.msg.eta[i] - ref.eta_d[i], 1e-12, `tracking ${m.seq} error.${n}`));
+    const ref = m.error ? referenceUsed(rec.msg.header.sim_time, m.reference_dt) : undefined;
+    if (!ref) { fail(`tracking of state ${m.seq}: no recorded reference at t - ${m.reference_dt}`); continue; }
+    // A few steps at most in lockstep (the reference of t_k comes after state k; under load
+    // it can lag more than one).
+    if (!(m.reference_dt >= 0 && m.reference_dt <= 0.01 + 1e-9)) fail(`tracking of state ${m.seq}: reference_dt ${m.reference_dt}`);
+    names.forEach((n, i) => near(m.error[n], rec.msg.eta[i] - ref[i], 1e-12, `tracking ${m.seq} error.${n}`));
     if (m.band !== 0.01 || m.neg_band !== -0.01) fail(`tracking ${m.seq}: band ${m.band}, ${m.neg_band}`);
     trackingChecked++;
     if (m.observer_error !== undefined) {
