@@ -67,7 +67,7 @@ def run(cmd, env=None, cwd=None, timeout=60):
     return subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, text=True, timeout=timeout)
 
 
-COMPONENTS = {"plant", "reference", "observer", "controller", "controller-standby", "logger", "monitor"}
+COMPONENTS = {"plant", "reference", "observer", "controller", "controller-standby", "logger", "monitor", "bridge"}
 EXPECTED_SERVICES = COMPONENTS | {"router"}
 IMAGE_PROFILES = "/opt/skyarm/deploy/qos/skyarm_profiles.docker.xml"
 

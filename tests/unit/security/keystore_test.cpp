@@ -169,9 +169,9 @@ TEST_F(KeystoreTest, PermissionsFilesCarryEachRolesRules) {
   EXPECT_EQ(publish_block("logger"), "");  // reads only
   EXPECT_EQ(publish_block("bridge"), "");  // the Foxglove bridge reads only, every topic
   const std::string bridge = testing::slurp(id("bridge") + "/permissions.xml");
-  for (const auto& t : runtime::kAllTopics) {
-    EXPECT_NE(bridge.find(std::string("<topic>") + t.name + "</topic>"), std::string::npos) << t.name;
-  }
+  const auto sub = bridge.find("<subscribe>");
+  ASSERT_NE(sub, std::string::npos) << bridge;
+  EXPECT_NE(bridge.find("<topic>*</topic>", sub), std::string::npos) << bridge;  // every topic
   const std::string gov = testing::slurp(dir_ + "/governance.xml");
   for (const char* rule : {"<allow_unauthenticated_participants>false", "<enable_join_access_control>true",
                            "<rtps_protection_kind>ENCRYPT", "<discovery_protection_kind>ENCRYPT",
