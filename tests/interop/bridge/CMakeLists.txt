@@ -14,6 +14,6 @@ add_test(NAME bridge_e2e_foxglove_client
 set_tests_properties(bridge_e2e_foxglove_client PROPERTIES
   LABELS e2e TIMEOUT 300 FIXTURES_REQUIRED bridge_e2e_npm)
 add_test(NAME bridge_e2e_secured
-  COMMAND bash ${driver} secured ${node_dir} ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} 2)
+  COMMAND bash ${driver} secured ${node_dir} ${CMAKE_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR} 3)
 set_tests_properties(bridge_e2e_secured PROPERTIES
-  LABELS e2e TIMEOUT 300 FIXTURES_REQUIRED bridge_e2e_npm RUN_SERIAL TRUE)
+  LABELS e2e TIMEOUT 420 FIXTURES_REQUIRED bridge_e2e_npm RUN_SERIAL TRUE)

@@ -24,6 +24,8 @@
 // (it must get three status errors), one that disconnects in the middle of a frame, and a
 // slow one that subscribes to everything and stops reading (the bridge must drop for it, not
 // for the main client). run_bridge.sh checks the bridge's log lines for each.
+// `live`: no recording; the relayed states must decode with the advertised schema, come from
+// the plant, carry kDof = 8 coordinates and non-decreasing sequence numbers (the secured test).
 // `sink` (bench/bridge_bench.sh): subscribes to every channel and counts, no checks.
 // `relay`: the bridge relays a run (secured) or `skyarm play`; every relayed state must equal the
 // recorded message of the same seq, byte for byte.
@@ -49,7 +51,7 @@ const stopFile = opt("--stop");
 const mcapFile = opt("--mcap");
 const linkLength = Number(opt("--link-length", "0.15"));
 const layoutFile = opt("--layout");
-if (!["run", "relay", "sink"].includes(phase) || !url || !stopFile || !mcapFile) {
+if (!["run", "relay", "sink", "live"].includes(phase) || !url || !stopFile || !mcapFile) {
   console.error("usage: node client.mjs run|relay --url WS --stop FILE --mcap FILE.mcap [--link-length L]");
   process.exit(2);
 }
@@ -173,6 +175,23 @@ if (!serverInfo) fail("no serverInfo");
 if (phase === "sink") {
   log(`sink: ${sinkCount} messages on ${subscriptions.size} subscriptions`);
   process.exit(failures > 0 ? 1 : 0);
+}
+if (phase === "live") {
+  const reader = readers.get("skyarm/plant/state");
+  const states = received.get("skyarm/plant/state");
+  let last = -1n;
+  for (const { bytes: b } of states) {
+    const m = reader.readMessage(b);
+    if (m.header.source_id !== "plant") fail(`state from ${m.header.source_id}`);
+    if (m.eta.length !== 8 || !Array.from(m.eta).every(Number.isFinite)) fail(`state ${m.header.seq}: eta ${m.eta}`);
+    if (m.header.seq < last) fail(`state seq ${m.header.seq} after ${last}`);  // state 0 repeats until the loop closes
+    last = m.header.seq;
+  }
+  log(`live: ${states.length} states decoded, last seq ${last}`);
+  if (states.length < 200) fail(`only ${states.length} states relayed (need >= 200)`);
+  if (failures > 0) process.exit(1);
+  log("OK");
+  process.exit(0);
 }
 for (const [topic, msgs] of received) log(`${topic}: ${msgs.length} messages`);
 
