@@ -83,3 +83,9 @@ add_dependencies(export_run_e2e_test skyarm plant observer controller reference 
 # Bad command-line and environment input, and the ROS 2 spellings accepted on purpose.
 skyarm_add_test(cli_input_test SOURCES cli_input_test.cpp LABELS integration TIMEOUT 120)
 add_dependencies(cli_input_test skyarm plant observer)
+
+# The Foxglove bridge's DDS Security identity: reads every topic, may publish none.
+skyarm_add_test(bridge_security_e2e_test SOURCES bridge_security_test.cpp
+  LIBS skyarm_runtime skyarm_recording OpenSSL::Crypto LABELS e2e TIMEOUT 120)
+add_dependencies(bridge_security_e2e_test skyarm bridge)
+add_dependencies(launch_file_test bridge)  # demo.yaml with --set bridge=1

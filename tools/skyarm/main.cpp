@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   skyarm::tools::register_record_commands(app, &exit_code);
   skyarm::tools::register_switch_commands(app, &exit_code);
   skyarm::tools::register_sweep_commands(app, &exit_code);
+  skyarm::tools::register_bridge_commands(app, &exit_code);
 #endif
   if (argc > 1 && argv[1][0] != '-') {
     // CLI11 says "A subcommand is required" for any unknown word; name it and list the commands.
