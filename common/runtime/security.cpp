@@ -394,11 +394,58 @@ void topics_block(std::ostringstream& o, const char* kind, const std::vector<std
 }
 }  // namespace
 
-std::string governance_xml() {
+GovernanceKind parse_governance_kind(const std::string& name) {
+  if (name == "per-topic") return GovernanceKind::kPerTopic;
+  if (name == "encrypt-all") return GovernanceKind::kEncryptAll;
+  throw std::invalid_argument("governance '" + name + "': unknown (known: " + governance_kinds() + ")");
+}
+
+std::string to_string(GovernanceKind kind) {
+  return kind == GovernanceKind::kPerTopic ? "per-topic" : "encrypt-all";
+}
+
+std::string governance_kinds() { return "per-topic, encrypt-all"; }
+
+DomainProtection domain_protection(GovernanceKind kind) {
+  if (kind == GovernanceKind::kEncryptAll) return {"ENCRYPT", "ENCRYPT", "ENCRYPT"};
+  // Discovery and liveliness messages carry topic names, types and QoS (all public in this
+  // repository): signed, so nobody without the keys can forge or withdraw an endpoint. No
+  // whole-message protection: every submessage that matters is protected on its own.
+  return {"SIGN", "SIGN", "NONE"};
+}
+
+std::vector<TopicProtection> topic_protections(GovernanceKind kind) {
+  if (kind == GovernanceKind::kEncryptAll) {
+    return {{"*", "ENCRYPT", "ENCRYPT", "every topic encrypted as submessage and as payload"}};
+  }
+  // No *_WITH_ORIGIN_AUTHENTICATION: in Fast DDS 2.9.1 some readers of such a topic receive
+  // nothing (docs/security.md, "Origin authentication").
+  const char* kActed = "SIGN";
+  const char* kMission = "ENCRYPT";
+  return {
+      {t::kCommand, kActed, "NONE",
+       "moves the arm: nobody without the keys can forge or alter one; not secret"},
+      {t::kSwitch, kActed, "NONE", "changes which controller commands the arm; not secret"},
+      {t::kSimControl, kActed, "NONE", "starts and ends the run (SIM_SHUTDOWN); not secret"},
+      {t::kControllerStatus, kActed, "NONE", "controllers act on each other's status (ownership); not secret"},
+      {t::kPlantState, kMission, "NONE", "drives every command, and says where the vehicle is (mission data)"},
+      {t::kEstimate, kMission, "NONE", "drives the command; derived from the state (mission data)"},
+      {t::kReference, kMission, "NONE", "drives the command, and is the mission plan: where the arm goes"},
+      {t::kPlantTruth, kMission, "NONE", "the true state (mission data); only recorded and monitored"},
+      {t::kPlantStatus, kActed, "NONE", "telemetry, only recorded and monitored; not secret"},
+      {t::kObserverStatus, kActed, "NONE", "telemetry, only recorded and monitored; not secret"},
+      {t::kMonitorAlarm, kActed, "NONE", "alarms, only recorded and shown; not secret"},
+      {"*", kMission, "NONE", "a topic not classified above: encrypted until it is classified"},
+  };
+}
+
+std::string governance_xml(GovernanceKind kind) {
+  const DomainProtection d = domain_protection(kind);
   std::ostringstream o;
   o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-       "<!-- SkyArm DDS Security governance (skyarm keystore create): every topic authenticated,\n"
-       "     access-controlled and encrypted; no unauthenticated participants. -->\n"
+       "<!-- SkyArm DDS Security governance '" << to_string(kind) << "' (skyarm keystore create):\n"
+       "     every participant authenticated, every topic access-controlled; the protection of\n"
+       "     each topic and why: docs/security.md. -->\n"
        "<dds xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\"\n"
        "     xsi:noNamespaceSchemaLocation=\"http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd\">\n"
        "  <domain_access_rules>\n"
@@ -406,20 +453,23 @@ std::string governance_xml() {
        "      " << kDomains << "\n"
        "      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>\n"
        "      <enable_join_access_control>true</enable_join_access_control>\n"
-       "      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>\n"
-       "      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>\n"
-       "      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>\n"
-       "      <topic_access_rules>\n"
-       "        <topic_rule>\n"
-       "          <topic_expression>*</topic_expression>\n"
-       "          <enable_discovery_protection>true</enable_discovery_protection>\n"
-       "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
-       "          <enable_read_access_control>true</enable_read_access_control>\n"
-       "          <enable_write_access_control>true</enable_write_access_control>\n"
-       "          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>\n"
-       "          <data_protection_kind>ENCRYPT</data_protection_kind>\n"
-       "        </topic_rule>\n"
-       "      </topic_access_rules>\n"
+       "      <discovery_protection_kind>" << d.discovery << "</discovery_protection_kind>\n"
+       "      <liveliness_protection_kind>" << d.liveliness << "</liveliness_protection_kind>\n"
+       "      <rtps_protection_kind>" << d.rtps << "</rtps_protection_kind>\n"
+       "      <topic_access_rules>\n";
+  for (const auto& r : topic_protections(kind)) {
+    o << "        <!-- " << r.why << " -->\n"
+         "        <topic_rule>\n"
+         "          <topic_expression>" << r.topic_expression << "</topic_expression>\n"
+         "          <enable_discovery_protection>true</enable_discovery_protection>\n"
+         "          <enable_liveliness_protection>true</enable_liveliness_protection>\n"
+         "          <enable_read_access_control>true</enable_read_access_control>\n"
+         "          <enable_write_access_control>true</enable_write_access_control>\n"
+         "          <metadata_protection_kind>" << r.metadata << "</metadata_protection_kind>\n"
+         "          <data_protection_kind>" << r.data << "</data_protection_kind>\n"
+         "        </topic_rule>\n";
+  }
+  o << "      </topic_access_rules>\n"
        "    </domain_rule>\n"
        "  </domain_access_rules>\n"
        "</dds>\n";

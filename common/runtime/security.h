@@ -130,10 +130,44 @@ std::string known_roles();
 std::vector<std::string> default_components();
 std::vector<std::string> expand_component(const std::string& component);
 
-/// The governance document (all topics: discovery and liveliness protection, RTPS, metadata
-/// and data ENCRYPT; no unauthenticated participants; join access control), for domains
-/// 0..232.
-std::string governance_xml();
+/// Which governance document a keystore carries (`skyarm keystore create --governance`).
+/// Both: domains 0..232, no unauthenticated participants, join access control, read and write
+/// access control on every topic (the permissions decide who may publish and subscribe what).
+enum class GovernanceKind {
+  /// The default: protection chosen per topic kind from the threat model (docs/security.md,
+  /// "Governance per topic"): each sample is protected ONCE, as an RTPS submessage
+  /// (metadata_protection_kind), with origin authentication on everything a component acts
+  /// on, encryption on the mission data; no payload or whole-message protection on top.
+  kPerTopic,
+  /// Every protection kind ENCRYPT (rtps, discovery, liveliness, metadata, data): each sample
+  /// is encrypted three times. Kept to measure what that costs (bench/loop_latency.sh).
+  kEncryptAll,
+};
+/// "per-topic" | "encrypt-all". Throws std::invalid_argument naming the known kinds.
+GovernanceKind parse_governance_kind(const std::string& name);
+std::string to_string(GovernanceKind kind);
+/// The known kinds, for messages and --help ("per-topic, encrypt-all").
+std::string governance_kinds();
+
+/// How one topic (or topic expression) is protected under a governance kind.
+struct TopicProtection {
+  std::string topic_expression;  ///< a topic name, or "*" (the last rule: anything else)
+  std::string metadata;          ///< metadata_protection_kind (submessage)
+  std::string data;              ///< data_protection_kind (payload)
+  std::string why;               ///< the threat-model reason, written into the XML
+};
+/// The topic rules of `kind`, in document order (Fast DDS applies the first that matches).
+std::vector<TopicProtection> topic_protections(GovernanceKind kind);
+/// The domain-level kinds of `kind`: {discovery, liveliness, rtps}_protection_kind.
+struct DomainProtection {
+  std::string discovery;
+  std::string liveliness;
+  std::string rtps;
+};
+DomainProtection domain_protection(GovernanceKind kind);
+
+/// The governance document of `kind`.
+std::string governance_xml(GovernanceKind kind = GovernanceKind::kPerTopic);
 /// The permissions document of one component: a grant for subject_name(name), valid from
 /// `not_before` to `not_after` (ISO 8601, "2026-01-01T00:00:00"), publish/subscribe as
 /// role_permissions(name), default DENY.

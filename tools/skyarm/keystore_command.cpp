@@ -1,5 +1,5 @@
 /// @file
-/// `skyarm keystore create DIR [--components a,b,...] [--days N] [--force]`: the DDS Security
+/// `skyarm keystore create DIR [--components a,b,...] [--days N] [--governance KIND] [--force]`: the DDS Security
 /// keystore every secured component reads (--security DIR; layout in
 /// common/runtime/security.h, roles in security::role_permissions).
 ///
@@ -11,8 +11,10 @@
 ///   - per component: a P-256 key (0600) and a certificate "CN=<name>,O=SkyArm" signed by the
 ///     identity CA; its permissions.xml (the role's publish/subscribe rules, default DENY),
 ///     signed as S/MIME by the permissions CA only;
-///   - governance.xml (every topic authenticated, access-controlled and encrypted), signed by
-///     the permissions CA.
+///   - governance.xml, signed by the permissions CA: --governance per-topic (default: each
+///     topic protected once, as a submessage, as its threat model needs) or encrypt-all (every
+///     protection kind ENCRYPT: kept for measuring its cost). security::governance_xml;
+///     the choice per topic: docs/security.md.
 /// The CA keys land in DIR/private/ (0700): they are needed to add identities, never at run
 /// time; move them off the deployment hosts. Finally every identity is checked the way a
 /// component checks it at start (security::preflight_identity).
@@ -143,6 +145,7 @@ struct CreateOptions {
   std::string dir;
   std::vector<std::string> components;
   int days = 365;
+  std::string governance = "per-topic";
   bool force = false;
 };
 
@@ -169,6 +172,7 @@ int create(const CreateOptions& o) {
   }
   if (o.dir.empty()) throw std::invalid_argument("keystore directory: empty path");
   const std::vector<std::string> components = resolve_components(o.components);
+  const sec::GovernanceKind governance = sec::parse_governance_kind(o.governance);  // before any file
   const fs::path dir = fs::absolute(o.dir).lexically_normal();
   std::error_code ec;
   if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
@@ -200,7 +204,7 @@ int create(const CreateOptions& o) {
   auto sign = [&](const std::string& xml, const std::string& p7s) {
     openssl({"smime", "-sign", "-text", "-in", xml, "-out", p7s, "-signer", perm_ca, "-inkey", perm_ca_key});
   };
-  write_file(d + "/governance.xml", sec::governance_xml());
+  write_file(d + "/governance.xml", sec::governance_xml(governance));
   sign(d + "/governance.xml", d + "/governance.p7s");
 
   const std::time_t now = std::time(nullptr);
@@ -221,7 +225,8 @@ int create(const CreateOptions& o) {
   // Every identity as a component will check it at start.
   for (const auto& c : components) sec::preflight_identity(sec::keystore_paths(d, c));
 
-  std::cout << "keystore " << d << ": identity CA, separate permissions CA, governance, "
+  std::cout << "keystore " << d << ": identity CA, separate permissions CA, governance "
+            << sec::to_string(governance) << ", "
             << components.size() << " identities valid " << o.days << " days\n";
   for (const auto& c : components) {
     const auto r = sec::role_permissions(c);
@@ -248,6 +253,10 @@ void register_keystore_commands(CLI::App& app, int* exit_code) {
                          "'controller' and 'tools' expand); default: every component and tool")
       ->delimiter(',');
   create_cmd->add_option("--days", options->days, "validity of the CAs and certificates, days")
+      ->capture_default_str();
+  create_cmd->add_option("--governance", options->governance,
+                         "protection of each topic: per-topic (each topic protected once, as its threat "
+                         "model needs: docs/security.md) or encrypt-all (every protection kind ENCRYPT)")
       ->capture_default_str();
   create_cmd->add_flag("--force", options->force, "replace a keystore already in DIR");
   create_cmd->callback([options, exit_code]() { *exit_code = create(*options); });

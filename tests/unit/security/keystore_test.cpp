@@ -167,13 +167,78 @@ TEST_F(KeystoreTest, PermissionsFilesCarryEachRolesRules) {
   EXPECT_NE(publish_block("plant").find(state), std::string::npos);
   EXPECT_EQ(publish_block("controller/pt-aftsmc").find(state), std::string::npos);
   EXPECT_EQ(publish_block("logger"), "");  // reads only
+  // The default governance: per-topic (docs/security.md, "Governance per topic").
   const std::string gov = testing::slurp(dir_ + "/governance.xml");
   for (const char* rule : {"<allow_unauthenticated_participants>false", "<enable_join_access_control>true",
-                           "<rtps_protection_kind>ENCRYPT", "<discovery_protection_kind>ENCRYPT",
-                           "<liveliness_protection_kind>ENCRYPT", "<metadata_protection_kind>ENCRYPT",
-                           "<data_protection_kind>ENCRYPT", "<enable_discovery_protection>true",
+                           "<rtps_protection_kind>NONE", "<discovery_protection_kind>SIGN",
+                           "<liveliness_protection_kind>SIGN", "<enable_discovery_protection>true",
                            "<enable_liveliness_protection>true", "<topic_expression>*</topic_expression>"}) {
     EXPECT_NE(gov.find(rule), std::string::npos) << rule;
+  }
+  EXPECT_EQ(gov.find("<data_protection_kind>ENCRYPT"), std::string::npos);  // no payload protection on top
+  EXPECT_EQ(gov.find("<enable_read_access_control>false"), std::string::npos);
+  EXPECT_EQ(gov.find("<enable_write_access_control>false"), std::string::npos);
+  EXPECT_EQ(gov, sec::governance_xml(sec::GovernanceKind::kPerTopic));
+}
+
+/// Fast DDS applies the first topic rule that matches: the rule each topic gets.
+std::string protection_of(const std::string& topic) {
+  for (const auto& r : sec::topic_protections(sec::GovernanceKind::kPerTopic)) {
+    if (r.topic_expression == topic || r.topic_expression == "*") return r.metadata + "/" + r.data;
+  }
+  return "(no rule)";
+}
+
+TEST(SecurityGovernance, PerTopicProtectsEveryTopicAsItsThreatModelNeeds) {
+  // Not secret, but nobody without the keys may forge or alter it: signed submessages.
+  for (const char* t : {topic::kCommand, topic::kSwitch, topic::kSimControl, topic::kControllerStatus,
+                        topic::kPlantStatus, topic::kObserverStatus, topic::kMonitorAlarm}) {
+    EXPECT_EQ(protection_of(t), "SIGN/NONE") << t;
+  }
+  // Mission data (where the vehicle is and goes): encrypted submessages.
+  for (const char* t : {topic::kPlantState, topic::kEstimate, topic::kReference, topic::kPlantTruth}) {
+    EXPECT_EQ(protection_of(t), "ENCRYPT/NONE") << t;
+  }
+  // Every topic has its own rule (none falls through to "*" by accident); "*" comes last
+  // and encrypts; nothing is unprotected.
+  const auto rules = sec::topic_protections(sec::GovernanceKind::kPerTopic);
+  for (const auto& d : runtime::kAllTopics) {
+    EXPECT_TRUE(std::any_of(rules.begin(), rules.end(),
+                            [&](const auto& r) { return r.topic_expression == d.name; }))
+        << d.name;
+  }
+  ASSERT_FALSE(rules.empty());
+  EXPECT_EQ(rules.back().topic_expression, "*");
+  EXPECT_EQ(rules.back().metadata, "ENCRYPT");
+  for (const auto& r : rules) {
+    EXPECT_NE(r.metadata, "NONE") << r.topic_expression;
+    // Origin authentication loses samples in Fast DDS 2.9.1 (docs/security.md).
+    EXPECT_EQ(r.metadata.find("ORIGIN"), std::string::npos) << r.topic_expression;
+    EXPECT_FALSE(r.why.empty()) << r.topic_expression;
+  }
+  const auto d = sec::domain_protection(sec::GovernanceKind::kPerTopic);
+  EXPECT_EQ(d.rtps, "NONE");
+  EXPECT_EQ(d.discovery, "SIGN");
+  EXPECT_EQ(d.liveliness, "SIGN");
+}
+
+TEST(SecurityGovernance, EncryptAllAndKindNames) {
+  const std::string gov = sec::governance_xml(sec::GovernanceKind::kEncryptAll);
+  for (const char* rule : {"<rtps_protection_kind>ENCRYPT", "<discovery_protection_kind>ENCRYPT",
+                           "<liveliness_protection_kind>ENCRYPT", "<metadata_protection_kind>ENCRYPT",
+                           "<data_protection_kind>ENCRYPT", "<topic_expression>*</topic_expression>"}) {
+    EXPECT_NE(gov.find(rule), std::string::npos) << rule;
+  }
+  EXPECT_EQ(sec::parse_governance_kind("per-topic"), sec::GovernanceKind::kPerTopic);
+  EXPECT_EQ(sec::parse_governance_kind("encrypt-all"), sec::GovernanceKind::kEncryptAll);
+  EXPECT_EQ(sec::to_string(sec::GovernanceKind::kEncryptAll), "encrypt-all");
+  try {
+    sec::parse_governance_kind("none");
+    ADD_FAILURE() << "unknown governance accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("governance 'none': unknown (known: per-topic, encrypt-all)"),
+              std::string::npos)
+        << e.what();
   }
 }
 
@@ -249,6 +314,14 @@ TEST(KeystoreCommand, BadArgumentsExit2) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("already holds a keystore"), std::string::npos) << r.output;
   EXPECT_EQ(run({tmp.path() + "/d", "--components", "plant", "--force"}).exit_code, 0);
+  // An unknown governance: exit 2 naming it, and no keystore left behind.
+  r = run({tmp.path() + "/e", "--components", "plant", "--governance", "plaintext"});
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("governance 'plaintext': unknown"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(tmp.path() + "/e"));
+  // --governance encrypt-all writes that document, signed.
+  ASSERT_EQ(run({tmp.path() + "/f", "--components", "plant", "--governance", "encrypt-all"}).exit_code, 0);
+  EXPECT_EQ(testing::slurp(tmp.path() + "/f/governance.xml"), sec::governance_xml(sec::GovernanceKind::kEncryptAll));
 }
 
 }  // namespace
