@@ -12,8 +12,9 @@
 # seconds (default 4; the scenario file is copied with only `duration` changed) and the
 # logger's PNG plots off (a copy of deploy/config with `plots: false`). The domain id
 # cycles through FIRST..LAST (default 160-169). A run STARTED when the launch exited 0, no
-# component hit its startup timeout, and the plant applied commands (its summary line
-# "commands applied N", N > 0). Per run it prints the launch's exit code, the slowest
+# component hit its startup timeout, the plant applied commands (its summary line
+# "commands applied N", N > 0) and its loop did not diverge (no "DIVERGED" in that line: the
+# loop closed and stayed closed). Per run it prints the launch's exit code, the slowest
 # component's "startup: all peers present after X s", commands applied, and (for S >= 10, when
 # the monitor judges them) whether both promises held.
 #
@@ -122,8 +123,11 @@ for i in $(seq 1 "$runs"); do
     if grep -q "all promises held: yes" "$out/launch.log"; then promises="promises held"; held=$((held + 1)); else
       promises="promises BROKEN: $(grep -h "promise .*broken" "$out/launch.log" | sed 's/.*\] //' | tr '\n' ' ' || true)"; fi
   fi
-  if [ "$rc" -eq 0 ] && [ "$timeouts" -eq 0 ] && [ "$applied" -gt 0 ]; then
+  diverged=$(grep -h "^\[plant\].*summary:" "$out/launch.log" | grep -o "DIVERGED at t = [0-9.]* s" || true)
+  if [ "$rc" -eq 0 ] && [ "$timeouts" -eq 0 ] && [ "$applied" -gt 0 ] && [ -z "$diverged" ]; then
     started=$((started + 1)); verdict="started"
+  elif [ "$timeouts" -eq 0 ] && [ "$applied" -gt 0 ] && [ -n "$diverged" ]; then
+    verdict="FAILED: started, then the loop $diverged (too slow: load?)"
   else
     verdict="FAILED"
   fi

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// DDS Security for every SkyArm participant (issue 7): one keystore directory, one flag.
+/// DDS Security for every SkyArm participant: one keystore directory, one flag.
 ///
 /// A component runs secured with `--security DIR` (or SKYARM_SECURITY=DIR when the flag is
 /// absent). DIR is a keystore made by `skyarm keystore create DIR` (tools/skyarm/
