@@ -36,7 +36,7 @@ variants="default shm udp"
 hops=3
 domain_base=80  # 80-89: clear of the tests (60-69 e2e, 100-232 integration)
 
-usage() { sed -n '2,31p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;

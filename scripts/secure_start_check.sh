@@ -4,7 +4,7 @@
 #
 #   scripts/secure_start_check.sh [--runs N] [--seconds S] [--domains FIRST-LAST] [--keystore DIR]
 #       [--governance KIND] [--launch FILE] [--startup-timeout S] [--no-security] [--build DIR]
-#       [--keep DIR]
+#       [--keep DIR] [--set KEY=VALUE ...]
 #
 # Each run is `SKYARM_SECURITY=DIR skyarm launch FILE --domain D` (default FILE
 # deploy/launch/demo.yaml: logger, monitor, reference, observer, PT-AFTSMC controller and the
@@ -21,7 +21,8 @@
 # Without --keystore a fresh keystore is made in a temporary directory (`skyarm keystore create
 # --governance KIND`, default: the keystore's default). --no-security runs the same launches
 # unsecured (the comparison). Exit 0 only if every run started. --keep DIR keeps every run's
-# log and outputs in DIR/run_<i>/.
+# log and outputs in DIR/run_<i>/. --set passes KEY=VALUE to every `skyarm launch` (e.g.
+# profiles=FILE to try other Fast DDS settings).
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -37,7 +38,7 @@ secure=1
 keep=""
 extra_set=()
 
-usage() { sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; }
 die() { echo "secure_start_check.sh: $*" >&2; exit 2; }
 while [ $# -gt 0 ]; do
   case "$1" in
