@@ -326,3 +326,37 @@ TEST(KeystoreCommand, BadArgumentsExit2) {
 
 }  // namespace
 }  // namespace skyarm
+
+namespace skyarm {
+namespace {
+
+/// The secured-start counter and the secured benchmark variants refuse bad arguments before
+/// they start anything (exit 2, naming the argument).
+TEST(SecuredStartScripts, BadArgumentsExit2) {
+  const std::string check = std::string(SKYARM_SOURCE_DIR) + "/scripts/secure_start_check.sh";
+  const std::string bench = std::string(SKYARM_SOURCE_DIR) + "/bench/loop_latency.sh";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases{
+      {{check, "--runs", "0"}, "--runs must be a positive integer, got '0'"},
+      {{check, "--seconds", "x"}, "--seconds must be a positive integer, got 'x'"},
+      {{check, "--domains", "5-2"}, "--domains must be FIRST-LAST"},
+      {{check, "--domains", "160-240"}, "--domains must be FIRST-LAST"},
+      {{check, "--keystore", "/nonexistent/ks"}, "--keystore '/nonexistent/ks': not a directory"},
+      {{check, "--launch", "/nonexistent.yaml"}, "--launch '/nonexistent.yaml': no such file"},
+      {{check, "--bogus"}, "unknown option '--bogus'"},
+      {{bench, "--variants", "secure bogus"}, "unknown variant 'bogus' (default, shm, udp, secure, secure_all)"},
+      {{bench, "--domain-base", "x"}, "--domain-base must be a non-negative integer, got 'x'"},
+      {{bench, "--domain-base", "230"}, "--domain-base must be <= 222"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto r = testing::run_command(args);
+    EXPECT_EQ(r.exit_code, 2) << args[1] << " " << r.output;
+    EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
+  }
+  const auto r = testing::run_command({"/usr/bin/python3", std::string(SKYARM_SOURCE_DIR) + "/bench/proc_cpu.py",
+                                       "--domain", "1", "--out", "/dev/null", "--interval", "0"});
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("--interval must be > 0"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace skyarm
