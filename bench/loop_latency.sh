@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Loop latency of the real distributed loop vs a bare Fast DDS ping-pong, one command.
 #
-#   bench/loop_latency.sh [--seconds S] [--variants "default shm udp"] [--rt "off on"] [--hops N] [--build DIR]
+#   bench/loop_latency.sh [--seconds S] [--variants "default shm udp"] [--rt "off on"] [--hops N]
+#       [--build DIR] [--domain-base D]
 #
 # For each transport variant (bench/qos_variant.py):
 #   default  the shipped profiles: builtin transports (shared memory + UDPv4), data-sharing AUTO
 #   shm      shared-memory transport only, data-sharing OFF
 #   udp      UDPv4 only (skyarm_participant_udp), data-sharing OFF
+#   secure   the shipped profiles, every process secured (DDS Security) with a fresh keystore
+#            of the default governance (per-topic, docs/security.md)
+#   secure_all  the same with `--governance encrypt-all` (every protection kind ENCRYPT)
 # it runs, one after the other, on loopback at 1 kHz for S seconds (default 60):
 #   real      bench/launch/loop.yaml: plant, reference, observer, PT-AFTSMC controller; the
 #             plant's own measurement (state k published -> command with state_seq = k
@@ -21,6 +25,8 @@
 # every process SCHED_FIFO and memory locked (docs/realtime.md; needs root, else each process
 # says it was refused and runs without). Next to every run, bench/proc_cpu.py measures the CPU
 # of each process over the run (after 3 s of start-up).
+# The secured variants run the real loop only (no probe and no ping-pong: the bench tool has
+# no identity) and are compared with the `default` real loop of the same run (goal p50 <= 1.5x).
 # It writes bench/results/loop_latency.md (ratios real/baseline in the same run; goals p50 <=
 # 1.1x, p99 <= 1.2x; CPU per process) plus the raw JSON next to it. Needs a build with the
 # components and bench_loop_pingpong (default build dir: $SKYARM_BUILD_DIR or build/).
@@ -34,7 +40,7 @@ rt_modes="off on"
 hops=3
 domain_base=80  # 80-91; the tests take their domains from a lock file per id (tests/common/test_domain.h)
 
-usage() { sed -n '2,29p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,34p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
@@ -42,6 +48,7 @@ while [ $# -gt 0 ]; do
     --rt) rt_modes="$2"; shift 2 ;;
     --hops) hops="$2"; shift 2 ;;
     --build) build="$2"; shift 2 ;;
+    --domain-base) domain_base="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "loop_latency.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -51,9 +58,11 @@ case "$seconds" in ''|*[!0-9]*) echo "loop_latency.sh: --seconds must be a posit
 for r in $rt_modes; do
   case "$r" in off|on) ;; *) echo "loop_latency.sh: --rt takes off and/or on, got '$r'" >&2; exit 2 ;; esac
 done
+case "$domain_base" in ''|*[!0-9]*) echo "loop_latency.sh: --domain-base must be a non-negative integer, got '$domain_base'" >&2; exit 2 ;; esac
+[ "$domain_base" -le 200 ] || { echo "loop_latency.sh: --domain-base must be <= 200" >&2; exit 2; }
 case "$hops" in 2|3) ;; *) echo "loop_latency.sh: --hops must be 2 or 3, got '$hops'" >&2; exit 2 ;; esac
 for v in $variants; do
-  case "$v" in default|shm|udp) ;; *) echo "loop_latency.sh: unknown variant '$v' (default, shm, udp)" >&2; exit 2 ;; esac
+  case "$v" in default|shm|udp|secure|secure_all) ;; *) echo "loop_latency.sh: unknown variant '$v' (default, shm, udp, secure, secure_all)" >&2; exit 2 ;; esac
 done
 skyarm="$build/bin/skyarm"
 for exe in skyarm bench_loop_pingpong plant observer controller reference; do
@@ -66,6 +75,16 @@ work="$(mktemp -d /tmp/skyarm-loop-latency-XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 rm -f "$results_dir"/loop_latency_*.json "$results_dir"/loop_latency_*_plant_summary.txt
 py=/usr/bin/python3
+
+# The secured real loop: bench/launch/loop.yaml without the probe (the bench tool has no
+# identity), with the paths its ${launch_dir} would have given.
+secure_launch="$work/loop_secure.yaml"
+"$py" - "$root/bench/launch/loop.yaml" "$secure_launch" <<'EOF'
+import sys, yaml
+launch = yaml.safe_load(open(sys.argv[1]))
+launch["processes"] = [p for p in launch["processes"] if p["name"] != "probe"]
+yaml.safe_dump(launch, open(sys.argv[2], "w"), sort_keys=False)
+EOF
 
 # run NAME LAUNCH DOMAIN LOG [--set ...]: one launch, with the CPU of its processes measured.
 run() {
@@ -85,16 +104,35 @@ for v in $variants; do
   participant=skyarm_participant
   [ "$v" = udp ] && participant=skyarm_participant_udp
   profiles="$work/$v.xml"
-  "$py" "$root/bench/qos_variant.py" "$root/deploy/qos/skyarm_profiles.xml" "$profiles" "$v"
+  qos=$v
+  case "$v" in secure|secure_all) qos=default ;; esac
+  "$py" "$root/bench/qos_variant.py" "$root/deploy/qos/skyarm_profiles.xml" "$profiles" "$qos"
   for r in $rt_modes; do
     policy=other; lock=false
     [ "$r" = on ] && { policy=fifo; lock=true; }
     tag="${v}_rt${r}"
     mkdir -p "$work/$tag" "$work/${tag}_baseline" "$work/${tag}_handoff"
     common=(--set profiles="$profiles" --set participant_profile="$participant" --set sched_policy="$policy" --set lock_memory="$lock")
-    echo "[loop_latency] $v, realtime execution $r: real loop, ${seconds} s"
-    run "$tag" "$root/bench/launch/loop.yaml" $((domain_base + i)) "$work/$tag/real.log" "${common[@]}"
+    case "$v" in
+      secure|secure_all)
+        governance=per-topic
+        [ "$v" = secure_all ] && governance=encrypt-all
+        keystore="$work/keystore_$v"
+        [ -d "$keystore" ] || "$skyarm" keystore create "$keystore" --governance "$governance" > "$work/$tag/keystore.log" 2>&1 \
+          || { echo "[loop_latency] $v: keystore create failed:" >&2; cat "$work/$tag/keystore.log" >&2; exit 1; }
+        echo "[loop_latency] $v, realtime execution $r: secured real loop (governance $governance), ${seconds} s"
+        SKYARM_SECURITY="$keystore" run "$tag" "$secure_launch" $((domain_base + i)) "$work/$tag/real.log" "${common[@]}" \
+          --set scenario="$root/deploy/scenarios/paper.yaml" --set config_dir="$root/deploy/config"
+        ;;
+      *)
+        echo "[loop_latency] $v, realtime execution $r: real loop, ${seconds} s"
+        run "$tag" "$root/bench/launch/loop.yaml" $((domain_base + i)) "$work/$tag/real.log" "${common[@]}"
+        ;;
+    esac
     grep -h "summary:" "$work/$tag/real.log" | grep "^\[plant\]" > "$work/$tag/plant_summary.txt" || true
+    cp "$work/$tag/plant_summary.txt" "$results_dir/loop_latency_${tag}_plant_summary.txt"
+    cp "$work/$tag.cpu.json" "$results_dir/loop_latency_${tag}_cpu.json"
+    case "$v" in secure|secure_all) i=$((i + 2)); continue ;; esac
     echo "[loop_latency] $v, realtime execution $r: baseline ping-pong ($hops hops), ${seconds} s"
     run "${tag}_baseline" "$root/bench/launch/pingpong.yaml" $((domain_base + i + 1)) "$work/$tag/baseline.log" \
       "${common[@]}" --set hops="$hops"
@@ -106,8 +144,7 @@ for v in $variants; do
     fi
     cp "$work/$tag/loop.json" "$results_dir/loop_latency_${tag}_real.json"
     cp "$work/${tag}_baseline/baseline.json" "$results_dir/loop_latency_${tag}_baseline.json"
-    cp "$work/$tag/plant_summary.txt" "$results_dir/loop_latency_${tag}_plant_summary.txt"
-    for k in "$tag" "${tag}_baseline"; do cp "$work/$k.cpu.json" "$results_dir/loop_latency_${k}_cpu.json"; done
+    cp "$work/${tag}_baseline.cpu.json" "$results_dir/loop_latency_${tag}_baseline_cpu.json"
     i=$((i + 2))
   done
 done
@@ -157,27 +194,46 @@ lines = [
     "and participant profile, relays answering in the DDS listener (*thread hand-off*: relays latch in "
     "the listener and publish from a loop thread). *rt on*: every process SCHED_FIFO (plant 50, observer "
     "and controller 48, reference 46) with memory locked; *rt off*: SCHED_OTHER. Histogram bins: 1.2 %% "
-    "(runtime::LatencyHistogram, both sides). CPU: percent of one core over the run after 3 s of "
+    "(runtime::LatencyHistogram, both sides). *secure*, *secure_all*: the real loop with every process "
+    "secured (governance per-topic, resp. encrypt-all; docs/security.md), compared with the *default* real "
+    "loop of the same run and rt mode. CPU: percent of one core over the run after 3 s of "
     "start-up, from /proc/PID/stat (bench/proc_cpu.py)." % (seconds, hops),
     "",
     "| transport | rt | system | samples | p50 ms | p99 ms | max ms | p50 ratio | p99 ratio | goals (1.1x / 1.2x) | CPU % of one core |",
     "|---|---|---|---|---|---|---|---|---|---|---|",
 ]
-notes, summaries = [], []
+notes, summaries, real_by_tag = [], [], {}
 for v in variants:
     for r in rt_modes:
         tag = "%s_rt%s" % (v, r)
         real, base, handoff = load(tag + "_real"), load(tag + "_baseline"), load(tag + "_handoff")
+        secured = v in ("secure", "secure_all")
         summary = open(os.path.join(results, "loop_latency_%s_plant_summary.txt" % tag)).read().strip()
         summaries.append("- %s, rt %s: `%s`" % (v, r, summary or "(no summary line found)"))
         f = summary_figures(summary)
         real = f.get("real", real)  # the plant's whole-run summary; the probe's last status as fallback
+        if real is None:
+            sys.exit("loop_latency.sh: %s: no plant summary and no probe result" % tag)
+        real_by_tag[tag] = real
         rc, bc = cpu(tag), cpu(tag + "_baseline")
         loop_cpu = sum(rc.get(n, 0.0) for n in LOOP)
+        per = ", ".join("%s %.1f" % (n, rc.get(n, float("nan"))) for n in LOOP)
+        if secured:
+            u = real_by_tag.get("default_rt%s" % r)
+            if u:
+                r50, r99 = real["p50_s"] / u["p50_s"], real["p99_s"] / u["p99_s"]
+                lines.append("| %s | %s | real, secured (vs default real) | %d | %s | %s | %s | %.2f | %.2f | p50 <= 1.5x: %s | %.1f (%s) |"
+                             % (v, r, real["count"], ms(real["p50_s"]), ms(real["p99_s"]), ms(real["max_s"]), r50, r99,
+                                "met" if r50 <= 1.5 else "NOT met", loop_cpu, per))
+            else:
+                lines.append("| %s | %s | real, secured | %d | %s | %s | %s | | | (no default variant before it) | %.1f (%s) |"
+                             % (v, r, real["count"], ms(real["p50_s"]), ms(real["p99_s"]), ms(real["max_s"]), loop_cpu, per))
+            notes.append("- %s, rt %s: timer lateness p50/p99/max %s ms, command-reader deadline misses %s; %s"
+                         % (v, r, f.get("lateness", "?"), f.get("command_misses", "?"), f.get("scheduling", "?")))
+            continue
         r50 = real["p50_s"] / base["p50_s"] if base["p50_s"] > 0 else float("inf")
         r99 = real["p99_s"] / base["p99_s"] if base["p99_s"] > 0 else float("inf")
         goals = "%s / %s" % ("met" if r50 <= 1.1 else "NOT met", "met" if r99 <= 1.2 else "NOT met")
-        per = ", ".join("%s %.1f" % (n, rc.get(n, float("nan"))) for n in LOOP)
         lines.append("| %s | %s | real | %d | %s | %s | %s | %.2f | %.2f | %s | %.1f (%s) |"
                      % (v, r, real["count"], ms(real["p50_s"]), ms(real["p99_s"]), ms(real["max_s"]), r50, r99,
                         goals, loop_cpu, per))
