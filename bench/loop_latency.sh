@@ -59,7 +59,7 @@ for r in $rt_modes; do
   case "$r" in off|on) ;; *) echo "loop_latency.sh: --rt takes off and/or on, got '$r'" >&2; exit 2 ;; esac
 done
 case "$domain_base" in ''|*[!0-9]*) echo "loop_latency.sh: --domain-base must be a non-negative integer, got '$domain_base'" >&2; exit 2 ;; esac
-[ "$domain_base" -le 200 ] || { echo "loop_latency.sh: --domain-base must be <= 200" >&2; exit 2; }
+[ "$domain_base" -le 212 ] || { echo "loop_latency.sh: --domain-base must be <= 212 (a run uses up to 20 domains from it)" >&2; exit 2; }
 case "$hops" in 2|3) ;; *) echo "loop_latency.sh: --hops must be 2 or 3, got '$hops'" >&2; exit 2 ;; esac
 for v in $variants; do
   case "$v" in default|shm|udp|secure|secure_all) ;; *) echo "loop_latency.sh: unknown variant '$v' (default, shm, udp, secure, secure_all)" >&2; exit 2 ;; esac

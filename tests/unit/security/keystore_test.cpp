@@ -350,7 +350,8 @@ TEST(SecuredStartScripts, BadArgumentsExit2) {
       {{check, "--bogus"}, "unknown option '--bogus'"},
       {{bench, "--variants", "secure bogus"}, "unknown variant 'bogus' (default, shm, udp, secure, secure_all)"},
       {{bench, "--domain-base", "x"}, "--domain-base must be a non-negative integer, got 'x'"},
-      {{bench, "--domain-base", "230"}, "--domain-base must be <= 222"},
+      {{bench, "--domain-base", "230"}, "--domain-base must be <= 212"},
+      {{bench, "--rt", "maybe"}, "--rt takes off and/or on, got 'maybe'"},
   };
   for (const auto& [args, message] : cases) {
     const auto r = testing::run_command(args);
@@ -358,9 +359,9 @@ TEST(SecuredStartScripts, BadArgumentsExit2) {
     EXPECT_NE(r.output.find(message), std::string::npos) << r.output;
   }
   const auto r = testing::run_command({"/usr/bin/python3", std::string(SKYARM_SOURCE_DIR) + "/bench/proc_cpu.py",
-                                       "--domain", "1", "--out", "/dev/null", "--interval", "0"});
+                                       "--domain", "1", "--out", "/dev/null", "--window", "0"});
   EXPECT_NE(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("--interval must be > 0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--window must be > 0"), std::string::npos) << r.output;
 }
 
 }  // namespace
