@@ -64,6 +64,18 @@ const char* to_string(Cause c) {
     case Cause::kSaturation: return "saturation";
     case Cause::kNotStarted: return "not_started";
     case Cause::kOther: return "other";
+    case Cause::kHostTiming: return "host_timing";
+    case Cause::kNetwork: return "network";
+  }
+  return "?";
+}
+
+const char* to_string(Level l) {
+  switch (l) {
+    case Level::kNone: return "none";
+    case Level::kHeld: return "held";
+    case Level::kDegraded: return "degraded";
+    case Level::kLost: return "lost";
   }
   return "?";
 }
@@ -85,8 +97,12 @@ void MonitorConfig::validate() const {
                                   ": " + rule);
     }
   };
-  need(observer_tolerance > 0 && std::isfinite(observer_tolerance), "observer_tolerance", observer_tolerance, "must be > 0");
-  need(tracking_tolerance > 0 && std::isfinite(tracking_tolerance), "tracking_tolerance", tracking_tolerance, "must be > 0");
+  need(observer_band > 0 && std::isfinite(observer_band), "observer_band", observer_band, "must be > 0");
+  need(tracking_band > 0 && std::isfinite(tracking_band), "tracking_band", tracking_band, "must be > 0");
+  need(observer_operational_tolerance > 0 && std::isfinite(observer_operational_tolerance),
+       "observer_operational_tolerance", observer_operational_tolerance, "must be > 0");
+  need(tracking_operational_tolerance > 0 && std::isfinite(tracking_operational_tolerance),
+       "tracking_operational_tolerance", tracking_operational_tolerance, "must be > 0");
   need(observer_persistence_s >= 0, "observer_persistence_s", observer_persistence_s, "must be >= 0");
   need(tracking_persistence_s >= 0, "tracking_persistence_s", tracking_persistence_s, "must be >= 0");
   need(latency_budget_s > 0, "latency_budget_s", latency_budget_s, "must be > 0");
@@ -121,7 +137,8 @@ Monitor::Monitor(const MonitorConfig& config, std::int64_t start_wall_ns)
       truth_seq_(kRing, kNoInput) {
   config_.validate();
   const double span = config_.window_s + std::max(config_.observer_persistence_s, config_.tracking_persistence_s) + 1.0;
-  miss_window_.set_span(span);
+  host_miss_window_.set_span(span);
+  network_miss_window_.set_span(span);
   rate_window_.set_span(span);
   saturation_window_.set_span(span);
   for (const char* link : kReportLinks) {
@@ -150,6 +167,7 @@ void Monitor::clear_episode(const std::string& topic, const std::string& writer,
                             std::int64_t wall_ns, const char* why) {
   Alarm a;
   a.kind = AlarmKind::kCleared;
+  a.cause = wa.last_cause;
   a.alarm_id = *wa.open_alarm;
   a.subject = topic;
   a.writer = writer;
@@ -158,7 +176,7 @@ void Monitor::clear_episode(const std::string& topic, const std::string& writer,
   a.t_check = latest_sim_time_;
   a.wall_ns = wall_ns;
   a.detail = "samples from '" + writer + "' on " + topic + " " + why + " after " +
-             std::to_string(wa.episode_misses) + " deadline miss(es)";
+             std::to_string(wa.episode_misses) + " deadline miss(es), last cause " + to_string(wa.last_cause);
   raise(a);
   wa.open_alarm.reset();
   wa.episode_misses = 0;
@@ -172,9 +190,7 @@ void Monitor::add_miss(TopicAccount& ta, const std::string& topic, const std::st
   WriterAccount& wa = ta.writers[writer];
   wa.misses += count;
   wa.last_miss_ns = wall_ns;
-  miss_window_.push(s_of(wall_ns), static_cast<double>(count));
-  // A miss after the writer resumed is a new silence (one reported late, from before the
-  // resumption, still belongs to the old one).
+  // A miss after the writer resumed is a new silence.
   if (wa.open_alarm && wa.recovering && wall_ns >= wa.recovering_since_ns) {
     clear_episode(topic, writer, wa, wall_ns, "flowed again briefly");
   }
@@ -182,39 +198,81 @@ void Monitor::add_miss(TopicAccount& ta, const std::string& topic, const std::st
   if (!wa.open_alarm) {
     Alarm a;
     a.kind = AlarmKind::kDeadlineMiss;
-    a.cause = Cause::kLatency;
+    a.cause = Cause::kNone;  // decided when the writer's next sample arrives (end_gap)
     a.subject = topic;
     a.writer = writer;
-    a.value = static_cast<double>(wa.episode_misses);
+    a.value = s_of(wall_ns - ta.last_sample_ns);
     a.bound = config_.deadline_period_s;
     a.t_check = latest_sim_time_;
     a.wall_ns = wall_ns;
-    const double silent_ms = wa.last_sample_ns ? (s_of(wall_ns - wa.last_sample_ns)) * 1e3 : 0.0;
-    a.detail = "no sample from '" + writer + "' on " + topic + " for " + fmt("%.1f", silent_ms) +
-               " ms (deadline " + fmt("%.1f", config_.deadline_period_s * 1e3) + " ms)";
+    a.detail = "no sample from '" + writer + "' on " + topic + " for " + fmt("%.1f", a.value * 1e3) +
+               " ms on the monitor's clock (deadline " + fmt("%.1f", config_.deadline_period_s * 1e3) + " ms)";
     raise(a);
     wa.open_alarm = alarms_.back().alarm_id;
+    ta.gap_alarm = alarms_.size() - 1;
   }
 }
 
-void Monitor::record_deadline_missed(const std::string& topic, std::uint64_t count, std::int64_t wall_ns) {
-  if (config_.infer_deadline_misses) return;
-  last_wall_ns_ = std::max(last_wall_ns_, wall_ns);
-  TopicAccount& ta = topics_[topic];
-  add_miss(ta, topic, ta.last_writer.empty() ? std::string("(none yet)") : ta.last_writer, count, wall_ns);
+void Monitor::end_gap(TopicAccount& ta, const std::string& topic, std::int64_t wall_ns, std::int64_t publish_ns,
+                      bool resumed) {
+  const double gap = s_of(wall_ns - ta.last_sample_ns);
+  const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
+  if (resumed && k > ta.gap_misses_counted) add_miss(ta, topic, ta.last_writer, k - ta.gap_misses_counted, wall_ns);
+  const std::uint64_t misses = resumed ? std::max(k, ta.gap_misses_counted) : ta.gap_misses_counted;
+  ta.gap_misses_counted = 0;
+  if (misses == 0) {
+    ta.gap_alarm.reset();
+    return;
+  }
+  MissEpisode e;
+  e.topic = topic;
+  e.writer = ta.last_writer;
+  e.misses = misses;
+  e.arrival_gap_s = gap;
+  e.start_ns = ta.last_sample_ns;
+  WriterAccount& wa = ta.writers[ta.last_writer];
+  std::string why;
+  if (!resumed) {
+    e.cause = Cause::kNone;
+    unresolved_misses_[topic] += misses;
+    why = "; the writer had not resumed when monitoring ended";
+  } else {
+    e.publish_gap_s = s_of(publish_ns - ta.last_publish_ns);
+    const bool host = e.publish_gap_s > config_.deadline_period_s;
+    e.cause = host ? Cause::kHostTiming : Cause::kNetwork;
+    (host ? ta.host_misses : ta.network_misses) += misses;
+    (host ? wa.host_misses : wa.network_misses) += misses;
+    wa.last_cause = e.cause;
+    (host ? host_miss_window_ : network_miss_window_).push(s_of(wall_ns), static_cast<double>(misses));
+    why = host ? "; cause host_timing: the sender's publish times are " + fmt("%.1f", e.publish_gap_s * 1e3) +
+                     " ms apart (it was late)"
+               : "; cause network: the sender published " + fmt("%.1f", e.publish_gap_s * 1e3) +
+                     " ms apart, the samples arrived " + fmt("%.1f", gap * 1e3) + " ms apart";
+  }
+  if (ta.gap_alarm && *ta.gap_alarm < alarms_.size()) {
+    Alarm& a = alarms_[*ta.gap_alarm];
+    a.cause = e.cause;
+    a.value = gap;  // the whole silence; the detail keeps how long it was when raised
+    a.detail += "; the silence lasted " + fmt("%.1f", gap * 1e3) + " ms" + why;
+  }
+  ta.gap_alarm.reset();
+  if (episodes_.size() < kMaxEpisodes) episodes_.push_back(e);
+  else ++episodes_dropped_;
+}
+
+void Monitor::record_deadline_missed(const std::string& topic, std::uint64_t count) {
+  topics_[topic].dds_events += count;
 }
 
 void Monitor::sample_seen(const std::string& topic, const Meta& m) {
   const std::int64_t wall = wall_of(m);
   last_wall_ns_ = std::max(last_wall_ns_, wall);
   TopicAccount& ta = topics_[topic];
-  if (config_.infer_deadline_misses && is_periodic(topic) && ta.last_sample_ns != 0) {
-    const double gap = s_of(wall - ta.last_sample_ns);
-    const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
-    if (k > ta.gap_misses_counted) add_miss(ta, topic, ta.last_writer, k - ta.gap_misses_counted, wall);
+  if (config_.check_deadlines && is_periodic(topic) && ta.last_sample_ns != 0) {
+    end_gap(ta, topic, wall, m.publish_ns, true);
   }
-  ta.gap_misses_counted = 0;
   ta.last_sample_ns = wall;
+  ta.last_publish_ns = m.publish_ns;
   ++ta.samples;
   if (ta.first_sample_ns == 0) ta.first_sample_ns = wall;
   ta.last_writer = m.source_id;
@@ -267,7 +325,8 @@ void Monitor::tick(std::int64_t wall_ns) {
     }
   }
   for (auto& [topic, ta] : topics_) {
-    if (config_.infer_deadline_misses && is_periodic(topic) && ta.last_sample_ns != 0) {
+    if (config_.check_deadlines && is_periodic(topic) && ta.last_sample_ns != 0 && !finished_) {
+      // An ongoing silence: its misses count (and alarm) now; its cause when it ends.
       const double gap = s_of(now - ta.last_sample_ns);
       const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
       if (k > ta.gap_misses_counted) {
@@ -343,6 +402,7 @@ void Monitor::close(Open& open, bool superseded) {
     p.verdict = Verdict::kNotChecked;
   } else if (p.checks_after_deadline > 0) {
     p.verdict = Verdict::kHeld;
+    if (p.level == Level::kNone) p.level = Level::kHeld;
   } else if (latest_sim_time_ < p.deadline) {
     p.verdict = Verdict::kPending;
     why = superseded ? "re-armed before its deadline" : "the run ended before its deadline";
@@ -350,6 +410,7 @@ void Monitor::close(Open& open, bool superseded) {
     // The run went past the deadline and nothing could be checked (the observer fell silent,
     // the references stopped, ...): the promise was not kept.
     p.verdict = Verdict::kBroken;
+    p.level = Level::kLost;
     std::string cause_why;
     p.cause = attribute(latest_sim_time_, last_wall_ns_, 0.0, &cause_why);
     why = (p.kind == "observer" ? std::string("no matched estimate after the deadline")
@@ -361,7 +422,7 @@ void Monitor::close(Open& open, bool superseded) {
     a.subject = p.subject;
     a.writer = p.kind == "observer" ? observer_writer_ : p.subject;
     a.value = 0.0;
-    a.bound = p.tolerance;
+    a.bound = p.band;
     a.t_check = latest_sim_time_;
     a.wall_ns = last_wall_ns_;
     a.detail = why;
@@ -369,9 +430,10 @@ void Monitor::close(Open& open, bool superseded) {
   }
   std::string d = p.detail;
   if (p.applicable && p.checks_after_deadline > 0) {
-    d += (d.empty() ? "" : "; ") + std::to_string(p.checks_after_deadline) + " checks after the deadline, raw p50 " +
+    d += (d.empty() ? "" : "; ") + std::to_string(p.checks_after_deadline) + " checks after the deadline (" +
+         std::to_string(p.violations_after_deadline) + " over the band), raw p50 " +
          fmt("%.3g", p.raw_after_deadline.p50()) + ", p99 " + fmt("%.3g", p.raw_after_deadline.p99()) + ", max " +
-         fmt("%.3g", p.raw_max_after_deadline);
+         fmt("%.3g", p.worst_after_deadline.value_or(0.0));
     if (p.kind == "observer") d += std::string(", from ") + (p.source.empty() ? "truth" : p.source);
   }
   if (!why.empty()) d += (d.empty() ? "" : "; ") + why;
@@ -379,35 +441,58 @@ void Monitor::close(Open& open, bool superseded) {
   p.detail = d;
 }
 
-void Monitor::check(Open& open, double t, double value, std::int64_t wall_ns, double persistence) {
-  if (!open.index || !std::isfinite(t)) return;
-  if (!std::isfinite(value)) value = kNonFinite;  // a diverged state or estimate: as bad as it gets
-  Promise& p = promises_[*open.index];
-  p.last_check_time = std::max(p.last_check_time, t);
-  const double filtered = open.filter.push(t, value, persistence);
-  if (t < p.deadline) return;
-  ++p.checks_after_deadline;
-  p.raw_max_after_deadline = std::max(p.raw_max_after_deadline, value);
-  p.raw_after_deadline.add(value);
-  p.worst_after_deadline = std::max(p.worst_after_deadline.value_or(0.0), filtered);
-  if (filtered <= p.tolerance || p.verdict == Verdict::kBroken) return;
-  p.verdict = Verdict::kBroken;
-  std::string why;
-  p.cause = attribute(t, wall_ns, persistence, &why);
-  p.detail = (p.kind == "observer" ? std::string("||delta - delta_hat||") : std::string("||eta - eta_d||")) +
-             " = " + fmt("%.4g", filtered) + " > " + fmt("%.4g", p.tolerance) + " at t = " + fmt("%.3f", t) +
-             " s (deadline " + fmt("%.3f", p.deadline) + " s); " + why;
+void Monitor::promise_alarm(const Promise& p, double value, double bound, double t, std::int64_t wall_ns) {
   Alarm a;
   a.kind = AlarmKind::kPromiseBroken;
   a.cause = p.cause;
   a.subject = p.subject;
   a.writer = p.kind == "observer" ? observer_writer_ : p.subject;
-  a.value = filtered;
-  a.bound = p.tolerance;
+  a.value = value;
+  a.bound = bound;
   a.t_check = t;
   a.wall_ns = wall_ns;
   a.detail = p.detail;
   raise(a);
+}
+
+void Monitor::check(Open& open, double t, double value, std::int64_t wall_ns, double persistence) {
+  if (!open.index || !std::isfinite(t)) return;
+  if (!std::isfinite(value)) value = kNonFinite;  // a diverged state or estimate: as bad as it gets
+  Promise& p = promises_[*open.index];
+  p.last_check_time = std::max(p.last_check_time, t);
+  const double persistent = open.filter.push(t, value, persistence);
+  if (t < p.deadline) return;
+  ++p.checks_after_deadline;
+  p.raw_after_deadline.add(value);
+  p.worst_after_deadline = std::max(p.worst_after_deadline.value_or(0.0), value);
+  p.operational_worst_after_deadline = std::max(p.operational_worst_after_deadline.value_or(0.0), persistent);
+  if (p.level == Level::kNone) p.level = Level::kHeld;
+  const char* quantity = p.kind == "observer" ? (p.source == "S" ? "||S||" : "||delta - delta_hat||") : "max_i |w_i|";
+  if (value > p.band) {
+    ++p.violations_after_deadline;
+    if (p.verdict != Verdict::kBroken) {
+      p.verdict = Verdict::kBroken;
+      p.first_violation_t = t;
+      if (p.level == Level::kHeld) p.level = Level::kDegraded;
+      std::string why;
+      p.cause = attribute(t, wall_ns, 0.0, &why);
+      p.detail = std::string(quantity) + " = " + fmt("%.4g", value) + " > band " + fmt("%.4g", p.band) + " at t = " +
+                 fmt("%.3f", t) + " s (deadline " + fmt("%.3f", p.deadline) + " s); " + why;
+      promise_alarm(p, value, p.band, t, wall_ns);
+    }
+  }
+  if (persistent > p.tolerance && p.level != Level::kLost) {
+    p.level = Level::kLost;
+    p.lost_at_t = t;
+    std::string why;
+    const Cause c = attribute(t, wall_ns, persistence, &why);
+    p.detail += (p.detail.empty() ? "" : "; ") + std::string("LOST: ") + quantity + " stayed over the operational tolerance " +
+                fmt("%.4g", p.tolerance) + " for " + fmt("%.3f", persistence) + " s (" + fmt("%.4g", persistent) +
+                ") at t = " + fmt("%.3f", t) + " s; " + why;
+    Promise copy = p;
+    copy.cause = c;
+    promise_alarm(copy, persistent, p.tolerance, t, wall_ns);
+  }
 }
 
 Cause Monitor::attribute(double t, std::int64_t wall_ns, double persistence, std::string* why) const {
@@ -422,11 +507,17 @@ Cause Monitor::attribute(double t, std::int64_t wall_ns, double persistence, std
       return Cause::kLatency;
     }
   }
-  const auto misses = miss_window_.summarize(wall - span, wall, 1.0);
-  if (misses.sum >= config_.window_misses) {
-    *why = "cause latency: " + fmt("%.0f", misses.sum) + " deadline miss(es) in the " + fmt("%.2f", span) +
+  const auto host = host_miss_window_.summarize(wall - span, wall, 1.0);
+  if (host.sum >= config_.window_misses) {
+    *why = "cause host_timing: " + fmt("%.0f", host.sum) + " deadline miss(es) from a late sender in the " +
+           fmt("%.2f", span) + " s window";
+    return Cause::kHostTiming;
+  }
+  const auto net = network_miss_window_.summarize(wall - span, wall, 1.0);
+  if (net.sum >= config_.window_misses) {
+    *why = "cause network: " + fmt("%.0f", net.sum) + " deadline miss(es) on arrival only in the " + fmt("%.2f", span) +
            " s window";
-    return Cause::kLatency;
+    return Cause::kNetwork;
   }
   if (observer_contract_) {
     const auto r = rate_window_.summarize(t - span, t, 1.0);
@@ -441,7 +532,8 @@ Cause Monitor::attribute(double t, std::int64_t wall_ns, double persistence, std
     *why = "cause saturation: " + std::to_string(sat.count) + " saturated state(s) in the window";
     return Cause::kSaturation;
   }
-  *why = "cause other: latency within budget, no deadline miss, disturbance rate within sigma, no saturation";
+  *why = "cause other: latency within budget, no deadline miss in the window, disturbance rate within sigma, no "
+         "saturation";
   return Cause::kOther;
 }
 
@@ -476,14 +568,15 @@ void Monitor::on_state(const StateSample& s) {
     return;
   }
   const double dt = s.meta.sim_time - best->meta.sim_time;
-  double sum = 0.0;
+  double worst = 0.0;  // max_i |w_i|, as the recorder's summary (non-finite: kNonFinite)
   for (std::size_t i = 0; i < s.eta.size(); ++i) {
     double d = best->eta_d[i];
     if (best->eta_dot_d.size() == s.eta.size()) d += best->eta_dot_d[i] * dt;
     if (best->eta_ddot_d.size() == s.eta.size()) d += 0.5 * best->eta_ddot_d[i] * dt * dt;
-    sum += (s.eta[i] - d) * (s.eta[i] - d);
+    const double w = std::abs(s.eta[i] - d);
+    worst = std::isfinite(w) ? std::max(worst, w) : std::numeric_limits<double>::infinity();
   }
-  check(controller_, s.meta.sim_time, std::sqrt(sum), wall, config_.tracking_persistence_s);
+  check(controller_, s.meta.sim_time, worst, wall, config_.tracking_persistence_s);
 }
 
 void Monitor::on_truth(const TruthSample& s) {
@@ -602,7 +695,9 @@ void Monitor::on_observer_contract(const ObserverContract& c) {
   p.t0 = c.t0;
   p.deadline = c.t0 + c.tc1;
   p.armed_at = c.meta.sim_time;
-  p.tolerance = config_.observer_tolerance;
+  p.band = config_.observer_band;
+  p.tolerance = config_.observer_operational_tolerance;
+  p.persistence_s = config_.observer_persistence_s;
   observer_.index = open_promise(std::move(p));
 }
 
@@ -624,7 +719,9 @@ void Monitor::on_controller_contract(const ControllerContract& c) {
   p.kind = p.applicable ? "pt-aftsmc" : c.law;
   p.deadline = c.t0 + c.tc2 + c.tc3;
   p.armed_at = c.meta.sim_time;
-  p.tolerance = config_.tracking_tolerance;
+  p.band = config_.tracking_band;
+  p.tolerance = config_.tracking_operational_tolerance;
+  p.persistence_s = config_.tracking_persistence_s;
   if (!p.applicable) {
     p.verdict = Verdict::kNotChecked;
     p.detail = "law " + c.law + " makes no predefined-time promise";
@@ -650,6 +747,12 @@ const std::vector<Promise>& Monitor::finish(std::int64_t wall_ns) {
   if (!finished_) {
     close(observer_, false);
     close(controller_, false);
+    // Silences still open at the end: counted so far, cause unknown (the writer never resumed).
+    for (auto& [topic, ta] : topics_) {
+      if (config_.check_deadlines && is_periodic(topic) && ta.last_sample_ns != 0) {
+        end_gap(ta, topic, last_wall_ns_, 0, false);
+      }
+    }
     finished_ = true;
   }
   return promises_;
@@ -666,6 +769,15 @@ bool Monitor::all_held() const {
   return any_held;
 }
 
+bool Monitor::none_lost() const {
+  bool any = false;
+  for (const auto& p : promises_) {
+    if (p.level == Level::kLost) return false;
+    if (p.applicable && !p.superseded && (p.level == Level::kHeld || p.level == Level::kDegraded)) any = true;
+  }
+  return any;
+}
+
 std::uint64_t Monitor::deadline_misses(const std::string& topic) const {
   const auto it = topics_.find(topic);
   return it == topics_.end() ? 0 : it->second.misses;
@@ -678,70 +790,140 @@ std::uint64_t Monitor::deadline_misses(const std::string& topic, const std::stri
   return w == it->second.writers.end() ? 0 : w->second.misses;
 }
 
+std::uint64_t Monitor::deadline_misses(const std::string& topic, Cause cause) const {
+  const auto it = topics_.find(topic);
+  if (it == topics_.end()) return 0;
+  if (cause == Cause::kHostTiming) return it->second.host_misses;
+  if (cause == Cause::kNetwork) return it->second.network_misses;
+  const auto u = unresolved_misses_.find(topic);
+  return u == unresolved_misses_.end() ? 0 : u->second;
+}
+
 std::uint64_t Monitor::samples(const std::string& topic) const {
   const auto it = topics_.find(topic);
   return it == topics_.end() ? 0 : it->second.samples;
 }
 
+namespace {
+nlohmann::json opt(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); }
+}  // namespace
+
 nlohmann::json Monitor::report(std::int64_t wall_ns) const {
   using nlohmann::json;
   const std::int64_t end = std::max(last_wall_ns_, wall_ns);
   json r;
+  r["schema"] = "docs/monitor.md#the-report";
   r["duration_s"] = s_of(end - start_ns_);
-  r["latency_budget_s"] = config_.latency_budget_s;
-  r["all_held"] = all_held();
+  r["config"] = config_.to_json();
+  r["verdicts"] = {
+      {"paper_band_all_held", all_held()},
+      {"operational_none_lost", none_lost()},
+  };
+  r["all_held"] = all_held();  // = verdicts.paper_band_all_held
   json misses = json::object();
   json samples = json::object();
   json last_sim = json::object();
+  std::uint64_t host_total = 0, network_total = 0, unresolved_total = 0, dds_total = 0;
   for (const auto& [topic, ta] : topics_) {
     samples[topic] = ta.samples;
     last_sim[topic] = ta.last_sim_time;
     if (!is_periodic(topic)) continue;
     json by_writer = json::object();
-    for (const auto& [writer, wa] : ta.writers)
-      if (wa.misses > 0) by_writer[writer] = wa.misses;
-    misses[topic] = {{"total", ta.misses}, {"by_writer", by_writer}};
+    for (const auto& [writer, wa] : ta.writers) {
+      if (wa.misses > 0) {
+        by_writer[writer] = {{"total", wa.misses}, {"host_timing", wa.host_misses}, {"network", wa.network_misses}};
+      }
+    }
+    const std::uint64_t unresolved = deadline_misses(topic, Cause::kNone);
+    misses[topic] = {{"total", ta.misses},        {"host_timing", ta.host_misses}, {"network", ta.network_misses},
+                     {"unresolved", unresolved}, {"by_writer", by_writer},        {"dds_deadline_events", ta.dds_events}};
+    host_total += ta.host_misses;
+    network_total += ta.network_misses;
+    unresolved_total += unresolved;
+    dds_total += ta.dds_events;
   }
   r["deadline_misses"] = misses;
+  r["deadline_miss_causes"] = {{"host_timing", host_total},
+                               {"network", network_total},
+                               {"unresolved", unresolved_total},
+                               {"dds_deadline_events", dds_total},
+                               {"episodes", episodes_.size() + episodes_dropped_}};
+  json eps = json::array();
+  for (const auto& e : episodes_) {
+    eps.push_back({{"topic", e.topic},
+                   {"writer", e.writer},
+                   {"misses", e.misses},
+                   {"arrival_gap_ms", e.arrival_gap_s * 1e3},
+                   {"publish_gap_ms", e.publish_gap_s < 0 ? json(nullptr) : json(e.publish_gap_s * 1e3)},
+                   {"cause", e.cause == Cause::kNone ? "unresolved" : to_string(e.cause)},
+                   {"start_wall_time_s", s_of(e.start_ns)}});
+  }
+  r["deadline_miss_episodes"] = eps;
   json latency = json::object();
   for (const auto& [link, st] : latency_) {
     if (link == "plant_loop") continue;
-    latency[link] = {{"count", st.count()}, {"p50_ms", st.p50() * 1e3}, {"p99_ms", st.p99() * 1e3},
-                     {"max_ms", st.max() * 1e3}};
+    const double mx = st.max();
+    latency[link] = {{"count", st.count()},
+                     {"p50_ms", std::min(st.p50(), mx) * 1e3},
+                     {"p99_ms", std::min(st.p99(), mx) * 1e3},
+                     {"max_ms", mx * 1e3}};
   }
   // The plant's own histogram over its run: its latest report (count = reports received).
   latency["plant_loop"] = {{"count", plant_loop_reports_}, {"p50_ms", plant_loop_.p50 * 1e3},
                            {"p99_ms", plant_loop_.p99 * 1e3}, {"max_ms", plant_loop_max_ * 1e3}};
   r["latency"] = latency;
+  r["latency_budget_ms"] = config_.latency_budget_s * 1e3;
   json promises = json::array();
   for (const auto& p : promises_) {
-    json j{{"subject", p.subject}, {"kind", p.kind}, {"epoch", p.epoch}, {"t0", p.t0}, {"deadline", p.deadline},
-           {"tolerance", p.tolerance}, {"verdict", to_string(p.verdict)}, {"cause", to_string(p.cause)},
-           {"detail", p.detail}, {"checks_after_deadline", p.checks_after_deadline},
-           {"superseded", p.superseded}};
-    j["worst_after_deadline"] = p.worst_after_deadline ? json(*p.worst_after_deadline) : json(nullptr);
-    const auto m = p.margin();
-    j["margin"] = m ? json(*m) : json(nullptr);
-    j["raw_max_after_deadline"] = p.checks_after_deadline ? json(p.raw_max_after_deadline) : json(nullptr);
-    j["raw_p50_after_deadline"] = p.checks_after_deadline ? json(p.raw_after_deadline.p50()) : json(nullptr);
-    j["raw_p99_after_deadline"] = p.checks_after_deadline ? json(p.raw_after_deadline.p99()) : json(nullptr);
+    const bool checked = p.checks_after_deadline > 0;
+    const double mx = p.worst_after_deadline.value_or(0.0);
+    json paper{{"band", p.band},
+               {"verdict", to_string(p.verdict)},
+               {"worst_after_deadline", opt(p.worst_after_deadline)},
+               {"margin", opt(p.margin())},
+               {"raw_p50_after_deadline", checked ? json(std::min(p.raw_after_deadline.p50(), mx)) : json(nullptr)},
+               {"raw_p99_after_deadline", checked ? json(std::min(p.raw_after_deadline.p99(), mx)) : json(nullptr)},
+               {"violations_after_deadline", p.violations_after_deadline},
+               {"first_violation_t_s", opt(p.first_violation_t)}};
+    json operational{{"tolerance", p.tolerance},
+                     {"persistence_s", p.persistence_s},
+                     {"worst_after_deadline", opt(p.operational_worst_after_deadline)},
+                     {"lost_at_t_s", opt(p.lost_at_t)}};
+    json j{{"subject", p.subject},
+           {"kind", p.kind},
+           {"quantity", p.kind == "observer" ? (p.source == "S" ? "||S||" : "||delta - delta_hat||") : "max_i |w_i|"},
+           {"epoch", p.epoch},
+           {"t0_s", p.t0},
+           {"deadline_s", p.deadline},
+           {"verdict", to_string(p.verdict)},
+           {"level", to_string(p.level)},
+           {"cause", to_string(p.cause)},
+           {"paper_band", paper},
+           {"operational", operational},
+           {"checks_after_deadline", p.checks_after_deadline},
+           {"superseded", p.superseded},
+           {"detail", p.detail}};
     if (p.kind == "observer") j["source"] = p.source.empty() ? "none" : p.source;
     promises.push_back(j);
   }
   r["promises"] = promises;
   json alarms = json::array();
+  json alarm_counts = json::object();
   for (const auto& a : alarms_) {
     alarms.push_back({{"alarm_id", a.alarm_id}, {"kind", to_string(a.kind)}, {"cause", to_string(a.cause)},
                       {"subject", a.subject}, {"writer", a.writer}, {"value", a.value}, {"bound", a.bound},
-                      {"t_check", a.t_check}, {"wall_time_s", s_of(a.wall_ns)}, {"detail", a.detail}});
+                      {"t_check_s", a.t_check}, {"wall_time_s", s_of(a.wall_ns)}, {"detail", a.detail}});
+    alarm_counts[to_string(a.kind)] = alarm_counts.value(to_string(a.kind), 0) + 1;
   }
   r["alarms"] = alarms;
+  r["alarm_counts"] = alarm_counts;
   r["start_watchdog"] = {{"timeout_s", config_.start_timeout_s},
-                         {"fired", watchdog_fired_},
+                         {"fired", !watchdog_missing_.empty()},
+                         {"checked", watchdog_fired_},
                          {"missing", watchdog_missing_},
                          {"started_late", started_late_}};
   r["samples"] = samples;
-  r["last_sample_sim_time"] = last_sim;
+  r["last_sample_sim_time_s"] = last_sim;
   r["unmatched_estimates"] = unmatched_estimates_;
   r["unmatched_states"] = unmatched_states_;
   r["stale_epoch_samples"] = stale_epoch_samples_;

@@ -1,73 +1,62 @@
 #pragma once
 /// @file
-/// The guarantee monitor's core (issue 4): plain structs in, verdicts, alarms and a JSON report
-/// out. No DDS, no logging, no clock of its own: every input carries its times, so the same
-/// code checks a live run (components/monitor feeds it from DDS) and a recording (`skyarm
-/// recheck` feeds it samples decoded from an MCAP file).
+/// The guarantee monitor's core: plain structs in, verdicts, alarms and a JSON report out. No
+/// DDS, no logging, no clock of its own: every input carries its times, so the same code checks
+/// a live run (components/monitor feeds it from DDS) and a recording (`skyarm recheck` feeds it
+/// the samples of an MCAP file with the recorder's arrival times). docs/monitor.md explains the
+/// rules and the report; docs/metrics.md defines the quantities.
 ///
-/// What it checks
-///   observer promise (paper Theorem 1): ||delta - delta_hat|| <= observer_tolerance for every
-///     check at t >= t0 + Tc1 (t0, Tc1, sigma from ObserverStatus). delta comes from the
-///     plant's truth topic matched BY SEQUENCE: an estimate computed from state k
-///     (estimate.state_seq == k) is compared with truth k (truth.seq == k), so neither the
-///     observer's latency nor its skipped states read as an error. When no truth sample has
-///     been seen in the epoch, ||S|| (the observer's own residual) is checked instead and the
-///     promise's detail says so. An estimate whose truth never arrives is counted unmatched.
-///   PT-AFTSMC promise (Theorem 3): ||eta - eta_d(t)|| <= tracking_tolerance for every state at
-///     t >= t0 + Tc2 + Tc3 (the ACTIVE controller's ControllerStatus). eta_d(t) comes from the
-///     reference topic MATCHED BY TIME: the reference sample nearest to the state's sim time
-///     (within max_reference_gap_s), carried to t by its own derivatives, eta_d + eta_dot_d dt
-///     + eta_ddot_d dt^2 / 2. (Decision: not the scenario's signal, so the monitor needs no
-///     scenario and a recording is self-contained; on the paper's reference the Taylor error
-///     over 1 ms is ~1e-9 m.) The state's eta is the plant's, at the plant's sim time: the
-///     check is the plant's true tracking error, not the error the controller saw.
-///   persistence_s (per promise kind): a check value is the smallest error over the last
-///     persistence_s of sim time (a sliding minimum), so a violation must last that long. 0
-///     checks every sample raw. A single late timer tick on a loaded host moves the tracking
-///     error for a few ms (the paper's reference moves at 20 m/s); a broken loop stays out.
-///     worst_after_deadline is the largest checked (filtered) value; the raw maximum is in
-///     the detail.
+/// Two levels per promise
+///   1. The paper's band (primary verdict, `verdict`): every check after the deadline must be
+///      within `band`, raw, sample by sample, exactly as the recorder's summary.json checks it
+///      (common/sim/metrics.cpp), against observer_band / tracking_band: the scenario's
+///      metrics bands (the monitor process and `skyarm recheck` take them from the scenario
+///      when they have it). The first check over the band breaks the promise and raises
+///      ALARM_PROMISE_BROKEN at once, with its cause.
+///   2. The operational tolerance (`level`): a persistent value (the smallest over the last
+///      *_persistence_s of sim time) over *_operational_tolerance means the promise is "lost";
+///      broken against the band but within the tolerance is "degraded"; "held" otherwise.
 ///
-/// Verdicts: held (checks after the deadline, none over the tolerance), broken (one was, or the
-/// run went past the deadline with nothing checkable after it, e.g. the observer fell silent:
-/// latched until re-arm), pending (the deadline was not reached before the run ended or the
-/// promise was re-armed), not_checked (a law that promises nothing: FTSMC/AFTSMC get a record
-/// of kind = the law, verdict not_checked). A non-finite error (a diverged state or estimate)
-/// is checked as kNonFinite (the largest double), so it breaks the promise.
+///   observer (Theorem 1): ||delta - delta_hat|| after t0 + Tc1; delta from the truth topic
+///     matched BY SEQUENCE (estimate.state_seq == truth.seq). With no truth in the epoch (a real
+///     aircraft), ||S|| is checked instead (source "S").
+///   PT-AFTSMC (Theorem 3): max_i |eta_i - eta_d,i(t)| after t0 + Tc2 + Tc3 of the ACTIVE
+///     controller; eta_d(t) from the reference sample nearest in sim time (within
+///     max_reference_gap_s), carried to t by its derivatives.
 ///
-/// Re-arm: a promise record is closed and a new one opened when its contract changes: the
-/// epoch (a plant reset), the contract's t0, or (controller) the active controller_id. The
-/// closed record keeps its verdict (pending if closed before its deadline) and is marked
-/// superseded. A record re-armed within window_s of sim time after it was armed, and not
-/// broken, is dropped instead: start-up churn (a controller arms at its first state, then
-/// re-arms at the takeover of the command stream a step later), not a promise of its own.
+/// Verdicts: held, broken (latched; also when the run went past the deadline with nothing
+/// checkable after it), pending (deadline not reached, or re-armed before it), not_checked (a
+/// law that promises nothing). Non-finite errors are checked as kNonFinite.
 ///
-/// Cause of a broken promise, first match in this order, over the `window_s` before the
-/// broken check (wall time of arrival for latency and misses, sim time for the rest):
-///   CAUSE_LATENCY            some link's window latency quantile (latency_quantile) exceeds
-///                            latency_budget_s, or at least window_misses deadline misses
-///   CAUSE_DISTURBANCE_RATE   max ||delta_k - delta_(k-1)|| / (t_k - t_(k-1)) from truth > sigma
-///   CAUSE_SATURATION         a state in the window has saturated = true
-///   CAUSE_OTHER              none of these
+/// Re-arm: a new epoch, a new contract t0 or a new active controller closes the record
+/// (superseded) and opens a new one; a record re-armed within window_s of arming and not broken
+/// is dropped (start-up churn).
 ///
-/// Deadline accounting: per topic and per writer (the source_id of the samples). Live, DDS
-/// reports misses per topic (record_deadline_missed); each is attributed to the writer that
-/// last published on that topic. Offline (config infer_deadline_misses), misses are inferred
-/// per writer from arrival gaps, floor(gap / period), as DDS counts them (one per period of
-/// silence). An episode is one silence of a writer: its first miss raises ALARM_DEADLINE_MISS
-/// (further misses of the same silence only count), the writer's next sample starts the
-/// recovery, and ALARM_CLEARED follows once samples have flowed for clear_after_s with no miss.
-/// A miss during the recovery is a new silence: the old episode is cleared and a new alarm
-/// raised at once, so every silence is reported within one deadline period.
+/// Cause of a broken promise, first match, over the window_s (+ persistence) before it:
+///   CAUSE_LATENCY           a link's window latency quantile exceeds latency_budget_s
+///   CAUSE_HOST_TIMING       >= window_misses deadline misses whose gap is in the sender's
+///                           own publish times (the sender was late: scheduling, CPU)
+///   CAUSE_NETWORK           >= window_misses misses whose gap is only on arrival (transport)
+///   CAUSE_DISTURBANCE_RATE  max ||d delta/dt|| from truth > the observer's sigma
+///   CAUSE_SATURATION        a saturated state
+///   CAUSE_OTHER             none of these
+///
+/// Deadline misses, decided on the monitor's clock from timestamps a recording holds too: a
+/// miss is deadline_period_s of silence on a periodic topic measured between arrivals (the
+/// receive time of the last sample to the next one, or to now while silent); a gap of g counts
+/// floor(g / period) misses, as DDS counts them, attributed to the writer that fell silent. The
+/// gap's cause is host when the sender's publish times (header.publish_time_ns) of the two
+/// samples are also more than a period apart, network otherwise. DDS's own deadline callback is
+/// only counted for comparison (dds_deadline_events), never alarmed on. Episode: the first miss
+/// of a silence raises ALARM_DEADLINE_MISS (its cause is known when the writer's next sample
+/// arrives; the report and the CLEARED alarm carry it), ALARM_CLEARED follows clear_after_s of
+/// flow without a miss.
 ///
 /// Start watchdog: start_timeout_s after `start_wall_ns`, each required topic without a first
-/// sample raises ALARM_START_TIMEOUT (CAUSE_NOT_STARTED); its first sample later clears it.
+/// sample raises ALARM_START_TIMEOUT (CAUSE_NOT_STARTED); its first sample clears it.
 ///
-/// Times: `*_ns` are wall-clock ns (CLOCK_REALTIME, same as SampleHeader.publish_time_ns);
-/// latencies are differences of them, so across hosts they need synchronised clocks.
-/// `sim_time` is the simulation time in s. Samples are fed in arrival order.
-///
-/// Thread-safety: none; one owner (the monitor's loop, or the recheck tool).
+/// Times: `*_ns` are wall-clock ns (CLOCK_REALTIME, as SampleHeader.publish_time_ns); sim_time
+/// in s. Samples are fed in arrival order. Thread-safety: none; one owner.
 
 #include <cstdint>
 #include <deque>
@@ -99,12 +88,15 @@ inline constexpr double kNonFinite = std::numeric_limits<double>::max();
 inline constexpr std::uint64_t kNoInput = std::numeric_limits<std::uint64_t>::max();
 
 enum class Verdict { kHeld, kBroken, kPending, kNotChecked };
-enum class Cause { kNone, kLatency, kDisturbanceRate, kSaturation, kNotStarted, kOther };
+enum class Cause { kNone, kLatency, kDisturbanceRate, kSaturation, kNotStarted, kOther, kHostTiming, kNetwork };
+/// The operational second level of a promise (see the file comment).
+enum class Level { kNone, kHeld, kDegraded, kLost };
 /// Same order as idl AlarmKind / AlarmCause (components/monitor converts by value).
 enum class AlarmKind { kDeadlineMiss, kStartTimeout, kPromiseBroken, kCleared };
 
 const char* to_string(Verdict v);   ///< "held" | "broken" | "pending" | "not_checked"
-const char* to_string(Cause c);     ///< "none" | "latency" | "disturbance_rate" | "saturation" | "not_started" | "other"
+const char* to_string(Cause c);     ///< "none" | "latency" | "disturbance_rate" | "saturation" | "not_started" | "other" | "host_timing" | "network"
+const char* to_string(Level l);     ///< "none" | "held" | "degraded" | "lost"
 const char* to_string(AlarmKind k); ///< "deadline_miss" | "start_timeout" | "promise_broken" | "cleared"
 
 /// The header fields the monitor uses, plus when the monitor received the sample.
@@ -157,24 +149,34 @@ struct PlantLoopReport {  ///< PlantStatus: the plant's own loop latency (s)
 };
 
 struct MonitorConfig {
-  double observer_tolerance = 0.01;   ///< on ||delta - delta_hat|| (or ||S||)
-  double tracking_tolerance = 0.05;   ///< on ||eta - eta_d||, m and rad mixed (2-norm of 8)
-  double observer_persistence_s = 0.0;
-  double tracking_persistence_s = 0.0;
-  double latency_budget_s = 0.005;    ///< the sweep's output
+  /// The paper's bands (the scenario's metrics.observer_band / tracking_band).
+  double observer_band = 0.01;   ///< on ||delta - delta_hat|| (or ||S||)
+  double tracking_band = 0.01;   ///< on max_i |eta_i - eta_d,i| (m or rad)
+  /// The operational second level: a persistent value over these is "lost".
+  double observer_operational_tolerance = 0.05;
+  double tracking_operational_tolerance = 0.1;
+  double observer_persistence_s = 0.02;
+  double tracking_persistence_s = 0.02;
+  double latency_budget_s = 0.002;    ///< the sweep's output
   double latency_quantile = 0.9;      ///< window quantile compared with the budget
   double window_s = 0.5;              ///< cause attribution window before a broken check
-  int window_misses = 1;              ///< deadline misses in the window that mean "latency"
-  double start_timeout_s = 5.0;
+  int window_misses = 1;              ///< deadline misses in the window that make a cause
+  double start_timeout_s = 10.0;
   std::vector<std::string> required_topics{kStateTopic, kEstimateTopic, kReferenceTopic, kCommandTopic};
-  double deadline_period_s = 0.005;   ///< the DEADLINE QoS period (for gap inference and alarms)
+  double deadline_period_s = 0.005;   ///< the DEADLINE QoS period: a miss is this much silence
   double clear_after_s = 0.05;        ///< samples flowing this long with no miss clear an alarm
-  bool infer_deadline_misses = false; ///< offline: misses from arrival gaps, not DDS events
+  /// false: no deadline accounting (lockstep: a step has no wall-clock period). The monitor
+  /// process sets it from --mode, recheck from the recording's mode.
+  bool check_deadlines = true;
   double max_reference_gap_s = 0.02;  ///< nearest reference sample farther away: no check
   double max_rate_dt_s = 0.02;        ///< truth pairs farther apart give no rate sample
   /// Strict YAML (deploy/config/monitor.yaml, section `monitor`): unknown keys, wrong types,
   /// out-of-range values throw config::ConfigError(file, key, problem).
   static MonitorConfig load(const std::string& path);
+  /// The same keys as the YAML section (the report's "config": what the live monitor used).
+  nlohmann::json to_json() const;
+  /// From to_json()'s object (a report's "config"); throws config::ConfigError(where, key, problem).
+  static MonitorConfig from_json(const nlohmann::json& j, const std::string& where);
   /// Throws std::invalid_argument naming the field if a value is out of range.
   void validate() const;
 };
@@ -198,11 +200,19 @@ struct Promise {
   std::uint32_t epoch = 0;
   double t0 = 0.0;
   double deadline = 0.0;  ///< sim time: t0 + Tc1, t0 + Tc2 + Tc3
-  double tolerance = 0.0;
-  std::optional<double> worst_after_deadline;  ///< largest checked value after the deadline
-  double raw_max_after_deadline = 0.0;         ///< largest unfiltered value after the deadline
-  stats::LatencyHistogram raw_after_deadline;             ///< distribution of the unfiltered values (p50/p99)
+  // Level 1: the paper's band, raw.
+  double band = 0.0;
+  std::optional<double> worst_after_deadline;  ///< largest raw value after the deadline
+  std::optional<double> first_violation_t;     ///< sim time of the first raw value over the band
+  stats::LatencyHistogram raw_after_deadline;  ///< distribution of the raw values (p50/p99)
   std::uint64_t checks_after_deadline = 0;
+  std::uint64_t violations_after_deadline = 0; ///< raw values over the band
+  // Level 2: the operational tolerance, persistent values.
+  double tolerance = 0.0;
+  double persistence_s = 0.0;
+  std::optional<double> operational_worst_after_deadline;  ///< largest persistent value
+  std::optional<double> lost_at_t;  ///< sim time the persistent value first exceeded the tolerance
+  Level level = Level::kNone;
   double last_check_time = -1.0;  ///< sim time of the last check (before or after deadline)
   double armed_at = 0.0;          ///< sim time of the contract sample that armed it
   Verdict verdict = Verdict::kPending;
@@ -211,10 +221,21 @@ struct Promise {
   bool superseded = false;  ///< closed by a re-arm
   std::string source;       ///< observer: "truth" or "S"
   std::string detail;
+  /// band - worst raw value after the deadline (negative: broken).
   std::optional<double> margin() const {
     if (!worst_after_deadline) return std::nullopt;
-    return tolerance - *worst_after_deadline;
+    return band - *worst_after_deadline;
   }
+};
+
+/// One deadline-miss episode (a silence of a writer on a topic), for the report.
+struct MissEpisode {
+  std::string topic, writer;
+  std::uint64_t misses = 0;
+  double arrival_gap_s = 0.0;   ///< receive time of the last sample to the next (or to the end)
+  double publish_gap_s = -1.0;  ///< the sender's publish times of the same two samples (-1: none)
+  Cause cause = Cause::kNone;   ///< kHostTiming, kNetwork, or kNone (never resumed)
+  std::int64_t start_ns = 0;    ///< receive time of the last sample before the silence
 };
 
 class Monitor {
@@ -231,9 +252,9 @@ class Monitor {
   void on_observer_contract(const ObserverContract& c);
   void on_controller_contract(const ControllerContract& c);
   void on_plant_loop(const PlantLoopReport& r);
-  /// DDS's requested-deadline-missed status on `topic`: `count` new misses at `wall_ns`.
-  /// Ignored for a topic when infer_deadline_misses is set.
-  void record_deadline_missed(const std::string& topic, std::uint64_t count, std::int64_t wall_ns);
+  /// DDS's requested-deadline-missed status on `topic`: `count` new events. Counted in the
+  /// report (dds_deadline_events) for comparison only: misses are decided on arrival gaps.
+  void record_deadline_missed(const std::string& topic, std::uint64_t count);
   /// Time-driven rules (start watchdog, alarm clearing, gap inference): call regularly (the
   /// node: every loop pass; offline: with each sample's time), and once at the end.
   void tick(std::int64_t wall_ns);
@@ -246,11 +267,17 @@ class Monitor {
   /// promise record (closed by re-arm and current, in arming order). Idempotent.
   const std::vector<Promise>& finish(std::int64_t wall_ns);
   const std::vector<Promise>& promises() const { return promises_; }
-  /// No broken record, every applicable current (not superseded) record held, and one at least.
+  /// The paper's band: no broken record, every applicable current (not superseded) record
+  /// held, and one at least.
   bool all_held() const;
+  /// The operational level: no record lost (and one applicable record checked at least).
+  bool none_lost() const;
 
   std::uint64_t deadline_misses(const std::string& topic) const;
   std::uint64_t deadline_misses(const std::string& topic, const std::string& writer) const;
+  /// Misses of `topic` whose cause was `cause` (kHostTiming, kNetwork, kNone: never resumed).
+  std::uint64_t deadline_misses(const std::string& topic, Cause cause) const;
+  const std::vector<MissEpisode>& miss_episodes() const { return episodes_; }
   /// Per-link latency: "state", "truth", "estimate", "command", "reference", "state_to_command",
   /// "state_to_estimate" (header times), "plant_loop" (the plant's reports: see report()).
   const std::map<std::string, stats::LatencyHistogram>& latency() const { return latency_; }
@@ -264,9 +291,11 @@ class Monitor {
  private:
   struct WriterAccount {
     std::uint64_t misses = 0;
+    std::uint64_t host_misses = 0, network_misses = 0;
     std::int64_t last_sample_ns = 0;
     std::int64_t last_miss_ns = 0;
     std::optional<std::uint64_t> open_alarm;  ///< alarm_id of the open DEADLINE_MISS episode
+    Cause last_cause = Cause::kNone;          ///< of the latest gap that ended
     std::uint64_t episode_misses = 0;
     bool recovering = false;            ///< a sample arrived after the episode's last miss
     std::int64_t recovering_since_ns = 0;
@@ -277,8 +306,12 @@ class Monitor {
     std::string last_writer;
     std::int64_t first_sample_ns = 0;
     std::int64_t last_sample_ns = 0;
+    std::int64_t last_publish_ns = 0;
     double last_sim_time = 0.0;
-    std::uint64_t gap_misses_counted = 0;  ///< inferred misses already counted for this gap
+    std::uint64_t gap_misses_counted = 0;  ///< misses already counted for the open gap
+    std::uint64_t dds_events = 0;          ///< DDS deadline callbacks (comparison only)
+    std::uint64_t host_misses = 0, network_misses = 0;
+    std::optional<std::size_t> gap_alarm;  ///< index in alarms_ of the alarm the open gap raised
     std::optional<std::uint64_t> start_alarm;
     std::map<std::string, WriterAccount> writers;
   };
@@ -297,6 +330,9 @@ class Monitor {
                      std::int64_t wall_ns, const char* why);
   void add_miss(TopicAccount& topic_account, const std::string& topic, const std::string& writer,
                 std::uint64_t count, std::int64_t wall_ns);
+  /// The gap that just ended (or the run's end: resumed = false) gets its cause.
+  void end_gap(TopicAccount& ta, const std::string& topic, std::int64_t wall_ns, std::int64_t publish_ns,
+               bool resumed);
   /// False for a sample of an older epoch (counted); a newer epoch closes the open promises
   /// and clears every per-epoch buffer first.
   bool accept_epoch(std::uint32_t epoch);
@@ -305,11 +341,14 @@ class Monitor {
   void check(Open& open, double t, double value, std::int64_t wall_ns, double persistence);
   void check_estimate(const EstimateSample& e, const std::vector<double>& delta);
   Cause attribute(double t, std::int64_t wall_ns, double persistence, std::string* why) const;
+  void promise_alarm(const Promise& p, double value, double bound, double t, std::int64_t wall_ns);
   void raise(Alarm a);
   std::int64_t wall_of(const Meta& m) const { return m.receive_ns != 0 ? m.receive_ns : m.publish_ns; }
   void add_latency(const std::string& link, double seconds, std::int64_t wall_ns);
 
   static constexpr std::size_t kMaxPending = 1024;
+  static constexpr std::size_t kMaxEpisodes = 10000;
+  std::uint64_t episodes_dropped_ = 0;
   static constexpr double kReferenceKeep_s = 1.0;
 
   MonitorConfig config_;
@@ -327,7 +366,10 @@ class Monitor {
   std::map<std::string, TopicAccount> topics_;
   std::map<std::string, stats::LatencyHistogram> latency_;
   std::map<std::string, WindowSeries> latency_window_;  // keyed by link, time = wall s
-  WindowSeries miss_window_;                            // wall s, value = count
+  WindowSeries host_miss_window_;                       // wall s, value = count (host-caused)
+  WindowSeries network_miss_window_;                    // wall s, value = count (network-caused)
+  std::vector<MissEpisode> episodes_;
+  std::map<std::string, std::uint64_t> unresolved_misses_;  // topic -> misses of silences never resumed
   WindowSeries rate_window_;                            // sim s, ||d delta / dt||
   WindowSeries saturation_window_;                      // sim s, 1 when saturated
   PlantLoopReport plant_loop_{};

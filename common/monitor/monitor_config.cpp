@@ -85,24 +85,18 @@ std::string topic_of(const std::string& name) {
 
 }  // namespace
 
-MonitorConfig MonitorConfig::load(const std::string& path) {
+namespace {
+
+/// The `monitor` mapping, strictly; `where` names the source in errors.
+MonitorConfig parse_section(const YAML::Node& m, const std::string& where) {
   MonitorConfig c;
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw config::ConfigError(path, "<file>", "cannot read the file");
-  } catch (const YAML::Exception& e) {
-    throw config::ConfigError(path, "<document>", std::string("not valid YAML: ") + e.what());
-  }
-  if (!root || root.IsNull()) return c;
-  if (!root.IsMap()) throw config::ConfigError(path, "<document>", "expected a mapping");
-  const YAML::Node m = root["monitor"];
   if (!m || m.IsNull()) return c;
-  if (!m.IsMap()) throw config::ConfigError(path, "monitor", "expected a mapping");
-  Section s{path, m, {}};
-  s.number("observer_tolerance", &c.observer_tolerance, 0.0, true);
-  s.number("tracking_tolerance", &c.tracking_tolerance, 0.0, true);
+  if (!m.IsMap()) throw config::ConfigError(where, "monitor", "expected a mapping");
+  Section s{where, m, {}};
+  s.number("observer_band", &c.observer_band, 0.0, true);
+  s.number("tracking_band", &c.tracking_band, 0.0, true);
+  s.number("observer_operational_tolerance", &c.observer_operational_tolerance, 0.0, true);
+  s.number("tracking_operational_tolerance", &c.tracking_operational_tolerance, 0.0, true);
   s.number("observer_persistence_s", &c.observer_persistence_s, 0.0, false);
   s.number("tracking_persistence_s", &c.tracking_persistence_s, 0.0, false);
   s.number("latency_budget_s", &c.latency_budget_s, 0.0, true);
@@ -113,7 +107,7 @@ MonitorConfig MonitorConfig::load(const std::string& path) {
   s.number("start_timeout_s", &c.start_timeout_s, 0.0, true);
   s.number("deadline_period_s", &c.deadline_period_s, 0.0, true);
   s.number("clear_after_s", &c.clear_after_s, 0.0, false);
-  s.boolean("infer_deadline_misses", &c.infer_deadline_misses);
+  s.boolean("check_deadlines", &c.check_deadlines);
   s.number("max_reference_gap_s", &c.max_reference_gap_s, 0.0, true);
   s.number("max_rate_dt_s", &c.max_rate_dt_s, 0.0, true);
   if (const YAML::Node r = s.get("required_topics")) {
@@ -133,9 +127,56 @@ MonitorConfig MonitorConfig::load(const std::string& path) {
   try {
     c.validate();
   } catch (const std::invalid_argument& e) {
-    throw config::ConfigError(path, "monitor", e.what());
+    throw config::ConfigError(where, "monitor", e.what());
   }
   return c;
+}
+
+}  // namespace
+
+MonitorConfig MonitorConfig::load(const std::string& path) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw config::ConfigError(path, "<file>", "cannot read the file");
+  } catch (const YAML::Exception& e) {
+    throw config::ConfigError(path, "<document>", std::string("not valid YAML: ") + e.what());
+  }
+  if (!root || root.IsNull()) return MonitorConfig();
+  if (!root.IsMap()) throw config::ConfigError(path, "<document>", "expected a mapping");
+  return parse_section(root["monitor"], path);
+}
+
+nlohmann::json MonitorConfig::to_json() const {
+  return nlohmann::json{{"observer_band", observer_band},
+                        {"tracking_band", tracking_band},
+                        {"observer_operational_tolerance", observer_operational_tolerance},
+                        {"tracking_operational_tolerance", tracking_operational_tolerance},
+                        {"observer_persistence_s", observer_persistence_s},
+                        {"tracking_persistence_s", tracking_persistence_s},
+                        {"latency_budget_s", latency_budget_s},
+                        {"latency_quantile", latency_quantile},
+                        {"window_s", window_s},
+                        {"window_misses", window_misses},
+                        {"start_timeout_s", start_timeout_s},
+                        {"required_topics", required_topics},
+                        {"deadline_period_s", deadline_period_s},
+                        {"clear_after_s", clear_after_s},
+                        {"check_deadlines", check_deadlines},
+                        {"max_reference_gap_s", max_reference_gap_s},
+                        {"max_rate_dt_s", max_rate_dt_s}};
+}
+
+MonitorConfig MonitorConfig::from_json(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object()) throw config::ConfigError(where, "monitor", "expected an object");
+  YAML::Node node;
+  try {
+    node = YAML::Load(j.dump());  // JSON is YAML: the same strict rules as the file
+  } catch (const YAML::Exception& e) {
+    throw config::ConfigError(where, "monitor", std::string("not readable: ") + e.what());
+  }
+  return parse_section(node, where);
 }
 
 }  // namespace skyarm::monitor

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string_view>
 
 #include <spdlog/spdlog.h>
@@ -96,7 +97,8 @@ class QueueReader {
         owner_->queue_.push_back(Item{scratch_, now});
       }
       owner_->counters_.received += taken;
-      if (taken && waker_) waker_->notify();
+      // No wake-up per sample: the loop drains every millisecond anyway (5 topics at 1 kHz
+      // would wake it 5000 times a second for nothing its 1 ms time rules need).
     }
     void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus& s) override {
       {
@@ -155,7 +157,12 @@ monitor::Meta meta_of(const H& h, std::int64_t receive_ns) {
 }
 
 msg::AlarmKind to_msg(monitor::AlarmKind k) { return static_cast<msg::AlarmKind>(static_cast<int>(k)); }
-msg::AlarmCause to_msg(monitor::Cause c) { return static_cast<msg::AlarmCause>(static_cast<int>(c)); }
+/// The alarm topic's cause enum has no host/network split: both travel as CAUSE_LATENCY, and
+/// the alarm's detail names which (docs/monitor.md).
+msg::AlarmCause to_msg(monitor::Cause c) {
+  if (c == monitor::Cause::kHostTiming || c == monitor::Cause::kNetwork) return msg::CAUSE_LATENCY;
+  return static_cast<msg::AlarmCause>(static_cast<int>(c));
+}
 
 }  // namespace
 
@@ -185,13 +192,18 @@ struct MonitorNode::Impl {
   std::uint64_t published = 0, publish_failed = 0;
   bool shutdown_seen = false;
 
+  static monitor::MonitorConfig checks_for(monitor::MonitorConfig c, bool lockstep) {
+    if (lockstep) c.check_deadlines = false;  // a lockstep step has no wall-clock period
+    return c;
+  }
+
   static std::string periodic_profile(ClockMode m) {
     return m == ClockMode::kLockstep ? "lockstep_reader" : "monitor_periodic_reader";
   }
 
   Impl(const MonitorNodeConfig& c, const runtime::CommonOptions& o)
       : cfg(c), common(o), mode(o.clock_mode()), lockstep(mode == ClockMode::kLockstep),
-        mon(c.checks, runtime::wall_ns()), participant(o.participant(cfg.source_id)),
+        mon(checks_for(c.checks, lockstep), runtime::wall_ns()), participant(o.participant(cfg.source_id)),
         state_reader(participant, periodic_profile(mode), &waker),
         truth_reader(participant, periodic_profile(mode), &waker),
         estimate_reader(participant, periodic_profile(mode), &waker),
@@ -208,7 +220,7 @@ struct MonitorNode::Impl {
   void drain(QueueReader<T>& reader, std::vector<typename QueueReader<T>::Item>& buf, F&& feed) {
     // Misses first: they happened during a silence that the queued samples (if any) ended.
     const std::uint64_t missed = reader.drain(&buf);
-    if (missed) mon.record_deadline_missed(reader.topic_name(), missed, reader.last_miss_ns());
+    if (missed) mon.record_deadline_missed(reader.topic_name(), missed);  // a hint: misses come from gaps
     for (const auto& item : buf) feed(item.sample, item.receive_ns);
   }
 
@@ -295,13 +307,54 @@ struct MonitorNode::Impl {
     });
   }
 
+  /// Console aggregation of the topic alarms: at most one line per topic per second.
+  struct ConsoleTopic {
+    std::int64_t last_line_ns = 0;
+    std::uint64_t alarms = 0, cleared = 0;
+    std::uint64_t misses_at_last_line = 0, host_at_last_line = 0, network_at_last_line = 0;
+    std::string latest;
+  };
+  std::map<std::string, ConsoleTopic> console;
+  bool quiet = false;  ///< only promise verdicts on the console
+
+  void console_line(const std::string& topic, ConsoleTopic& c, std::int64_t now) {
+    const std::uint64_t misses = mon.deadline_misses(topic);
+    const std::uint64_t host = mon.deadline_misses(topic, monitor::Cause::kHostTiming);
+    const std::uint64_t network = mon.deadline_misses(topic, monitor::Cause::kNetwork);
+    if (c.alarms + c.cleared > 0 && !quiet) {
+      const double span = c.last_line_ns ? (now - c.last_line_ns) * 1e-9 : 0.0;
+      spdlog::warn("ALARM {}: {} new, {} cleared; {} deadline miss(es) (host_timing {}, network {}){}; latest: {}", topic,
+                   c.alarms, c.cleared, misses - c.misses_at_last_line, host - c.host_at_last_line,
+                   network - c.network_at_last_line,
+                   span > 0 ? fmt::format(" in the last {:.1f} s", span) : std::string(), c.latest);
+    }
+    c.alarms = c.cleared = 0;
+    c.misses_at_last_line = misses;
+    c.host_at_last_line = host;
+    c.network_at_last_line = network;
+    c.last_line_ns = now;
+  }
+
+  void flush_console(std::int64_t now, bool all) {
+    for (auto& [topic, c] : console) {
+      if (c.alarms + c.cleared == 0) continue;
+      if (all || now - c.last_line_ns >= 1'000'000'000) console_line(topic, c, now);
+    }
+  }
+
   void publish_alarms() {
+    const std::int64_t now = runtime::wall_ns();
     for (const monitor::Alarm& a : mon.take_new_alarms()) {
-      const bool cleared = a.kind == monitor::AlarmKind::kCleared;
-      const auto level = cleared ? spdlog::level::info : spdlog::level::warn;
-      spdlog::log(level, "ALARM {} #{} cause={} subject={} writer={} value={:.6g} bound={:.6g} t={:.3f}: {}",
-                  monitor::to_string(a.kind), a.alarm_id, monitor::to_string(a.cause), a.subject,
-                  a.writer.empty() ? "-" : a.writer, a.value, a.bound, a.t_check, a.detail);
+      if (a.kind == monitor::AlarmKind::kPromiseBroken) {
+        // A verdict: always on the console, at once.
+        spdlog::warn("PROMISE BROKEN {} #{} cause={} value={:.6g} bound={:.6g} t={:.3f} s: {}", a.subject, a.alarm_id,
+                     monitor::to_string(a.cause), a.value, a.bound, a.t_check, a.detail);
+      } else {
+        ConsoleTopic& c = console[a.subject];
+        (a.kind == monitor::AlarmKind::kCleared ? c.cleared : c.alarms) += 1;
+        c.latest = std::string(monitor::to_string(a.kind)) + " #" + std::to_string(a.alarm_id) + ": " + a.detail;
+        if (now - c.last_line_ns >= 1'000'000'000) console_line(a.subject, c, now);
+      }
       auto& h = alarm_msg.header();
       h.seq(published + publish_failed);
       h.epoch(epoch);
@@ -330,15 +383,23 @@ struct MonitorNode::Impl {
   }
 
   int run() {
-    spdlog::info("monitoring: tolerances observer {:.3g}, tracking {:.3g}; latency budget {:.2f} ms; start "
-                 "timeout {:.1f} s; {} mode",
-                 cfg.checks.observer_tolerance, cfg.checks.tracking_tolerance, cfg.checks.latency_budget_s * 1e3,
-                 cfg.checks.start_timeout_s, runtime::to_string(mode));
+    quiet = cfg.quiet;
+    if (quiet) spdlog::set_level(spdlog::level::warn);
+    spdlog::info("monitoring: paper bands from the contracts (fallback observer {:.3g}, tracking {:.3g}); operational "
+                 "tolerances observer {:.3g}, tracking {:.3g}; latency budget {:.2f} ms; start timeout {:.1f} s; {} "
+                 "mode{}",
+                 cfg.checks.observer_band, cfg.checks.tracking_band, cfg.checks.observer_operational_tolerance,
+                 cfg.checks.tracking_operational_tolerance, cfg.checks.latency_budget_s * 1e3,
+                 cfg.checks.start_timeout_s, runtime::to_string(mode), quiet ? "; console: promise verdicts only" : "");
     while (!runtime::stop_requested() && !shutdown_seen) {
       const auto g = waker.generation();
+      // The clock is read before the queues are drained: a sample that arrived before `now`
+      // is fed before the silence rule looks at `now`.
+      const std::int64_t now = runtime::wall_ns();
       pump();
-      mon.tick(runtime::wall_ns());
+      mon.tick(now);
       publish_alarms();
+      flush_console(runtime::wall_ns(), false);
       if (shutdown_seen) break;
       waker.wait_for_change(g, std::chrono::milliseconds(1));
     }
@@ -347,13 +408,18 @@ struct MonitorNode::Impl {
     mon.tick(end);
     mon.finish(end);
     publish_alarms();
+    flush_console(end, true);
     for (const auto& p : mon.promises()) {
-      spdlog::info("promise {} ({}): {} (cause {}), worst after deadline {} vs tolerance {:.3g}: {}", p.subject,
-                   p.kind, monitor::to_string(p.verdict), monitor::to_string(p.cause),
-                   p.worst_after_deadline ? fmt::format("{:.4g}", *p.worst_after_deadline) : "-", p.tolerance,
-                   p.detail);
+      spdlog::log(quiet ? spdlog::level::warn : spdlog::level::info,
+                  "promise {} ({}): paper band {} (worst after deadline {} vs band {:.3g}), operational {} "
+                  "(tolerance {:.3g}), cause {}: {}",
+                  p.subject, p.kind, monitor::to_string(p.verdict),
+                  p.worst_after_deadline ? fmt::format("{:.4g}", *p.worst_after_deadline) : "-", p.band,
+                  monitor::to_string(p.level), p.tolerance, monitor::to_string(p.cause), p.detail);
     }
-    spdlog::info("all promises held: {}", mon.all_held() ? "yes" : "no");
+    spdlog::log(quiet ? spdlog::level::warn : spdlog::level::info,
+                "all promises held (paper band): {}; none lost (operational tolerance): {}",
+                mon.all_held() ? "yes" : "no", mon.none_lost() ? "yes" : "no");
     if (!cfg.report_path.empty()) {
       try {
         const std::filesystem::path path(cfg.report_path);

@@ -20,33 +20,25 @@
 ///   publishes  skyarm/monitor/alarm         MonitorAlarm        alarm_writer (reliable, transient-local)
 ///
 /// Every reader's listener (Fast DDS's thread, entity locks held) only copies each sample with
-/// its arrival time, or the deadline-miss count, into a queue and wakes the loop; the loop
-/// feeds common/monitor's Monitor in a fixed topic order, runs its time rules (start
-/// watchdog, alarm clearing) at least every millisecond, then publishes and logs new alarms:
-/// ALARM_DEADLINE_MISS (per topic and writer, one per episode), ALARM_START_TIMEOUT (a
-/// required topic with no first sample after start_timeout_s, CAUSE_NOT_STARTED),
-/// ALARM_PROMISE_BROKEN (with the cause) and ALARM_CLEARED (repeats the id it clears).
-/// Lockstep profiles carry no DEADLINE, so lockstep runs count no misses.
+/// its arrival time into a queue; the loop wakes every millisecond, feeds common/monitor's
+/// Monitor in a fixed topic order, runs its time rules (silences, start watchdog, alarm
+/// clearing), then publishes new alarms on the alarm topic (every one) and logs them (at most
+/// one line per topic per second; promise verdicts at once): ALARM_DEADLINE_MISS (per silence
+/// of a writer, decided on arrival gaps: docs/monitor.md), ALARM_START_TIMEOUT,
+/// ALARM_PROMISE_BROKEN (the paper's band, then the operational tolerance, with the cause)
+/// and ALARM_CLEARED (repeats the id it clears). The alarm topic's cause enum has no host /
+/// network split: both travel as CAUSE_LATENCY with the detail naming which. In lockstep
+/// mode there is no deadline accounting (a step has no wall-clock period).
 ///
 /// It waits for no peer: the start watchdog is what reports a missing one. At exit (SIGINT,
-/// SIGTERM or SIM_SHUTDOWN) it closes the promises and writes the report (--report PATH):
-///   {"duration_s", "latency_budget_s", "all_held",
-///    "deadline_misses": {"<topic>": {"total", "by_writer": {"<source_id>": n}}},
-///    "latency": {"<link>": {"count", "p50_ms", "p99_ms", "max_ms"}}  (state, truth, estimate,
-///        command, reference: receive - publish; state_to_command, state_to_estimate: publish
-///        time of the output - publish time of the state it came from (header state_seq);
-///        plant_loop: the plant's latest PlantStatus, count = reports, max over reports),
-///    "promises": [{"subject", "kind", "epoch", "t0", "deadline", "tolerance",
-///        "worst_after_deadline", "margin", "raw_max_after_deadline", "checks_after_deadline",
-///        "verdict", "cause", "superseded", "detail"(, "source": "truth" | "S")}],
-///    "alarms": [{"alarm_id", "kind", "cause", "subject", "writer", "value", "bound",
-///        "t_check", "wall_time_s", "detail"}],
-///    "start_watchdog": {"timeout_s", "fired", "missing": [topics], "started_late": [topics]},
-///    "samples": {"<topic>": n}, "unmatched_estimates", "unmatched_states", "stale_epoch_samples"}
+/// SIGTERM or SIM_SHUTDOWN) it closes the promises and writes the report (--report PATH;
+/// every key and unit: docs/monitor.md, "The report").
 ///
 /// Configuration: deploy/config/monitor.yaml: section `monitor` (common/monitor's
-/// MonitorConfig: tolerances, latency budget, window, start timeout, required topics) and
-/// section `node` (source_id). --latency-budget overrides monitor.latency_budget_s (the sweep).
+/// MonitorConfig) and section `node` (source_id). The paper's bands come from --scenario
+/// (metrics.observer_band / tracking_band). --latency-budget overrides
+/// monitor.latency_budget_s (the sweep); --quiet (or SKYARM_QUIET=1) keeps only the promise
+/// verdicts on the console.
 
 #include <memory>
 #include <string>
@@ -60,6 +52,7 @@ struct MonitorNodeConfig {
   monitor::MonitorConfig checks;
   std::string source_id = "monitor";
   std::string report_path;  ///< --report; empty: no report file
+  bool quiet = false;       ///< --quiet or SKYARM_QUIET=1 (skyarm launch -q): the console shows only promise verdicts
   /// deploy/config/monitor.yaml; throws config::ConfigError naming file and key.
   static MonitorNodeConfig load(const std::string& path);
 };

@@ -1,34 +1,31 @@
-# Guarantee monitor defaults (components/monitor/node.h; the checks: common/monitor/monitor.h).
-# Tolerances are MEASURED on the shared 2-core VM (load average 15-20 from parallel builds),
-# realtime paper scenario, PT-AFTSMC, monitor on loopback (runs of 20 s and 11 s):
-#   observer ||delta - delta_hat|| after Tc1, matched by seq: raw p50 1.0e-3, p99 3.2e-3 to
-#     5.1e-3, max 6.8e-3 to 1.7e-2; 20 ms-persistent worst 1.0e-3. (The old 0.023 came from
-#     stale-filled logger rows; matched by seq the observer is ~10x better.)
-#   tracking ||eta - eta_d|| after Tc2 + Tc3: raw p50 1.0e-3 to 1.4e-3, p99 4.3e-3 to 1.35e-2,
-#     max 4.3e-3 to 1.4e-2; 20 ms-persistent worst 4.1e-3 to 1.4e-2.
-#   starved host (timer lateness p99 34 ms, 101 skipped ticks): tracking 2.08 sustained,
-#     observer 0.05 -> broken, cause latency (deadline misses in the window): correct.
-#   15 ms injected on the plant and the controller: the loop diverges (non-finite) in 0.1 s.
-# So: observer 0.05 (3x the worst raw value seen, 50x the persistent one), tracking 0.1 (7x
-# the worst seen); the paper's band (1e-2 per coordinate) is not met by every sample here.
+# Guarantee monitor defaults (components/monitor/node.h; the rules: docs/monitor.md; the checks:
+# common/monitor/monitor.h). The built-in defaults of MonitorConfig are these values, so
+# `skyarm recheck` without a configuration checks as the demo's live monitor does.
 monitor:
-  # ||delta - delta_hat|| after t0 + Tc1, delta from the truth topic matched by sequence; a
-  # check value is the smallest error over the last observer_persistence_s.
-  observer_tolerance: 0.05
+  # Level 1, the verdict: the paper's band, raw, every check after the deadline (as the
+  # recorder's summary.json). The band comes from the contracts (ObserverStatus.band,
+  # ControllerStatus.tracking_band, i.e. the scenario's metrics bands); these are used only
+  # when a contract carries none.
+  observer_band: 0.01          # on ||delta - delta_hat|| (or ||S|| without a truth topic)
+  tracking_band: 0.01          # on max_i |eta_i - eta_d,i| (m or rad)
+  # Level 2, "degraded" vs "lost": the operational tolerance on the value that persisted for
+  # *_persistence_s (the smallest over that window of sim time). Measured on the shared 2-core
+  # VM (load average 15-20), realtime paper scenario, PT-AFTSMC: observer raw p99 3-5e-3, max
+  # up to 1.7e-2; tracking raw p99 up to 1.35e-2; a starved host (timer lateness p99 34 ms)
+  # reaches 2.08 sustained. So a loaded host can leave the paper's band (degraded) while the
+  # loop is still sound; lost means the loop is not.
+  observer_operational_tolerance: 0.05
   observer_persistence_s: 0.02
-  # ||eta - eta_d(t)|| (2-norm over the 8 coordinates) after t0 + Tc2 + Tc3; a check value is
-  # the smallest error over the last tracking_persistence_s (a violation must last that long).
-  tracking_tolerance: 0.1
+  tracking_operational_tolerance: 0.1
   tracking_persistence_s: 0.02
   latency_budget_s: 0.002     # bench/results/sweep/latency_budget.yaml (skyarm sweep, roundtrip link)
   latency_quantile: 0.9       # window quantile of each link's latency compared with the budget
   window_s: 0.5               # cause attribution looks this far back from a broken check
-  window_misses: 1            # deadline misses in the window that mean "latency"
+  window_misses: 1            # deadline misses in the window that make a cause
   start_timeout_s: 10.0       # from the monitor's start; components discover each other in ~1-3 s
   required_topics: [state, estimate, reference, command]
-  deadline_period_s: 0.005    # = the DEADLINE QoS of deploy/qos/skyarm_profiles.xml
+  deadline_period_s: 0.005    # = the DEADLINE QoS of deploy/qos/skyarm_profiles.xml: a miss is this much silence on arrival
   clear_after_s: 0.05         # samples flowing this long with no miss clear a deadline alarm
-  infer_deadline_misses: false  # true offline (skyarm recheck): misses from arrival gaps
   max_reference_gap_s: 0.02
   max_rate_dt_s: 0.02
 node:

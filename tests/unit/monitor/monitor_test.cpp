@@ -54,6 +54,11 @@ struct SyntheticRun {
   bool truth = true;
   double reference_lag = 0.0005;  // s of sim time the reference is behind the state
   std::uint64_t seq0 = 0;         // first state seq (a second epoch restarts at 0)
+  // The receiver stalls over [stall_from, stall_to) of sim time: everything published then
+  // arrives at stall_to (a delay on arrival only), and the monitor does not tick meanwhile.
+  double stall_from = -1.0, stall_to = -1.0;
+  // As a recording is re-checked: no tick of its own, one at each step's last arrival.
+  bool offline = false;
 
   void feed(Monitor& m, double from, double to) const {
     ObserverContract oc;
@@ -77,6 +82,7 @@ struct SyntheticRun {
         x.sim_time = t;
         x.publish_ns = pub;
         x.receive_ns = pub + ns(lat);
+        if (t >= stall_from && t < stall_to) x.receive_ns = kStart + ns(stall_to) + ns(lat);
         x.source_id = src;
         x.state_seq = state_seq;
         return x;
@@ -128,7 +134,11 @@ struct SyntheticRun {
       c.meta.publish_ns = pub + ns(0.0004);
       c.controller_id = controller;
       m.on_command(c);
-      m.tick(pub + ns(0.0006));
+      if (offline) {
+        m.tick(c.meta.receive_ns);
+      } else if (!(t >= stall_from && t < stall_to)) {
+        m.tick(pub + ns(0.0006));
+      }
     }
   }
   Monitor make() const { return Monitor(cfg, kStart); }
@@ -160,7 +170,9 @@ TEST(MonitorPromises, HealthyRunHoldsBothPromisesWithTheirMargins) {
   EXPECT_EQ(obs->source, "truth");
   EXPECT_DOUBLE_EQ(obs->deadline, 1.0);
   EXPECT_NEAR(*obs->worst_after_deadline, 1e-3, 1e-9);
-  EXPECT_NEAR(*obs->margin(), run.cfg.observer_tolerance - 1e-3, 1e-9);
+  EXPECT_NEAR(*obs->margin(), run.cfg.observer_band - 1e-3, 1e-9);
+  EXPECT_DOUBLE_EQ(obs->band, 0.01);
+  EXPECT_EQ(obs->level, Level::kHeld);
   EXPECT_EQ(pt->verdict, Verdict::kHeld);
   EXPECT_EQ(pt->subject, "controller/pt-aftsmc");
   EXPECT_DOUBLE_EQ(pt->deadline, 2.0);
@@ -168,7 +180,52 @@ TEST(MonitorPromises, HealthyRunHoldsBothPromisesWithTheirMargins) {
   // carried to the state's time by its derivatives, only the injected 1e-3 remains.
   EXPECT_NEAR(*pt->worst_after_deadline, 1e-3, 1e-6);
   EXPECT_TRUE(m.all_held());
+  EXPECT_TRUE(m.none_lost());
   EXPECT_EQ(count_alarms(m, AlarmKind::kPromiseBroken), 0u);
+  EXPECT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 0u);
+}
+
+TEST(MonitorPromises, OverThePapersBandButWithinTheOperationalToleranceIsBrokenAndDegraded) {
+  // 0.03 after t = 2.2 s: three times the paper's band, within the operational 0.1. The
+  // recorder's strict verdict is VIOLATED, so the monitor's verdict must be broken too; the
+  // second level says the loop is degraded, not lost. The alarm comes with the first violation.
+  SyntheticRun run;
+  run.tracking_error = [](double t) { return t > 2.2 ? 0.03 : 1e-3; };
+  Monitor m = run.make();
+  run.feed(m, 0.0, 3.0);
+  const Promise* pt = find(m.finish(kStart + ns(3.01)), "pt-aftsmc");
+  ASSERT_TRUE(pt);
+  EXPECT_EQ(pt->verdict, Verdict::kBroken);
+  EXPECT_EQ(pt->level, Level::kDegraded);
+  ASSERT_TRUE(pt->first_violation_t.has_value());
+  EXPECT_NEAR(*pt->first_violation_t, 2.201, 1e-6);
+  EXPECT_NEAR(*pt->worst_after_deadline, 0.03, 1e-6);
+  EXPECT_FALSE(pt->lost_at_t.has_value());
+  EXPECT_FALSE(m.all_held());
+  EXPECT_TRUE(m.none_lost());
+  ASSERT_EQ(count_alarms(m, AlarmKind::kPromiseBroken), 1u);
+  for (const auto& a : m.alarms()) {
+    if (a.kind != AlarmKind::kPromiseBroken) continue;
+    EXPECT_NEAR(a.t_check, 2.201, 1e-6);  // within 0.1 s of the first violation: at it
+    EXPECT_DOUBLE_EQ(a.bound, 0.01);
+  }
+  const auto j = m.report(kStart + ns(3.01));
+  EXPECT_EQ(j["verdicts"]["paper_band_all_held"], false);
+  EXPECT_EQ(j["verdicts"]["operational_none_lost"], true);
+}
+
+TEST(MonitorPromises, TheBandsAreTheConfiguredOnes) {
+  SyntheticRun run;
+  run.tracking_error = [](double t) { return t > 2.2 ? 0.03 : 1e-3; };
+  run.cfg.tracking_band = 0.05;   // a scenario with wider bands
+  run.cfg.observer_band = 5e-4;   // narrower than the observer's 1e-3 error
+  Monitor m = run.make();
+  run.feed(m, 0.0, 3.0);
+  const auto& ps = m.finish(kStart + ns(3.01));
+  EXPECT_DOUBLE_EQ(find(ps, "pt-aftsmc")->band, 0.05);
+  EXPECT_EQ(find(ps, "pt-aftsmc")->verdict, Verdict::kHeld);
+  EXPECT_DOUBLE_EQ(find(ps, "observer")->band, 5e-4);
+  EXPECT_EQ(find(ps, "observer")->verdict, Verdict::kBroken);
 }
 
 TEST(MonitorPromises, ObserverErrorIsMatchedBySequenceNotByArrival) {
@@ -217,7 +274,7 @@ TEST(MonitorPromises, ObserverErrorIsMatchedBySequenceNotByArrival) {
   const auto& ps = m.finish(kStart + ns(0.2));
   ASSERT_EQ(ps.size(), 1u);
   EXPECT_EQ(ps[0].checks_after_deadline, 99u);  // 98 matched in order + the early one
-  EXPECT_NEAR(ps[0].raw_max_after_deadline, 0.5, 1e-12);
+  EXPECT_NEAR(*ps[0].worst_after_deadline, 0.5, 1e-12);
   EXPECT_EQ(ps[0].verdict, Verdict::kBroken);
   EXPECT_EQ(m.unmatched_estimates(), 0u);
 }
@@ -246,30 +303,61 @@ TEST(MonitorCauses, LatencyOverTheBudgetIsTheCause) {
   EXPECT_EQ(pt->verdict, Verdict::kBroken);
   EXPECT_EQ(pt->cause, Cause::kLatency);
   EXPECT_NE(pt->detail.find("state latency"), std::string::npos) << pt->detail;
-  ASSERT_EQ(count_alarms(m, AlarmKind::kPromiseBroken), 1u);  // one alarm per arming
+  // Two alarms: over the band (the verdict) and over the operational tolerance (lost).
+  ASSERT_EQ(count_alarms(m, AlarmKind::kPromiseBroken), 2u);
+  std::vector<double> bounds;
   for (const auto& a : m.alarms()) {
     if (a.kind != AlarmKind::kPromiseBroken) continue;
     EXPECT_EQ(a.cause, Cause::kLatency);
     EXPECT_EQ(a.subject, "controller/pt-aftsmc");
-    EXPECT_DOUBLE_EQ(a.bound, run.cfg.tracking_tolerance);
+    bounds.push_back(a.bound);
     EXPECT_NEAR(a.t_check, 2.0, 1e-9);  // the first check after the deadline was already out
   }
+  EXPECT_EQ(bounds, (std::vector<double>{run.cfg.tracking_band, run.cfg.tracking_operational_tolerance}));
+  EXPECT_EQ(pt->level, Level::kLost);
   EXPECT_FALSE(m.all_held());
 }
 
-TEST(MonitorCauses, DeadlineMissesInTheWindowAreLatency) {
+TEST(MonitorCauses, ALateSenderInTheWindowIsHostTiming) {
   SyntheticRun run;
   run.observer_error = [](double t) { return t > 1.2 ? 0.2 : 1e-3; };
+  run.estimate_silent = [](double t) { return t > 1.1005 && t < 1.1175; };  // the observer did not publish
   Monitor m = run.make();
-  run.feed(m, 0.0, 1.1);
-  m.record_deadline_missed(kEstimateTopic, 3, kStart + ns(1.05));
-  run.feed(m, 1.101, 1.5);  // (the contract repeats unchanged: no re-arm)
+  run.feed(m, 0.0, 1.5);
   const Promise* obs = find(m.finish(kStart + ns(1.6)), "observer");
   ASSERT_TRUE(obs);
   EXPECT_EQ(obs->verdict, Verdict::kBroken);
-  EXPECT_EQ(obs->cause, Cause::kLatency);
-  EXPECT_NE(obs->detail.find("deadline miss"), std::string::npos) << obs->detail;
-  ASSERT_EQ(m.promises().size(), 2u);
+  EXPECT_EQ(obs->cause, Cause::kHostTiming);
+  EXPECT_NE(obs->detail.find("late sender"), std::string::npos) << obs->detail;
+  EXPECT_EQ(m.deadline_misses(kEstimateTopic, Cause::kHostTiming), 3u);  // a 17 ms gap
+  EXPECT_EQ(m.deadline_misses(kEstimateTopic, Cause::kNetwork), 0u);
+}
+
+TEST(MonitorCauses, ADelayOnArrivalOnlyIsNetwork) {
+  // Everything published in [1.100, 1.112) s arrives at 1.112 s: the senders were on time.
+  SyntheticRun run;
+  run.observer_error = [](double t) { return t > 1.2 ? 0.2 : 1e-3; };
+  run.stall_from = 1.1;
+  run.stall_to = 1.112;
+  Monitor m = run.make();
+  run.feed(m, 0.0, 1.5);
+  const Promise* obs = find(m.finish(kStart + ns(1.6)), "observer");
+  ASSERT_TRUE(obs);
+  EXPECT_EQ(obs->cause, Cause::kNetwork);
+  for (const char* topic : {kStateTopic, kEstimateTopic, kCommandTopic, kTruthTopic}) {
+    EXPECT_EQ(m.deadline_misses(topic), 2u) << topic;  // a 12 ms gap on arrival
+    EXPECT_EQ(m.deadline_misses(topic, Cause::kNetwork), 2u) << topic;
+    EXPECT_EQ(m.deadline_misses(topic, Cause::kHostTiming), 0u) << topic;
+  }
+  const auto j = m.report(kStart + ns(1.6));
+  EXPECT_EQ(j["deadline_miss_causes"]["network"], 10);  // five periodic topics
+  EXPECT_EQ(j["deadline_miss_causes"]["host_timing"], 0);
+  for (const auto& a : m.alarms()) {
+    if (a.kind == AlarmKind::kDeadlineMiss) {
+      EXPECT_EQ(a.cause, Cause::kNetwork) << a.detail;
+      EXPECT_GT(a.value, run.cfg.deadline_period_s) << a.detail;  // the gap it reports is over the deadline
+    }
+  }
 }
 
 TEST(MonitorCauses, ADisturbanceFasterThanSigmaIsTheCause) {
@@ -323,7 +411,7 @@ TEST(MonitorPromises, ADivergedLoopOrASilentObserverAfterTheDeadlineIsBroken) {
   EXPECT_EQ(obs->verdict, Verdict::kBroken);
   EXPECT_EQ(obs->checks_after_deadline, 0u);
   EXPECT_NE(obs->detail.find("no matched estimate after the deadline"), std::string::npos) << obs->detail;
-  EXPECT_EQ(count_alarms(m, AlarmKind::kPromiseBroken), 2u);
+  EXPECT_EQ(count_alarms(m, AlarmKind::kPromiseBroken), 3u);  // pt: band and lost; observer: silent
   EXPECT_NO_THROW((void)m.report(kStart + ns(2.6)).dump());
 }
 
@@ -347,14 +435,15 @@ TEST(MonitorPromises, PersistenceIgnoresASpikeButNotASustainedViolation) {
   Monitor m = run.make();
   run.feed(m, 0.0, 2.5);
   const Promise* pt = find(m.finish(kStart + ns(2.6)), "pt-aftsmc");
-  EXPECT_EQ(pt->verdict, Verdict::kHeld);
-  EXPECT_NEAR(pt->raw_max_after_deadline, 0.3, 1e-6);
-  EXPECT_LT(*pt->worst_after_deadline, 2e-3);
+  EXPECT_EQ(pt->verdict, Verdict::kBroken);  // the paper's band is checked raw
+  EXPECT_EQ(pt->level, Level::kDegraded);    // the operational level ignores the spike
+  EXPECT_NEAR(*pt->worst_after_deadline, 0.3, 1e-6);
+  EXPECT_LT(*pt->operational_worst_after_deadline, 2e-3);
 
   run.tracking_error = [](double t) { return (t > 2.1 && t < 2.15) ? 0.3 : 1e-3; };  // 50 ms
   Monitor m2 = run.make();
   run.feed(m2, 0.0, 2.5);
-  EXPECT_EQ(find(m2.finish(kStart + ns(2.6)), "pt-aftsmc")->verdict, Verdict::kBroken);
+  EXPECT_EQ(find(m2.finish(kStart + ns(2.6)), "pt-aftsmc")->level, Level::kLost);
 }
 
 TEST(MonitorRearm, AnEpochChangeClosesThePromisesAndArmsNewOnes) {
@@ -450,18 +539,19 @@ TEST(MonitorPromises, ALawWithoutAPredefinedTimePromiseIsNotChecked) {
 
 TEST(MonitorDeadlines, MissesAreCountedPerTopicAndWriterWithOneAlarmPerEpisode) {
   SyntheticRun run;
-  run.estimate_silent = [](double t) { return t > 0.5 && t < 0.53; };
+  run.estimate_silent = [](double t) { return t > 0.5005 && t < 0.5275; };  // 28 ms without estimates
   Monitor m = run.make();
-  run.feed(m, 0.0, 0.5);
-  // DDS reports the silence: 2 misses, then 3 more. Attributed to the last writer seen.
-  m.record_deadline_missed(kEstimateTopic, 2, kStart + ns(0.510));
+  run.feed(m, 0.0, 0.512);
+  // Silent since the estimate received at 0.5004: the alarm is up once 5 ms passed.
   ASSERT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 1u);
-  m.record_deadline_missed(kEstimateTopic, 3, kStart + ns(0.525));
-  EXPECT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 1u);  // same episode
-  EXPECT_EQ(count_alarms(m, AlarmKind::kCleared), 0u);
-  run.feed(m, 0.501, 0.6);  // estimates return at 0.53; 50 ms later the alarm clears
-  EXPECT_EQ(m.deadline_misses(kEstimateTopic), 5u);
+  EXPECT_EQ(m.deadline_misses(kEstimateTopic), 2u);  // 0.5004 .. 0.5126: 12.2 ms
+  // DDS's callback is a hint: counted for comparison, not as misses.
+  m.record_deadline_missed(kEstimateTopic, 7);
+  run.feed(m, 0.513, 0.6);  // estimates return at 0.528; 50 ms later the alarm clears
+  EXPECT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 1u);  // one episode
+  EXPECT_EQ(m.deadline_misses(kEstimateTopic), 5u);          // 0.5004 .. 0.5284: 28 ms
   EXPECT_EQ(m.deadline_misses(kEstimateTopic, "observer"), 5u);
+  EXPECT_EQ(m.deadline_misses(kEstimateTopic, Cause::kHostTiming), 5u);  // it did not publish
   EXPECT_EQ(m.deadline_misses(kStateTopic), 0u);
   std::uint64_t raised_id = 99, cleared_id = 98;
   for (const auto& a : m.alarms()) {
@@ -469,66 +559,85 @@ TEST(MonitorDeadlines, MissesAreCountedPerTopicAndWriterWithOneAlarmPerEpisode) 
       raised_id = a.alarm_id;
       EXPECT_EQ(a.subject, kEstimateTopic);
       EXPECT_EQ(a.writer, "observer");
-      EXPECT_EQ(a.cause, Cause::kLatency);
-      EXPECT_EQ(a.wall_ns, kStart + ns(0.510));
+      EXPECT_EQ(a.cause, Cause::kHostTiming);  // decided when the estimates resumed
+      EXPECT_GE(a.wall_ns, kStart + ns(0.5054));
+      EXPECT_LE(a.wall_ns, kStart + ns(0.5067));  // within a tick of the deadline
+      EXPECT_GT(a.value, run.cfg.deadline_period_s);
     }
     if (a.kind == AlarmKind::kCleared) {
       cleared_id = a.alarm_id;
+      EXPECT_EQ(a.cause, Cause::kHostTiming);
       EXPECT_DOUBLE_EQ(a.value, 5.0);
-      EXPECT_GE(a.wall_ns, kStart + ns(0.530 + 0.05));  // estimates resumed at 0.530
-      EXPECT_LE(a.wall_ns, kStart + ns(0.530 + 0.052));
+      EXPECT_GE(a.wall_ns, kStart + ns(0.528 + 0.05));
+      EXPECT_LE(a.wall_ns, kStart + ns(0.528 + 0.052));
     }
   }
   EXPECT_EQ(raised_id, cleared_id);
   const auto rep = m.report(kStart + ns(0.6));
   EXPECT_EQ(rep["deadline_misses"][kEstimateTopic]["total"], 5);
-  EXPECT_EQ(rep["deadline_misses"][kEstimateTopic]["by_writer"]["observer"], 5);
+  EXPECT_EQ(rep["deadline_misses"][kEstimateTopic]["host_timing"], 5);
+  EXPECT_EQ(rep["deadline_misses"][kEstimateTopic]["network"], 0);
+  EXPECT_EQ(rep["deadline_misses"][kEstimateTopic]["dds_deadline_events"], 7);
+  EXPECT_EQ(rep["deadline_misses"][kEstimateTopic]["by_writer"]["observer"]["total"], 5);
+  ASSERT_EQ(rep["deadline_miss_episodes"].size(), 1u);
+  EXPECT_NEAR(rep["deadline_miss_episodes"][0]["arrival_gap_ms"].get<double>(), 28.0, 1e-6);
+  EXPECT_NEAR(rep["deadline_miss_episodes"][0]["publish_gap_ms"].get<double>(), 28.0, 1e-6);
+}
+
+TEST(MonitorDeadlines, AGapBelowTheDeadlineIsNoMiss) {
+  SyntheticRun run;
+  run.estimate_silent = [](double t) { return t > 0.5005 && t < 0.5035; };  // 4 ms gap
+  Monitor m = run.make();
+  run.feed(m, 0.0, 0.7);
+  EXPECT_EQ(m.deadline_misses(kEstimateTopic), 0u);
+  EXPECT_TRUE(m.alarms().empty());
 }
 
 TEST(MonitorDeadlines, ANewSilenceDuringTheRecoveryRaisesANewAlarmAtOnce) {
   SyntheticRun run;
-  run.estimate_silent = [](double t) { return (t > 0.5 && t < 0.52) || (t > 0.53 && t < 0.55); };
+  run.estimate_silent = [](double t) { return (t > 0.5005 && t < 0.5195) || (t > 0.5305 && t < 0.5495); };
   Monitor m = run.make();
-  run.feed(m, 0.0, 0.51);
-  m.record_deadline_missed(kEstimateTopic, 1, kStart + ns(0.5055));
-  run.feed(m, 0.511, 0.535);  // resumes at 0.520, silent again from 0.531
-  m.record_deadline_missed(kEstimateTopic, 1, kStart + ns(0.5360));
-  run.feed(m, 0.536, 0.7);
+  run.feed(m, 0.0, 0.7);
   ASSERT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 2u);
   EXPECT_EQ(count_alarms(m, AlarmKind::kCleared), 2u);
   std::vector<std::int64_t> raised;
   for (const auto& a : m.alarms())
     if (a.kind == AlarmKind::kDeadlineMiss) raised.push_back(a.wall_ns);
-  EXPECT_EQ(raised[1], kStart + ns(0.5360));  // the second silence, reported when DDS said so
-  // A miss that DDS reports late (timestamped before the resumption) stays in its episode.
-  SyntheticRun r2;
-  r2.estimate_silent = [](double t) { return t > 0.5 && t < 0.52; };
-  Monitor m2 = r2.make();
-  r2.feed(m2, 0.0, 0.525);
-  m2.record_deadline_missed(kEstimateTopic, 3, kStart + ns(0.5150));
-  r2.feed(m2, 0.526, 0.7);
-  EXPECT_EQ(count_alarms(m2, AlarmKind::kDeadlineMiss), 1u);
-  EXPECT_EQ(count_alarms(m2, AlarmKind::kCleared), 1u);
+  // The second silence (last estimate received at 0.5304) is reported a deadline later.
+  EXPECT_GE(raised[1], kStart + ns(0.5354));
+  EXPECT_LE(raised[1], kStart + ns(0.5367));
 }
 
-TEST(MonitorDeadlines, OfflineMissesAreInferredFromArrivalGaps) {
+TEST(MonitorDeadlines, LiveAndOfflineCountTheSameFromTheSameTimestamps) {
+  // The same stream fed with a tick every 1 ms (live) or only at the samples (a recording)
+  // counts the same misses: the decision is a function of the receive and publish times.
   SyntheticRun run;
-  run.cfg.infer_deadline_misses = true;
-  run.estimate_silent = [](double t) { return t > 0.5 && t < 0.5225; };  // 23 ms gap
-  Monitor m = run.make();
-  m.record_deadline_missed(kEstimateTopic, 7, kStart);  // ignored offline
-  run.feed(m, 0.0, 0.7);
-  // Arrivals at 0.5004 and 0.5234 (+0.4 ms): a 23 ms gap = 4 deadline periods of 5 ms.
-  EXPECT_EQ(m.deadline_misses(kEstimateTopic), 4u);
-  EXPECT_EQ(m.deadline_misses(kEstimateTopic, "observer"), 4u);
-  EXPECT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 1u);
-  EXPECT_EQ(count_alarms(m, AlarmKind::kCleared), 1u);
-  EXPECT_EQ(m.deadline_misses(kStateTopic), 0u);
+  run.estimate_silent = [](double t) { return t > 0.3005 && t < 0.3235; };
+  run.stall_from = 0.6;
+  run.stall_to = 0.6137;
+  Monitor live = run.make();
+  run.feed(live, 0.0, 1.0);
+  live.finish(kStart + ns(1.0));
+  SyntheticRun recorded = run;
+  recorded.offline = true;
+  Monitor offline = recorded.make();
+  recorded.feed(offline, 0.0, 1.0);
+  offline.finish(kStart + ns(1.0));
+  EXPECT_EQ(live.deadline_misses(kEstimateTopic), 4u + 2u);
+  EXPECT_EQ(live.deadline_misses(kEstimateTopic, Cause::kHostTiming), 4u);
+  EXPECT_EQ(live.deadline_misses(kEstimateTopic, Cause::kNetwork), 2u);
+  EXPECT_EQ(live.deadline_misses(kStateTopic, Cause::kNetwork), 2u);
+  for (const char* topic : {kStateTopic, kTruthTopic, kEstimateTopic, kReferenceTopic, kCommandTopic}) {
+    for (Cause c : {Cause::kHostTiming, Cause::kNetwork, Cause::kNone})
+      EXPECT_EQ(offline.deadline_misses(topic, c), live.deadline_misses(topic, c)) << topic << " " << to_string(c);
+  }
+  EXPECT_EQ(count_alarms(offline, AlarmKind::kDeadlineMiss), count_alarms(live, AlarmKind::kDeadlineMiss));
 }
 
 TEST(MonitorWatchdog, ARequiredTopicWithNoFirstSampleRaisesStartTimeoutAndItsFirstSampleClearsIt) {
   MonitorConfig cfg;
   cfg.start_timeout_s = 2.0;
+  cfg.deadline_period_s = 100.0;  // the one state's silence is not what this test is about
   Monitor m(cfg, kStart);
   StateSample s;
   s.meta.publish_ns = kStart + ns(0.5);
@@ -562,6 +671,7 @@ TEST(MonitorWatchdog, ARequiredTopicWithNoFirstSampleRaisesStartTimeoutAndItsFir
 
 TEST(MonitorReport, HasEveryFieldOfTheSchema) {
   SyntheticRun run;
+  run.cfg.start_timeout_s = 1.0;
   Monitor m = run.make();
   run.feed(m, 0.0, 2.2);
   PlantLoopReport r;
@@ -572,8 +682,9 @@ TEST(MonitorReport, HasEveryFieldOfTheSchema) {
   m.on_plant_loop(r);
   m.finish(kStart + ns(2.3));
   const auto j = m.report(kStart + ns(2.3));
-  for (const char* key : {"duration_s", "latency_budget_s", "all_held", "deadline_misses", "latency", "promises",
-                          "alarms", "start_watchdog"})
+  for (const char* key : {"schema", "duration_s", "config", "verdicts", "latency_budget_ms", "all_held",
+                          "deadline_misses", "deadline_miss_causes", "deadline_miss_episodes", "latency", "promises",
+                          "alarms", "alarm_counts", "start_watchdog"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_NEAR(j["duration_s"].get<double>(), 2.3, 1e-9);
   for (const char* link : {"state", "estimate", "command", "reference", "state_to_command", "state_to_estimate",
@@ -589,14 +700,47 @@ TEST(MonitorReport, HasEveryFieldOfTheSchema) {
   EXPECT_DOUBLE_EQ(j["latency"]["plant_loop"]["max_ms"].get<double>(), 4.0);
   ASSERT_EQ(j["promises"].size(), 2u);
   for (const auto& p : j["promises"]) {
-    for (const char* k : {"subject", "kind", "t0", "deadline", "tolerance", "worst_after_deadline", "margin",
-                          "verdict", "cause", "detail"})
+    for (const char* k : {"subject", "kind", "quantity", "t0_s", "deadline_s", "verdict", "level", "cause",
+                          "paper_band", "operational", "detail"})
       EXPECT_TRUE(p.contains(k)) << k;
+    for (const char* k : {"band", "verdict", "worst_after_deadline", "margin", "raw_p50_after_deadline",
+                          "raw_p99_after_deadline", "first_violation_t_s"})
+      EXPECT_TRUE(p["paper_band"].contains(k)) << k;
+    for (const char* k : {"tolerance", "persistence_s", "worst_after_deadline", "lost_at_t_s"})
+      EXPECT_TRUE(p["operational"].contains(k)) << k;
     EXPECT_EQ(p["verdict"], "held");
+    EXPECT_EQ(p["level"], "held");
     EXPECT_EQ(p["cause"], "none");
+    // No quantile above the maximum it summarises.
+    EXPECT_LE(p["paper_band"]["raw_p50_after_deadline"].get<double>(),
+              p["paper_band"]["worst_after_deadline"].get<double>());
   }
   EXPECT_EQ(j["all_held"], true);
   EXPECT_EQ(j["start_watchdog"]["timeout_s"], run.cfg.start_timeout_s);
+  EXPECT_EQ(j["start_watchdog"]["fired"], false);  // nothing was missing
+  EXPECT_EQ(j["start_watchdog"]["checked"], true);
+}
+
+TEST(MonitorReport, TheConfigRoundTripsThroughTheReport) {
+  MonitorConfig c;
+  c.tracking_operational_tolerance = 0.2;
+  c.deadline_period_s = 0.004;
+  c.required_topics = {kStateTopic};
+  Monitor m(c, kStart);
+  m.finish(kStart);
+  const MonitorConfig back = MonitorConfig::from_json(m.report(kStart)["config"], "report");
+  EXPECT_EQ(back.to_json(), c.to_json());
+  nlohmann::json bad = c.to_json();
+  bad["window_s"] = -1.0;
+  try {
+    (void)MonitorConfig::from_json(bad, "r.json: config");
+    FAIL() << "no error";
+  } catch (const config::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("monitor.window_s"), std::string::npos) << e.what();
+  }
+  bad = c.to_json();
+  bad["tolerance"] = 1.0;
+  EXPECT_THROW((void)MonitorConfig::from_json(bad, "r.json: config"), config::ConfigError);
 }
 
 class MonitorConfigFile : public ::testing::Test {
@@ -609,17 +753,18 @@ class MonitorConfigFile : public ::testing::Test {
 
 TEST_F(MonitorConfigFile, TheDeployedFileLoads) {
   const MonitorConfig c = MonitorConfig::load(std::string(SKYARM_SOURCE_DIR) + "/deploy/config/monitor.yaml");
-  EXPECT_GT(c.observer_tolerance, 0.0);
-  EXPECT_GT(c.tracking_tolerance, 0.0);
+  // The built-in defaults are the deployed file's values (recheck without a config).
+  EXPECT_EQ(c.to_json(), MonitorConfig().to_json());
+  EXPECT_DOUBLE_EQ(c.observer_band, 0.01);
+  EXPECT_DOUBLE_EQ(c.tracking_band, 0.01);
   EXPECT_EQ(c.required_topics.size(), 4u);
-  EXPECT_FALSE(c.infer_deadline_misses);
 }
 
 TEST_F(MonitorConfigFile, ValuesAndShortTopicNamesAreRead) {
-  write("monitor:\n  tracking_tolerance: 0.2\n  required_topics: [state, skyarm/controller/command]\n"
+  write("monitor:\n  tracking_operational_tolerance: 0.2\n  required_topics: [state, skyarm/controller/command]\n"
         "node:\n  source_id: m\n");
   const MonitorConfig c = MonitorConfig::load(path_);
-  EXPECT_DOUBLE_EQ(c.tracking_tolerance, 0.2);
+  EXPECT_DOUBLE_EQ(c.tracking_operational_tolerance, 0.2);
   EXPECT_EQ(c.required_topics, (std::vector<std::string>{kStateTopic, kCommandTopic}));
 }
 
@@ -635,7 +780,10 @@ TEST_F(MonitorConfigFile, BadInputIsAConfigErrorNamingTheKey) {
   };
   EXPECT_NE(error_of("monitor:\n  tracking_tolerence: 0.1\n").find("monitor.tracking_tolerence: unknown key"),
             std::string::npos);
-  EXPECT_NE(error_of("monitor:\n  observer_tolerance: -1\n").find("monitor.observer_tolerance"), std::string::npos);
+  EXPECT_NE(error_of("monitor:\n  observer_band: -1\n").find("monitor.observer_band"), std::string::npos);
+  // The old single-level key is gone: named, not silently ignored.
+  EXPECT_NE(error_of("monitor:\n  observer_tolerance: 0.05\n").find("monitor.observer_tolerance: unknown key"),
+            std::string::npos);
   EXPECT_NE(error_of("monitor:\n  window_s: abc\n").find("monitor.window_s"), std::string::npos);
   EXPECT_NE(error_of("monitor:\n  required_topics: [state, status]\n").find("monitor.required_topics[1]"),
             std::string::npos);
