@@ -100,7 +100,16 @@ void register_mcap_commands(CLI::App& app, int* exit_code) {
       std::cerr << "skyarm export: partial read of " << args->file << ": stopped at byte " << r.bytes_read << " of "
                 << r.file_size << ": " << r.stopped << "\n";
     }
-    int rc = (r.complete() || args->allow_partial) ? 0 : 2;
+    int rc = 0;
+    std::vector<std::string> reasons;  // why the exit code is not 0: repeated as the last line
+    auto fail = [&](int code, const std::string& why) {
+      rc = std::max(rc, code);
+      reasons.push_back(why);
+    };
+    if (!r.complete() && !args->allow_partial) {
+      fail(2, "partial read (stopped at byte " + std::to_string(r.bytes_read) + " of " + std::to_string(r.file_size) +
+                  "; --allow-partial accepts it)");
+    }
     // The simulator's outputs from a recorded loop (export_run.h).
     t::RunExportOptions ro;
     ro.file = args->file;
@@ -120,7 +129,7 @@ void register_mcap_commands(CLI::App& app, int* exit_code) {
           if (run.mode == "lockstep" && run.gaps > 0) {
             std::cerr << "skyarm export: the lockstep loop has " << run.gaps
                       << " gap(s): the recording is not complete (see the warnings above)\n";
-            if (!args->allow_partial) rc = 2;
+            if (!args->allow_partial) fail(2, "the lockstep loop has gaps (--allow-partial accepts it)");
           }
           std::cout << run.csv << ": " << run.records << " records (the simulator's CSV, " << run.mode << ")"
                     << (ro.plots ? "; plots in " + args->out : "; no plots (--no-plots)") << "\n";
@@ -130,29 +139,34 @@ void register_mcap_commands(CLI::App& app, int* exit_code) {
           break;
         case S::kMissingConfig:
           std::cerr << "skyarm export: " << run.message << "; the per-topic CSVs are written\n";
-          rc = std::max(rc, 2);
+          fail(2, "missing configuration: " + run.message);
           break;
         case S::kNoLaw:
           std::cerr << "skyarm export: " << run.message << "\n";
-          rc = std::max(rc, 2);
+          fail(2, run.message);
           break;
         case S::kNoPlots:
           std::cerr << "skyarm export: " << run.message << "\n";
-          rc = std::max(rc, 1);
+          fail(1, "no plots: " + run.message);
           break;
       }
     } catch (const skyarm::config::ConfigError& e) {
       std::cerr << "skyarm export: " << e.what() << "\n";
-      rc = std::max(rc, 2);
+      fail(2, e.what());
     } catch (const skyarm::mcap::McapError& e) {
       std::cerr << "skyarm export: " << e.what() << "\n";
-      rc = std::max(rc, 2);
+      fail(2, e.what());
     } catch (const std::invalid_argument& e) {
       std::cerr << "skyarm export: " << e.what() << "\n";
-      rc = std::max(rc, 2);
+      fail(2, e.what());
     } catch (const std::exception& e) {
       std::cerr << "skyarm export: " << e.what() << "\n";
-      rc = std::max(rc, 1);
+      fail(1, e.what());
+    }
+    if (rc != 0) {
+      std::string line = "skyarm export: exit " + std::to_string(rc) + ": ";
+      for (std::size_t i = 0; i < reasons.size(); ++i) line += (i ? "; " : "") + reasons[i];
+      std::cerr << line << "\n";
     }
     *exit_code = rc;
   });

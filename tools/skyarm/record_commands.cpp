@@ -23,13 +23,16 @@
 ///       lockstep recording every command is bit-identical (e2e test). --require-identical:
 ///       exit 1 unless they all are.
 ///
-///   skyarm recheck FILE [--config monitor.yaml] [--json OUT]
+///   skyarm recheck FILE [--config monitor.yaml | --live-report R] [--json OUT] [--allow-partial]
 ///       Runs the guarantee monitor's checks (common/monitor, the same code as the live monitor
 ///       process) over a recording: every sample decoded and fed in file order with its log
-///       time as the arrival time, deadline misses inferred from arrival gaps
-///       (infer_deadline_misses, as the live monitor's DDS counts them), Monitor::tick at every
-///       sample; prints every promise's verdict, the alarms, and (--json) the monitor's report.
-///       Exit 0 if every promise held, 1 if one was broken or none could be checked.
+///       time (the recorder's arrival time) as the arrival time, Monitor::tick at every sample,
+///       up to the plant's SIM_SHUTDOWN as the live monitor. The configuration is the live
+///       monitor's by default (docs/monitor.md). Prints every promise's verdicts, the misses
+///       per topic and cause, the alarms, and (--json) the monitor's report.
+///       Exit 0 if every promise held (paper band), 1 if one was broken or none could be
+///       checked, 3 if the file is truncated or corrupt ("partial: stopped at byte N, verdicts
+///       cover t <= T"; --allow-partial: 0/1 on the verdicts), 2 bad input.
 ///
 /// Malformed or truncated files: the reader's error (exit 2), or a partial read that says
 /// where it stopped (printed; the tools still use what was read).
@@ -38,6 +41,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -435,7 +439,9 @@ int replay(const ReplayOptions& o) {
 struct RecheckOptions {
   std::string file;
   std::string config;
+  std::string live_report;
   std::string json;
+  bool allow_partial = false;
 };
 
 template <class H>
@@ -451,20 +457,70 @@ monitor::Meta meta_of(const H& h, std::uint64_t log_time) {
   return m;
 }
 
+/// Exit code of a re-check that could not read the whole file (documented in docs/monitor.md).
+constexpr int kRecheckPartial = 3;
+
+/// The configuration a recheck uses, and where it came from: --config; else the live
+/// monitor's own (the "config" of --live-report, or of monitor_report.json beside the file);
+/// else the built-in defaults (= deploy/config/monitor.yaml).
+monitor::MonitorConfig recheck_config(const RecheckOptions& o, std::string* from) {
+  if (!o.config.empty()) {
+    *from = o.config + " (--config)";
+    return monitor::MonitorConfig::load(o.config);
+  }
+  std::string report = o.live_report;
+  if (report.empty()) {
+    const std::filesystem::path beside = std::filesystem::path(o.file).parent_path() / "monitor_report.json";
+    if (std::filesystem::exists(beside)) report = beside.string();
+  }
+  if (!report.empty()) {
+    std::ifstream in(report);
+    if (!in) throw config::ConfigError(report, "<file>", "cannot read the live monitor's report");
+    nlohmann::json j;
+    try {
+      in >> j;
+    } catch (const nlohmann::json::exception& e) {
+      throw config::ConfigError(report, "<document>", std::string("not valid JSON: ") + e.what());
+    }
+    if (!j.is_object() || !j.contains("config")) {
+      if (!o.live_report.empty()) throw config::ConfigError(report, "config", "missing: not a report of this monitor");
+      *from = "built-in defaults (" + report + " holds no \"config\")";
+      return monitor::MonitorConfig();
+    }
+    *from = report + " (the live monitor's configuration)";
+    return monitor::MonitorConfig::from_json(j.at("config"), report + ": config");
+  }
+  *from = "built-in defaults (= deploy/config/monitor.yaml)";
+  return monitor::MonitorConfig();
+}
+
 int recheck(const RecheckOptions& o) {
-  monitor::MonitorConfig config =
-      o.config.empty() ? monitor::MonitorConfig() : monitor::MonitorConfig::load(o.config);
+  std::string config_from;
+  monitor::MonitorConfig config = recheck_config(o, &config_from);
   std::unique_ptr<mcap::Reader> reader = open_recording(o.file);
-  // Offline, deadline misses are inferred from arrival gaps; a lockstep run has no deadline.
-  {
+  if (config_from.find("live monitor") == std::string::npos) {
+    // Not the live monitor's own configuration: the paper's bands from the recorded scenario,
+    // as the live monitor takes them from its --scenario.
     mcap::Reader probe(o.file);
-    probe.next();
-    config.infer_deadline_misses = metadata_value(probe.summary(), "skyarm.run", "mode") != "lockstep";
+    while (probe.next() && !probe.attachment("scenario.yaml")) {
+    }
+    if (std::optional<std::string> text = probe.attachment("scenario.yaml")) {
+      const sim::Scenario scenario = config::load_scenario_from_string(*text, o.file + " (attachment scenario.yaml)");
+      config.observer_band = scenario.metrics.observer_band;
+      config.tracking_band = scenario.metrics.tracking_band;
+      config_from += "; bands from the recording's scenario.yaml";
+    }
+    if (metadata_value(probe.summary(), "skyarm.run", "mode") == "lockstep") {
+      config.check_deadlines = false;  // as the live monitor in lockstep
+      config_from += "; lockstep: no deadline accounting";
+    }
   }
   std::optional<monitor::Monitor> mon;
   std::map<std::uint16_t, std::string> topic_of;
   std::uint64_t undecodable = 0, fed = 0;
   std::int64_t last_ns = 0;
+  double last_sim_time = 0.0;
+  bool shutdown = false;
   while (std::optional<mcap::Message> m = reader->next()) {
     const std::int64_t t = static_cast<std::int64_t>(m->log_time);
     if (!mon) mon.emplace(config, t);
@@ -476,7 +532,10 @@ int recheck(const RecheckOptions& o) {
     bool ok = true;
     if (topic == runtime::topic::kPlantState) {
       msg::PlantState s;
-      if ((ok = decode(m->data, &s))) mon->on_state({meta_of(s.header(), m->log_time), s.eta(), s.saturated()});
+      if ((ok = decode(m->data, &s))) {
+        mon->on_state({meta_of(s.header(), m->log_time), s.eta(), s.saturated()});
+        last_sim_time = std::max(last_sim_time, s.header().sim_time());
+      }
     } else if (topic == runtime::topic::kPlantTruth) {
       msg::PlantTruth s;
       if ((ok = decode(m->data, &s))) mon->on_truth({meta_of(s.header(), m->log_time), s.delta()});
@@ -493,7 +552,14 @@ int recheck(const RecheckOptions& o) {
       if ((ok = decode(m->data, &s))) mon->on_command({meta_of(s.header(), m->log_time), s.controller_id().to_string()});
     } else if (topic == runtime::topic::kObserverStatus) {
       msg::ObserverStatus s;
-      if ((ok = decode(m->data, &s))) mon->on_observer_contract({meta_of(s.header(), m->log_time), s.tc1(), s.t0(), s.sigma()});
+      if ((ok = decode(m->data, &s))) {
+        monitor::ObserverContract c;
+        c.meta = meta_of(s.header(), m->log_time);
+        c.tc1 = s.tc1();
+        c.t0 = s.t0();
+        c.sigma = s.sigma();
+        mon->on_observer_contract(c);
+      }
     } else if (topic == runtime::topic::kControllerStatus) {
       msg::ControllerStatus s;
       if ((ok = decode(m->data, &s))) {
@@ -512,6 +578,10 @@ int recheck(const RecheckOptions& o) {
       if ((ok = decode(m->data, &s))) {
         mon->on_plant_loop({meta_of(s.header(), m->log_time), s.loop_latency_p50(), s.loop_latency_p99(), s.loop_latency_max()});
       }
+    } else if (topic == runtime::topic::kSimControl) {
+      // The live monitor stops at the plant's SIM_SHUTDOWN: so does the re-check.
+      msg::SimControl s;
+      if ((ok = decode(m->data, &s)) && s.command() == msg::SIM_SHUTDOWN) shutdown = true;
     } else {
       continue;
     }
@@ -522,21 +592,34 @@ int recheck(const RecheckOptions& o) {
     ++fed;
     last_ns = std::max(last_ns, t);
     mon->tick(t);
+    if (shutdown) break;
   }
-  report_stop(*reader, o.file);
-  if (!mon) throw std::invalid_argument(o.file + ": no messages");
+  const mcap::FileSummary& summary = reader->summary();
+  const bool partial = !shutdown && !summary.stopped.empty();
+  if (!mon) throw std::invalid_argument(o.file + ": no messages" + (partial ? " (" + summary.stopped + ")" : ""));
   mon->tick(last_ns);
   const auto& promises = mon->finish(last_ns);
   std::cout << "rechecked " << fed << " samples of " << o.file
-            << (undecodable ? " (" + std::to_string(undecodable) + " undecodable, skipped)" : std::string()) << "\n";
+            << (undecodable ? " (" + std::to_string(undecodable) + " undecodable, skipped)" : std::string())
+            << (shutdown ? ", up to the plant's SIM_SHUTDOWN" : "") << "\n";
+  std::cout << "configuration: " << config_from << "\n";
   for (const auto& p : promises) {
-    char line[512];
-    std::snprintf(line, sizeof line, "promise %-22s %-10s %-11s deadline %.3f s, worst after %s, tolerance %g%s%s\n",
-                  p.subject.c_str(), p.kind.c_str(), monitor::to_string(p.verdict), p.deadline,
-                  p.worst_after_deadline ? std::to_string(*p.worst_after_deadline).c_str() : "-", p.tolerance,
+    char line[640];
+    std::snprintf(line, sizeof line,
+                  "promise %-22s %-10s paper band %-11s (worst after deadline %s, band %g), operational %s (tolerance "
+                  "%g), deadline %.3f s%s%s\n",
+                  p.subject.c_str(), p.kind.c_str(), monitor::to_string(p.verdict),
+                  p.worst_after_deadline ? std::to_string(*p.worst_after_deadline).c_str() : "-", p.band,
+                  monitor::to_string(p.level), p.tolerance, p.deadline,
                   p.verdict == monitor::Verdict::kBroken ? (std::string(", cause ") + monitor::to_string(p.cause)).c_str() : "",
                   p.superseded ? " (superseded)" : "");
     std::cout << line;
+  }
+  for (const char* topic : {monitor::kStateTopic, monitor::kTruthTopic, monitor::kEstimateTopic, monitor::kReferenceTopic,
+                            monitor::kCommandTopic}) {
+    std::cout << "deadline misses " << topic << ": " << mon->deadline_misses(topic) << " (host_timing "
+              << mon->deadline_misses(topic, monitor::Cause::kHostTiming) << ", network "
+              << mon->deadline_misses(topic, monitor::Cause::kNetwork) << ")\n";
   }
   std::size_t shown = 0;
   for (const auto& a : mon->alarms()) {
@@ -547,11 +630,32 @@ int recheck(const RecheckOptions& o) {
     std::cout << "alarm " << a.alarm_id << " " << monitor::to_string(a.kind) << " " << monitor::to_string(a.cause) << " "
               << a.subject << ": " << a.detail << "\n";
   }
-  std::cout << "verdict: " << (mon->all_held() ? "all promises held" : "NOT all promises held") << "\n";
+  nlohmann::json report = mon->report(last_ns);
+  if (partial) {
+    char line[256];
+    std::snprintf(line, sizeof line, "partial: stopped at byte %llu of %llu, verdicts cover t <= %.3f s",
+                  static_cast<unsigned long long>(summary.bytes_read), static_cast<unsigned long long>(summary.file_size),
+                  last_sim_time);
+    std::cout << line << " (" << summary.stopped << ")\n";
+    report["partial"] = {{"stopped_at_byte", summary.bytes_read},
+                         {"file_size_bytes", summary.file_size},
+                         {"verdicts_cover_t_le_s", last_sim_time},
+                         {"reason", summary.stopped}};
+  } else {
+    report["partial"] = nullptr;
+  }
+  report["config_source"] = config_from;
+  std::cout << "verdict: " << (mon->all_held() ? "all promises held" : "NOT all promises held")
+            << " (paper band); " << (mon->none_lost() ? "none lost" : "a promise LOST") << " (operational tolerance)"
+            << (partial ? "; PARTIAL recording" : "") << "\n";
   if (!o.json.empty()) {
     std::ofstream out(o.json);
-    out << mon->report(last_ns).dump(2) << "\n";
+    out << report.dump(2) << "\n";
     if (!out) throw std::runtime_error("cannot write " + o.json);
+  }
+  if (partial && !o.allow_partial) {
+    std::cout << "exit " << kRecheckPartial << ": the recording is partial (--allow-partial: exit on the verdicts)\n";
+    return kRecheckPartial;
   }
   return mon->all_held() ? 0 : 1;
 }
@@ -564,8 +668,13 @@ void register_record_commands(CLI::App& app, int* exit_code) {
     CLI::App* cmd = app.add_subcommand(
         "recheck", "Run the guarantee monitor's checks over a recording and report its verdicts");
     cmd->add_option("FILE", o->file, "MCAP recording")->required();
-    cmd->add_option("--config", o->config, "monitor configuration (deploy/config/monitor.yaml; default: built-in defaults)");
+    cmd->add_option("--config", o->config,
+                    "monitor configuration YAML (default: the live monitor's, from --live-report or "
+                    "monitor_report.json beside FILE; else the built-in defaults = deploy/config/monitor.yaml)");
+    cmd->add_option("--live-report", o->live_report, "the live monitor's report: its \"config\" is used");
     cmd->add_option("--json", o->json, "also write the monitor's JSON report here");
+    cmd->add_flag("--allow-partial", o->allow_partial,
+                  "a truncated or corrupt file exits on its verdicts (0/1) instead of 3");
     cmd->callback([o, exit_code] { *exit_code = recheck(*o); });
   }
   {
