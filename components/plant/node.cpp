@@ -31,6 +31,7 @@ PlantConfig PlantConfig::load(const std::string& path) {
   plant.number("status_period", &c.status_period, runtime::YamlReader::positive());
   plant.boolean("publish_acceleration", &c.publish_acceleration);
   plant.integer("min_state_readers", &c.min_state_readers, 0, 64);
+  plant.integer("min_truth_readers", &c.min_truth_readers, 0, 64);
   plant.string("source_id", &c.source_id);
   plant.finish();
   auto stale = r.section("stale");
@@ -509,6 +510,9 @@ struct PlantNode::Impl {
     runtime::StartupWait wait(participant);
     wait.require_writer_for(command_reader, "a controller");
     wait.require_readers_of(state_writer, "observer, reference, controller", cfg.min_state_readers);
+    // A recorder and a monitor read the truth: with them waited for, the recording and the
+    // checks start at step 0 (docs/monitor.md, "A recording from step 0").
+    if (cfg.min_truth_readers > 0) wait.require_readers_of(truth_writer, "logger, monitor", cfg.min_truth_readers);
     return wait.wait(common.startup_timeout, waker);
   }
 

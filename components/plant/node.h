@@ -101,6 +101,7 @@ struct PlantConfig {
   double status_period = 0.2;     ///< s of wall time between PlantStatus samples
   bool publish_acceleration = true;  ///< measured eta_ddot in the state (observer mode a)
   int min_state_readers = 1;      ///< startup: readers of the state topic to wait for
+  int min_truth_readers = 0;      ///< startup: readers of the truth topic to wait for (recorder, monitor)
   double command_timeout = 10.0;  ///< lockstep.command_timeout, s of wall time
   double republish_after = 0.25;  ///< lockstep.republish_after, s of wall time (< command_timeout)
   std::string source_id = "plant";

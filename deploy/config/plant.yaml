@@ -4,6 +4,7 @@ plant:
   status_period: 0.2         # s between PlantStatus samples (also sent on every mode change)
   publish_acceleration: true # measured eta_ddot in the state (observer mode measured_acceleration)
   min_state_readers: 1       # startup: state readers to wait for (observer, reference, controller: 3)
+  min_truth_readers: 0       # startup: truth readers to wait for (logger, monitor: 2); --min-truth-readers
   source_id: plant
 stale:                       # realtime command-stream watchdog
   hold_after: 0.05           # s without a fresh good command -> PLANT_HOLDING (last good command held)

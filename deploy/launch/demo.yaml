@@ -8,8 +8,8 @@
 #
 # The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger then
 # writes its outputs (and the MCAP recording of every topic, <out>/run.mcap) and its exit ends
-# the launch (the others are stopped). Ctrl-C stops
-# everything (the logger still writes what it recorded).
+# the launch (the others are stopped). Ctrl-C stops everything: each process gets grace_period
+# (5 s) between SIGTERM and SIGKILL, the logger its stop_grace (30 s) to write every output.
 name: demo
 grace_period: 5
 vars:
@@ -21,11 +21,21 @@ vars:
   # memory + UDPv4 gets every sample twice, which costs 1.55x the CPU (bench/RESULTS.md,
   # "Recorder"). Realtime only: see docs/decisions.md for why lockstep.yaml does not.
   recorder_participant_profile: skyarm_participant_udp
+  # The monitor too: its readers have data-sharing off for the same reason (they copy every
+  # sample as it arrives; with data-sharing a loaded host lost a third of the states to the
+  # writer's keep-last-1 pool), and on UDPv4 only each sample arrives once (bench/RESULTS.md,
+  # "Demo CPU").
+  monitor_participant_profile: skyarm_participant_udp
   config_dir: ${launch_dir}/../config
   law: pt-aftsmc
   mode: realtime
   startup_timeout: "30"
   log_level: info
+  # The plant's first step waits for every reader of the state (observer, reference,
+  # controller, logger, monitor) and of the truth (logger, monitor): the recording and the
+  # monitor's checks start at step 0. A launch without the logger or the monitor lowers these.
+  min_state_readers: "5"
+  min_truth_readers: "2"
 processes:
   # Readers first, so nothing the plant publishes is missed; the plant waits for its readers
   # anyway (startup requirements), the delays only keep the start-up log readable.
@@ -36,13 +46,16 @@ processes:
            --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --out, "${out}", --mcap, "${out}/run.mcap"]
     exit_ends_launch: true
+    # On Ctrl-C the logger closes the MCAP, then writes the CSV, summary.json and the figures
+    # (a matplotlib run: 3-10 s on a loaded 2-core host); it gets up to 30 s before SIGKILL.
+    stop_grace: 30
   # The guarantee monitor (components/monitor/node.h): deadline misses, link latency, the
   # observer's and PT-AFTSMC's promises; alarms on skyarm/monitor/alarm; it exits on the
   # plant's SIM_SHUTDOWN and writes its report.
   - name: monitor
     executable: monitor
-    args: [--mode, "${mode}", --domain, "${domain}",
-           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${monitor_participant_profile}",
            --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
            --report, "${out}/monitor_report.json"]
   - name: reference
@@ -69,4 +82,5 @@ processes:
     args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/plant.yaml", --startup-timeout, "${startup_timeout}",
-           --log-level, "${log_level}"]
+           --log-level, "${log_level}",
+           --min-state-readers, "${min_state_readers}", --min-truth-readers, "${min_truth_readers}"]

@@ -50,6 +50,7 @@ processes:
     env: {K: "${law}"}
     exit_ends_launch: true
     start_delay: 0.25
+    stop_grace: 30
 )");
   const LaunchSpec from_file = load_launch_file(file, {});
   ASSERT_EQ(from_file.processes.size(), 1u);
@@ -63,6 +64,7 @@ processes:
             (std::vector<std::pair<std::string, std::string>>{{"K", "aftsmc"}}));
   EXPECT_TRUE(overridden.processes[0].exit_ends_launch);
   EXPECT_EQ(overridden.processes[0].start_delay_s, 0.25);
+  EXPECT_EQ(overridden.processes[0].stop_grace_s, 30.0);
 }
 
 TEST(LoadLaunchFile, BareExecutableResolvesInBinBeforePath) {

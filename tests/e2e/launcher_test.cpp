@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -178,6 +179,37 @@ processes:
   kill_marked(m);
 }
 
+TEST(Launcher, AProcessWithItsOwnStopGraceGetsThatLongToFinish) {
+  // A process that needs 1.5 s after SIGTERM to write its outputs (the logger) keeps them with
+  // stop_grace: 5, while the launch's grace_period (0.5 s) still bounds a stubborn one.
+  TempDir dir;
+  const std::string m = marker("slowstop");
+  const std::string done = dir.path() + "/outputs_written";
+  const std::string file = dir.file("slow.yaml", R"(
+grace_period: 0.5
+processes:
+  - name: writer
+    executable: sh
+    args: [-c, "trap 'sleep 1.5; touch )" + done + R"(; exit 0' TERM; echo ready; while true; do sleep 0.1; done"]
+    stop_grace: 5
+  - name: stubborn
+    executable: sh
+    args: [-c, "trap '' TERM; echo ready; sleep )" + m + R"("]
+)");
+  Subprocess launch({skyarm_binary(), "launch", file});
+  ASSERT_TRUE(launch.wait_for_output("[writer] ready", 10)) << launch.all();
+  ASSERT_TRUE(launch.wait_for_output("[stubborn] ready", 10)) << launch.all();
+  launch.signal(SIGINT);
+  const auto status = launch.wait(20);
+  ASSERT_TRUE(status) << launch.all();
+  EXPECT_EQ(exit_code(*status), 0) << launch.all();
+  EXPECT_TRUE(std::ifstream(done).good()) << "the writer was killed before it finished\n" << launch.all();
+  EXPECT_EQ(launch.err().find("writer did not stop within the grace period"), std::string::npos) << launch.all();
+  EXPECT_NE(launch.err().find("stubborn did not stop within the grace period"), std::string::npos) << launch.all();
+  EXPECT_TRUE(wait_until_gone(m, 5).empty());
+  kill_marked(m);
+}
+
 TEST(Launcher, ChildrenDieWithAKilledLauncher) {
   TempDir dir;
   const std::string m = marker("pdeathsig");
@@ -285,6 +317,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"negative_delay",
                 "processes:\n  - {name: a, executable: sh, start_delay: -1}\n",
                 "processes[0].start_delay: expected a finite number of seconds >= 0"},
+        BadFile{"negative_stop_grace",
+                "processes:\n  - {name: a, executable: sh, stop_grace: -1}\n",
+                "processes[0].stop_grace: expected a finite number of seconds >= 0"},
         BadFile{"args_not_a_list", "processes:\n  - {name: a, executable: sh, args: x}\n",
                 "processes[0].args: expected a list"},
         BadFile{"syntax", "processes: [\n", "(syntax): line"}),

@@ -208,7 +208,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     const YAML::Node node = processes[i];
     const std::string where = "processes[" + std::to_string(i) + "]";
     if (!node.IsMap()) throw ConfigError(path, where, "expected a map, got " + node_kind(node));
-    check_keys(node, {"name", "executable", "args", "env", "exit_ends_launch", "start_delay"},
+    check_keys(node, {"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "stop_grace"},
                path, where);
     LaunchProcess process;
     if (!node["name"]) throw ConfigError(path, where + ".name", "missing");
@@ -260,6 +260,9 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     }
     if (node["start_delay"]) {
       process.start_delay_s = seconds(node["start_delay"], path, where + ".start_delay");
+    }
+    if (node["stop_grace"]) {
+      process.stop_grace_s = seconds(node["stop_grace"], path, where + ".stop_grace");
     }
     spec.processes.push_back(std::move(process));
   }

@@ -17,6 +17,9 @@
 ///         exit_ends_launch: false      # optional; true: its exit with status 0 ends the launch
 ///                                      #   (the others are stopped, exit 0)
 ///         start_delay: 0.5             # optional, s after the launch starts (default 0)
+///         stop_grace: 30               # optional, s between SIGTERM and SIGKILL for this process
+///                                      #   (default: grace_period; for a process that writes
+///                                      #   outputs at exit, e.g. the logger's plots)
 ///
 /// Substitutions `${name}` apply to `executable`, `args`, `env` values and `vars` values;
 /// `$$` is a literal `$`. Built-in variables: `bin` (the directory holding `skyarm`),
@@ -45,6 +48,7 @@ struct LaunchProcess {
   std::vector<std::pair<std::string, std::string>> env;
   bool exit_ends_launch = false;
   double start_delay_s = 0.0;
+  double stop_grace_s = -1.0;  ///< < 0: the launch's grace_period
 };
 
 struct LaunchSpec {

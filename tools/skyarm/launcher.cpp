@@ -96,6 +96,7 @@ struct Child {
   int wait_status = 0;
   std::string exec_error;  // non-empty: execve failed with this message
   bool got_sigkill = false;
+  double kill_at = 0.0;  // monotonic s: SIGKILL if still running once stopping
 };
 
 class Supervisor {
@@ -137,9 +138,7 @@ class Supervisor {
           now - start_time_ >= options_.duration_s) {
         begin_stop("duration of " + format_seconds(options_.duration_s) + " elapsed", false);
       }
-      if (phase_ == Phase::kStopping && !sigkill_sent_ && now >= kill_deadline_) {
-        kill_all(SIGKILL);
-      }
+      if (phase_ == Phase::kStopping && !sigkill_sent_) kill_overdue(now);
       if (all_children_done()) {
         if (drain_deadline_ < 0) {
           drain_deadline_ = now + kDrainAfterExitS;
@@ -218,6 +217,8 @@ class Supervisor {
       if (!overridden) env_store.push_back(entry);
     }
     for (const auto& kv : p.env) env_store.push_back(kv.first + "=" + kv.second);
+    // -q: components that honour it (the monitor) print only their verdicts.
+    if (!options_.verbose) env_store.push_back("SKYARM_QUIET=1");
     std::vector<char*> envp;
     for (auto& e : env_store) envp.push_back(e.data());
     envp.push_back(nullptr);
@@ -316,7 +317,9 @@ class Supervisor {
       }
       if (options_.duration_s > 0) next = std::min(next, start_time_ + options_.duration_s);
     } else if (!sigkill_sent_) {
-      next = std::min(next, kill_deadline_);
+      for (const auto& c : children_) {
+        if (c.state == Child::State::kRunning && !c.got_sigkill) next = std::min(next, c.kill_at);
+      }
     }
     if (drain_deadline_ >= 0) next = std::min(next, drain_deadline_);
     if (!std::isfinite(next)) return 1000;  // periodic reap as a safety net
@@ -476,9 +479,22 @@ class Supervisor {
       if (c.state == Child::State::kPending) c.state = Child::State::kSkipped;
     }
     if (!failure && options_.verbose) say(reason + ": stopping all processes");
-    kill_deadline_ = monotonic_s() + spec_.grace_period_s;
+    // Each process gets its own grace (stop_grace, e.g. the logger writing its outputs), else
+    // the launch's grace_period.
+    const double now = monotonic_s();
+    for (auto& c : children_) {
+      c.kill_at = now + (c.spec->stop_grace_s >= 0 ? c.spec->stop_grace_s : spec_.grace_period_s);
+    }
     kill_all(SIGTERM);
-    if (spec_.grace_period_s <= 0) kill_all(SIGKILL);
+    kill_overdue(now);
+  }
+
+  void kill_overdue(double now) {
+    for (auto& c : children_) {
+      if (c.state != Child::State::kRunning || c.got_sigkill || now < c.kill_at) continue;
+      ::kill(-c.pid, SIGKILL);
+      c.got_sigkill = true;
+    }
   }
 
   void kill_all(int sig) {
@@ -531,7 +547,6 @@ class Supervisor {
   sigset_t old_mask_{};
   Phase phase_ = Phase::kRunning;
   double start_time_ = 0.0;
-  double kill_deadline_ = 0.0;
   double drain_deadline_ = -1.0;
   bool sigkill_sent_ = false;
   std::string failure_;

@@ -30,7 +30,7 @@ namespace skyarm::tools {
 
 struct LauncherOptions {
   double duration_s = 0.0;  ///< > 0: stop everything after this long (as on Ctrl-C)
-  bool verbose = true;      ///< print the launcher's start/exit messages
+  bool verbose = true;      ///< print the launcher's start/exit messages; false also sets SKYARM_QUIET=1 for the children
 };
 
 /// Runs the launch to completion and returns the process exit code (0 or 1). Must be called
