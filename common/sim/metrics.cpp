@@ -74,6 +74,20 @@ RunMetrics compute_metrics(const std::vector<StepRecord>& records, const Scenari
   m.t0 = t0;
   m.duration = records.back().t - records.front().t;
 
+  // The first step that left the finite world (NaN, inf, or absurdly large): divergence.
+  std::size_t n_ok = n;
+  for (std::size_t k = 0; k < n; ++k) {
+    const StepRecord& r = records[k];
+    const bool finite = r.eta.allFinite() && r.eta_dot.allFinite() && r.u.allFinite() && r.delta_hat.allFinite() &&
+                        r.S.allFinite() && r.eta.cwiseAbs().maxCoeff() < kDivergedBound &&
+                        r.u.cwiseAbs().maxCoeff() < kDivergedBound;
+    if (!finite) {
+      n_ok = k;
+      m.diverged_at = r.t;
+      break;
+    }
+  }
+
   std::vector<double> times(n), w_max(n), s_norm(n), err_norm(n);
   std::array<std::vector<double>, dynamics::kDof> w_i;
   for (auto& v : w_i) v.resize(n);
@@ -87,7 +101,10 @@ RunMetrics compute_metrics(const std::vector<StepRecord>& records, const Scenari
     err_norm[k] = (r.delta - r.delta_hat).allFinite() ? (r.delta - r.delta_hat).norm()
                                                        : std::numeric_limits<double>::infinity();
     for (int i = 0; i < dynamics::kDof; ++i) {
-      w_i[i][k] = w[i];
+      w_i[i][k] = std::isfinite(w[i]) ? w[i] : std::numeric_limits<double>::infinity();
+    }
+    if (k >= n_ok) continue;  // diverged: the integral metrics stop before it
+    for (int i = 0; i < dynamics::kDof; ++i) {
       CoordinateMetrics& c = m.coordinates[i];
       c.iae += std::abs(w[i]) * h;
       c.ise += w[i] * w[i] * h;

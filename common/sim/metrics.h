@@ -72,10 +72,18 @@ struct RunMetrics {
   /// Theorem 1 needs below observer.sigma. Above sigma, a violated observer guarantee is the
   /// theorem's assumption failing, not the observer.
   double max_disturbance_rate = 0.0;
+  /// Sim time of the first step whose state, command or estimate is non-finite or beyond
+  /// kDivergedBound: the loop diverged there. The integral metrics (IAE, ISE, energy,
+  /// chattering, peaks, disturbance rate) then cover the steps before it; settling times and
+  /// guarantees see the divergence (never settled, violated).
+  std::optional<double> diverged_at;
   Guarantee observer_guarantee;
   std::optional<Guarantee> pt_guarantee;         ///< PT-AFTSMC only
   std::optional<double> aftsmc_settling_bound;   ///< FTSMC/AFTSMC only: Theorem 2's t_s1
 };
+
+/// |eta_i| (m or rad) or |u_i| beyond this is divergence, not flight.
+inline constexpr double kDivergedBound = 1e6;
 
 /// Throws std::invalid_argument if `records` is empty. `t0` is the contract's start (0 for a
 /// run from the initial state).

@@ -124,6 +124,8 @@ json to_json(const RunMetrics& m) {
   guarantees.push_back(to_json(m.observer_guarantee));
   if (m.pt_guarantee) guarantees.push_back(to_json(*m.pt_guarantee));
   out["guarantees"] = guarantees;
+  out["diverged"] = m.diverged_at.has_value();
+  out["diverged_at"] = m.diverged_at ? json(*m.diverged_at) : json(nullptr);
   out["aftsmc_settling_bound"] =
       m.aftsmc_settling_bound ? number(*m.aftsmc_settling_bound) : json(nullptr);
   return out;
@@ -197,6 +199,28 @@ json summary_json(const Scenario& scenario, const std::string& scenario_yaml,
                   const std::vector<RunMetrics>& runs,
                   const std::vector<double>& real_time_factors) {
   json out;
+  // Every number's unit (docs/metrics.md): keys by name, wherever they appear.
+  out["schema"] = "docs/metrics.md";
+  out["units"] = {{"t0", "s (sim time)"},
+                  {"duration", "s"},
+                  {"deadline", "s (sim time)"},
+                  {"settling_time", "s (sim time)"},
+                  {"settled_at", "s (sim time)"},
+                  {"diverged_at", "s (sim time)"},
+                  {"tracking_settling_time", "s (sim time)"},
+                  {"S_settling_time", "s (sim time)"},
+                  {"error_settling_time", "s (sim time)"},
+                  {"iae", "m*s (x, y, z) or rad*s (angles, joints); overall: their sum"},
+                  {"ise", "m^2*s or rad^2*s; overall: their sum"},
+                  {"peak_abs_u", "N (forces) or N*m (torques)"},
+                  {"control_energy", "N^2*s (forces and torques mixed)"},
+                  {"chattering", "N (total variation of the command, mixed)"},
+                  {"final_tracking_error", "m or rad (max_i |w_i|)"},
+                  {"final_error", "m/s^2, rad/s^2 (||delta - delta_hat||)"},
+                  {"max_disturbance_rate", "m/s^3, rad/s^3"},
+                  {"band, worst_after_deadline, margin", "the unit of the guarantee's quantity"},
+                  {"real_time_factor", "sim s per wall s"},
+                  {"saturated_steps", "count"}};
   out["scenario"] = to_json(scenario);
   out["scenario_yaml"] = scenario_yaml;
   json laws = json::object();

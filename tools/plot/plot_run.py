@@ -6,14 +6,21 @@ Reads <dir>/<law>.csv (columns: common/sim/output.h) and writes into <dir>:
   fig3_position.png      x, y, z: reference and each controller
   fig4_attitude.png      phi, theta, psi: reference and each controller
   fig5_joints.png        q1, q2: reference and each controller
-  tracking_error.png     |w_i| per coordinate (log scale), each controller, with t0+Tc2+Tc3 marked
-  observer_error.png     ||delta - delta_hat|| and ||S|| (log scale), with t0+Tc1 marked
+  tracking_error.png     |w_i| per coordinate (log scale), each controller, with t0+Tc2+Tc3 and the
+                         tracking band marked
+  observer_error.png     ||delta - delta_hat|| and ||S|| (log scale, one panel each), with t0+Tc1 and
+                         the observer band marked
+
+Every axis has its unit, every figure one shared legend, and the bands the verdicts use
+(docs/metrics.md) are drawn: --tracking-band / --observer-band, else the scenario's metrics
+from <dir>/summary.json, else 1e-2.
 
 Run with /usr/bin/python3 (Debian's python3-matplotlib). Exit codes: 0 ok, 2 bad input
 (missing CSV, bad column), 3 matplotlib or numpy missing.
 """
 import argparse
 import csv
+import json
 import os
 import sys
 
@@ -31,6 +38,8 @@ UNITS = {"x": "m", "y": "m", "z": "m", "phi": "rad", "theta": "rad", "psi": "rad
          "q1": "rad", "q2": "rad"}
 STYLES = {"ftsmc": ("tab:blue", "-."), "aftsmc": ("tab:green", "--"),
           "pt-aftsmc": ("tab:red", "-")}
+# The disturbance acts in generalized-acceleration units (docs/metrics.md).
+DUNITS = {c: ("m/s²" if UNITS[c] == "m" else "rad/s²") for c in UNITS}
 MAX_POINTS = 5000
 LABELS = {"ftsmc": "FTSMC", "aftsmc": "AFTSMC", "pt-aftsmc": "PT-AFTSMC"}
 
@@ -59,6 +68,32 @@ def column(run, name, path):
     return run[name]
 
 
+def shared_legend(fig, ax):
+    """One legend for every panel of the figure, above them (the panels share their curves)."""
+    handles, labels = ax.get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.965),
+               ncol=min(len(labels), 5), fontsize=8, frameon=False)
+
+
+def bands(args):
+    """(tracking, observer) bands: the flags, else <dir>/summary.json's scenario, else 1e-2."""
+    tracking, observer = 1e-2, 1e-2
+    path = os.path.join(args.dir, "summary.json")
+    if os.path.isfile(path):
+        try:
+            with open(path) as f:
+                metrics = json.load(f).get("scenario", {}).get("metrics", {})
+            tracking = float(metrics.get("tracking_band", tracking))
+            observer = float(metrics.get("observer_band", observer))
+        except (OSError, ValueError, AttributeError, TypeError):
+            pass
+    if args.tracking_band is not None:
+        tracking = args.tracking_band
+    if args.observer_band is not None:
+        observer = args.observer_band
+    return tracking, observer
+
+
 def tracking_figure(runs, coords, filename, title, out_dir):
     fig, axes = plt.subplots(len(coords), 1, figsize=(9, 2.6 * len(coords)), sharex=True)
     axes = np.atleast_1d(axes)
@@ -71,10 +106,10 @@ def tracking_figure(runs, coords, filename, title, out_dir):
                     label=LABELS.get(law, law))
         ax.set_ylabel("%s [%s]" % (c, UNITS[c]))
         ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    axes[0].set_title(title)
+    shared_legend(fig, axes[0])
+    fig.suptitle(title)
     axes[-1].set_xlabel("t [s]")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.savefig(os.path.join(out_dir, filename), dpi=120)
     plt.close(fig)
 
@@ -88,7 +123,12 @@ def main():
     parser.add_argument("--tc23", type=float, required=True,
                         help="PT-AFTSMC deadline t0 + Tc2 + Tc3, s")
     parser.add_argument("--title", default="", help="scenario name for the titles")
+    parser.add_argument("--tracking-band", type=float, default=None,
+                        help="band on |w_i| drawn in tracking_error.png (default: summary.json, else 1e-2)")
+    parser.add_argument("--observer-band", type=float, default=None,
+                        help="band on ||delta - delta_hat|| and ||S|| (default: summary.json, else 1e-2)")
     args = parser.parse_args()
+    tracking_band, observer_band = bands(args)
 
     runs = {}
     try:
@@ -114,15 +154,14 @@ def main():
         ax.plot(run["t"], run["delta_" + c], color="black", lw=1.2, label="delta (true)")
         ax.plot(run["t"], run["delta_hat_" + c], color="tab:red", ls="--", lw=1.1,
                 label="delta_hat")
-        ax.axvline(args.tc1, color="gray", ls=":", lw=1)
-        ax.set_ylabel(c)
+        ax.axvline(args.tc1, color="gray", ls=":", lw=1, label="t0 + Tc1")
+        ax.set_ylabel("delta_%s [%s]" % (c, DUNITS[c]))
         ax.grid(True, alpha=0.3)
-    axes[0, 0].legend(loc="best", fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle("%sdisturbance and observer estimate (%s run; dotted: t0 + Tc1)"
-                 % (prefix, LABELS.get(law, law)))
-    fig.tight_layout()
+    fig.suptitle("%sdisturbance and observer estimate (%s run)" % (prefix, LABELS.get(law, law)))
+    shared_legend(fig, axes[0, 0])
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.savefig(os.path.join(args.dir, "fig2_disturbance.png"), dpi=120)
     plt.close(fig)
 
@@ -140,34 +179,38 @@ def main():
             w = np.abs(run["eta_" + c] - run["eta_d_" + c])
             ax.semilogy(run["t"], np.maximum(w, 1e-12), color=color, ls=ls, lw=1,
                         label=LABELS.get(law, law))
-        ax.axvline(args.tc23, color="black", ls=":", lw=1)
-        ax.set_ylabel("|w_%s|" % c)
+        ax.axvline(args.tc23, color="black", ls=":", lw=1, label="t0 + Tc2 + Tc3 = %g s" % args.tc23)
+        ax.axhline(tracking_band, color="tab:purple", ls="--", lw=0.9, label="band %g" % tracking_band)
+        ax.set_ylabel("|w_%s| [%s]" % (c, UNITS[c]))
         ax.grid(True, alpha=0.3, which="both")
-    axes[0, 0].legend(loc="best", fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle("%stracking error |eta - eta_d| (dotted: t0 + Tc2 + Tc3 = %g s)"
-                 % (prefix, args.tc23))
-    fig.tight_layout()
+    fig.suptitle("%stracking error |eta - eta_d|" % prefix)
+    shared_legend(fig, axes[0, 0])
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.savefig(os.path.join(args.dir, "tracking_error.png"), dpi=120)
     plt.close(fig)
 
-    # Observer error norms.
-    fig, ax = plt.subplots(figsize=(9, 4))
+    # Observer error norms: ||delta - delta_hat|| and the observer's own residual ||S||, one
+    # panel each (same colours per law), with the band the verdicts use.
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True)
     for law, run in runs.items():
         color, ls = STYLES.get(law, ("gray", ":"))
         err = np.sqrt(sum((run["delta_" + c] - run["delta_hat_" + c]) ** 2 for c in COORDS))
-        s = np.sqrt(sum(run["S_" + c] ** 2 for c in COORDS))
-        ax.semilogy(run["t"], np.maximum(err, 1e-12), color=color, ls=ls, lw=1,
-                    label="||delta - delta_hat|| " + LABELS.get(law, law))
-        ax.semilogy(run["t"], np.maximum(s, 1e-12), color=color, ls=":", lw=0.8,
-                    label="||S|| " + LABELS.get(law, law))
-    ax.axvline(args.tc1, color="black", ls=":", lw=1)
-    ax.set_xlabel("t [s]")
-    ax.set_title("%sobserver error (dotted: t0 + Tc1 = %g s)" % (prefix, args.tc1))
-    ax.grid(True, alpha=0.3, which="both")
-    ax.legend(loc="best", fontsize=7)
-    fig.tight_layout()
+        s_norm = np.sqrt(sum(run["S_" + c] ** 2 for c in COORDS))
+        axes[0].semilogy(run["t"], np.maximum(err, 1e-12), color=color, ls=ls, lw=1,
+                         label=LABELS.get(law, law))
+        axes[1].semilogy(run["t"], np.maximum(s_norm, 1e-12), color=color, ls=ls, lw=1,
+                         label=LABELS.get(law, law))
+    for ax, name in zip(axes, ("||delta - delta_hat||", "||S||")):
+        ax.axvline(args.tc1, color="black", ls=":", lw=1, label="t0 + Tc1 = %g s" % args.tc1)
+        ax.axhline(observer_band, color="tab:purple", ls="--", lw=0.9, label="band %g" % observer_band)
+        ax.set_ylabel("%s [m/s², rad/s²]" % name)
+        ax.grid(True, alpha=0.3, which="both")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle("%sobserver error and residual" % prefix)
+    shared_legend(fig, axes[0])
+    fig.tight_layout(rect=(0, 0, 1, 0.93))
     fig.savefig(os.path.join(args.dir, "observer_error.png"), dpi=120)
     plt.close(fig)
     return 0

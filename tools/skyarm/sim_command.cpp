@@ -12,8 +12,11 @@
 /// scenario file stays the one the distributed components read. With any of them the run also
 /// writes <out>/delays.yaml.
 ///
-/// Exit codes: 0 ok (a violated guarantee is a finding, reported, not a failure of the tool),
-/// 2 bad input (flags, scenario file), 1 runtime failure (cannot write, plotting failed).
+/// Exit codes: 0 ok (a violated guarantee or a diverged loop is a finding, reported, not a
+/// failure of the tool; with --strict it exits 1), 2 bad input (flags, scenario file), 1
+/// runtime failure (cannot write, plotting failed). A diverged loop (a non-finite or huge
+/// state, command or estimate) prints "DIVERGED at t = ..." and summary.json says
+/// "diverged_at"; its integral metrics cover the steps before (docs/metrics.md).
 
 #include <algorithm>
 #include <cerrno>
@@ -52,6 +55,7 @@ struct SimOptions {
   std::string delay_command = "0ms";
   bool delay_observer = true;
   bool compensation = false;
+  bool strict = false;  // exit 1 when a guarantee is violated or the loop diverged
 };
 
 /// "5ms", "0.5ms", "250us", "0.005s", "1000000ns" -> seconds. A bare number is rejected (the
@@ -195,6 +199,16 @@ int run_sim(const SimOptions& opt) {
                 format_time(m.observer_error_settling_time).c_str(), m.peak_abs_u, m.chattering,
                 rtf[i], verdicts.c_str());
   }
+  bool failed = false;
+  for (const sim::RunMetrics& m : metrics) {
+    if (m.diverged_at) {
+      std::printf("%s: DIVERGED at t = %.3f s (non-finite or |value| > %g); metrics cover the steps before\n",
+                  control::to_string(m.law), *m.diverged_at, sim::kDivergedBound);
+      failed = true;
+    }
+    if (m.observer_guarantee.verdict == sim::Verdict::kViolated) failed = true;
+    if (m.pt_guarantee && m.pt_guarantee->verdict == sim::Verdict::kViolated) failed = true;
+  }
   std::printf("per-coordinate tracking settling times (band %.1e):\n", scenario.metrics.tracking_band);
   for (const sim::RunMetrics& m : metrics) {
     std::printf("  %-10s", control::to_string(m.law));
@@ -207,6 +221,10 @@ int run_sim(const SimOptions& opt) {
 
   if (!opt.no_plots) make_plots(opt, scenario, laws);
   std::printf("outputs in %s\n", opt.out_dir.c_str());
+  if (opt.strict && failed) {
+    std::printf("--strict: exit 1 (a guarantee was violated or a loop diverged)\n");
+    return 1;
+  }
   return 0;
 }
 
@@ -223,6 +241,7 @@ void register_sim_commands(CLI::App& app, int* exit_code) {
       "--duration", [opt](double d) { opt->duration = d; },
       "Override the scenario's duration (s)");
   sim->add_flag("--no-plots", opt->no_plots, "Skip the PNG plots");
+  sim->add_flag("--strict", opt->strict, "exit 1 if a guarantee is violated or a loop diverged");
   sim->add_option("--csv-stride", opt->csv_stride, "Write every N-th sample to the CSVs")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -98,6 +99,36 @@ TEST_F(SkyarmSim, GoodRunWritesCsvAndSummary) {
   EXPECT_TRUE(summary["runs"].contains("pt-aftsmc"));
   // The run ends before Tc1 = 8 s: the guarantees cannot be checked, and say so.
   EXPECT_EQ(summary["runs"]["pt-aftsmc"]["guarantees"][0]["verdict"], "not evaluated");
+  EXPECT_EQ(summary["runs"]["pt-aftsmc"]["diverged"], false);
+  EXPECT_TRUE(summary.contains("units"));
+}
+
+TEST_F(SkyarmSim, ADivergingLoopIsReportedAndStrictExitsOne) {
+  // h = 0.05 s: the discrete loop of the paper's gains diverges.
+  std::string text;
+  {
+    std::ifstream in(std::string(SKYARM_SOURCE_DIR) + "/deploy/scenarios/paper.yaml");
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const std::string key = "control_period:";
+  const auto at = text.find("\n" + key);
+  ASSERT_NE(at, std::string::npos);
+  const auto eol = text.find('\n', at + 1);
+  text.replace(at + 1, eol - at - 1, key + " 0.05");
+  const std::string scenario = write("diverge.yaml", text);
+  const fs::path out = dir_ / "out";
+  const std::string args = "sim --scenario " + scenario + " --law pt-aftsmc --duration 10 --no-plots --out " + out.string();
+  const Result lenient = run(args);
+  ASSERT_EQ(lenient.exit_code, 0) << lenient.output;
+  EXPECT_NE(lenient.output.find("pt-aftsmc: DIVERGED at t = "), std::string::npos) << lenient.output;
+  EXPECT_EQ(lenient.output.find("nan"), std::string::npos) << lenient.output;
+  std::ifstream js(out / "summary.json");
+  const nlohmann::json summary = nlohmann::json::parse(js);
+  EXPECT_EQ(summary["runs"]["pt-aftsmc"]["diverged"], true);
+  EXPECT_TRUE(summary["runs"]["pt-aftsmc"]["diverged_at"].is_number());
+  EXPECT_TRUE(summary["runs"]["pt-aftsmc"]["overall"]["chattering"].is_number());
+  const Result strict = run(args + " --strict");
+  EXPECT_EQ(strict.exit_code, 1) << strict.output;
 }
 
 }  // namespace

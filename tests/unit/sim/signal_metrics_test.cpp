@@ -115,6 +115,31 @@ TEST(Metrics, ADivergedRunViolatesItsGuaranteesInsteadOfHoldingThem) {
   EXPECT_TRUE(std::isinf(m.pt_guarantee->worst_after_deadline));
   EXPECT_EQ(m.observer_guarantee.verdict, Verdict::kViolated);
   EXPECT_FALSE(m.tracking_settling_time.has_value());
+  // The divergence is reported with its time; the integral metrics cover the steps before it
+  // (finite, not NaN).
+  ASSERT_TRUE(m.diverged_at.has_value());
+  EXPECT_DOUBLE_EQ(*m.diverged_at, 1.5);
+  EXPECT_TRUE(std::isfinite(m.chattering));
+  EXPECT_TRUE(std::isfinite(m.iae));
+  EXPECT_TRUE(std::isfinite(m.control_energy));
+}
+
+TEST(Metrics, AHugeButFiniteStateIsDivergenceToo) {
+  Scenario s = paper_scenario();
+  std::vector<StepRecord> rec(5);
+  for (int k = 0; k < 5; ++k) {
+    rec[k].t = 0.001 * k;
+    rec[k].u = VectorN::Constant(static_cast<double>(k));
+  }
+  rec[3].eta[0] = 1e9;  // metres: not flight
+  rec[4].u[1] = std::numeric_limits<double>::infinity();
+  const RunMetrics m = compute_metrics(rec, s, control::Law::kPtAftsmc);
+  ASSERT_TRUE(m.diverged_at.has_value());
+  EXPECT_DOUBLE_EQ(*m.diverged_at, 0.003);
+  EXPECT_NEAR(m.chattering, 2.0 * std::sqrt(8.0), 1e-12);  // steps 1 and 2 only
+  rec[3].eta[0] = 0.0;
+  rec[4].u[1] = 4.0;
+  EXPECT_FALSE(compute_metrics(rec, s, control::Law::kPtAftsmc).diverged_at.has_value());
 }
 
 TEST(Metrics, IntegralsPeaksAndGuaranteesFromRecords) {
