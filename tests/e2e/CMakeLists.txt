@@ -58,6 +58,10 @@ add_dependencies(security_e2e_test skyarm plant observer controller reference lo
 # Guarantee monitor (issue 4): promises held / broken by latency, SIGSTOP deadline alarms, start watchdog.
 skyarm_add_test(monitor_e2e_test SOURCES monitor_test.cpp LIBS skyarm_runtime nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 180 RUN_SERIAL)
 add_dependencies(monitor_e2e_test plant observer controller reference monitor)
+# The demo launch re-checked: recording from step 0, recheck = live, partial files, Ctrl-C outputs.
+skyarm_add_test(demo_recheck_e2e_test SOURCES demo_recheck_test.cpp
+  LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 300 RUN_SERIAL)
+add_dependencies(demo_recheck_e2e_test skyarm plant observer controller reference logger monitor)
 add_dependencies(launch_file_test monitor)  # the shipped launch files start the monitor
 # The compose file's networks (two bridges, the router, routes, initial peers) emulated with namespaces: the loop runs across them.
 add_test(NAME docker_compose_netns_e2e COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/docker/compose-netns.py --build ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/compose-netns --duration 4 --netem delay=2ms --domain auto)

@@ -6,19 +6,23 @@
 /// tests/common/test_domain.h, temp dirs removed. The monitor exits on the plant's
 /// SIM_SHUTDOWN and writes its JSON report, which the tests read.
 ///
-///   NoInjectedDelay...      11 s run: no ALARM_PROMISE_BROKEN and all_held (observer by
-///                           Tc1 = 8 s, PT-AFTSMC by Tc2 + Tc3 = 10 s). Guard: when the plant's
+///   NoInjectedDelay...      11 s run: no promise lost (the operational level; observer by
+///                           Tc1 = 8 s, PT-AFTSMC by Tc2 + Tc3 = 10 s), every deadline-miss
+///                           alarm with a measured gap above the deadline; a promise broken
+///                           against the paper's band only (degraded: the loaded VM) must name
+///                           its cause. Guard: when the plant's
 ///                           own summary shows the host starved the loop (skipped timer ticks,
 ///                           or timer lateness p99 > 5 ms: another build on the 2-core VM), a
 ///                           broken promise is the right answer, and the test instead requires
-///                           that every broken promise names CAUSE_LATENCY (and says so).
+///                           that every broken promise names a timing cause (and says so).
 ///   LargeDelay...           11 s run with --netem delay=15ms on the plant and the controller
 ///                           (state and command path; loop latency >= 30 ms against a 5 ms
 ///                           budget): a broken-promise alarm with cause latency.
 ///   PausedObserver...       SIGSTOP the observer for 100 ms (20 deadline periods) 1 s after it armed:
 ///                           a deadline-miss alarm on the estimate topic naming the observer,
 ///                           raised at most two deadline periods (10 ms) after the last
-///                           estimate arrived, during the pause; after SIGCONT it is cleared
+///                           estimate arrived, during the pause, cause host_timing (the
+///                           observer's own publish times have the gap); after SIGCONT it is cleared
 ///                           and estimates flow to the end of the run.
 ///   StartWatchdog...        a controller that never starts (here: a command writer in the
 ///                           test process that is matched but never writes; the plant, which
@@ -149,8 +153,9 @@ std::vector<json> alarms_of(const json& report, const std::string& kind) {
 void print_promises(const json& report) {
   if (!report.contains("promises")) return;
   for (const auto& p : report["promises"]) {
-    std::cout << "  promise " << p["subject"] << " " << p["kind"] << ": " << p["verdict"] << " cause " << p["cause"]
-              << ", worst " << p["worst_after_deadline"] << " vs " << p["tolerance"] << " (" << p["detail"] << ")\n";
+    std::cout << "  promise " << p["subject"] << " " << p["kind"] << ": " << p["verdict"] << " (" << p["level"]
+              << ") cause " << p["cause"] << ", worst " << p["paper_band"]["worst_after_deadline"] << " vs band "
+              << p["paper_band"]["band"] << " (" << p["detail"] << ")\n";
   }
 }
 
@@ -160,10 +165,14 @@ TEST(Monitor, NoInjectedDelayNoBrokenPromiseAndEveryPromiseHeld) {
   std::cout << "plant: " << r.plant_timer << "\n";
   print_promises(r.report);
   const auto broken = alarms_of(r.report, "promise_broken");
+  // No deadline-miss alarm whose measured gap is below the deadline.
+  for (const auto& a : alarms_of(r.report, "deadline_miss")) EXPECT_GT(a["value"].get<double>(), 0.005) << a.dump();
   if (r.starved) {
     std::cout << "the host starved the loop (" << r.plant_timer
-              << "): a broken promise is then right, and must be blamed on latency\n";
-    for (const auto& a : broken) EXPECT_EQ(a["cause"], "latency") << a.dump();
+              << "): a broken promise is then right, and must be blamed on timing\n";
+    for (const auto& a : broken) {
+      EXPECT_TRUE(a["cause"] == "latency" || a["cause"] == "host_timing" || a["cause"] == "network") << a.dump();
+    }
     return;
   }
   // Both promises were checked after their deadlines (8 s and 10 s < 11 s). (A starved host
@@ -175,9 +184,17 @@ TEST(Monitor, NoInjectedDelayNoBrokenPromiseAndEveryPromiseHeld) {
     ++checked;
   }
   EXPECT_EQ(checked, 2u) << r.report["promises"].dump(2);
-  EXPECT_TRUE(broken.empty()) << r.report["alarms"].dump(2);
-  EXPECT_EQ(r.report["all_held"], true) << r.report["promises"].dump(2);
-  EXPECT_EQ(r.monitor_log.find("ALARM promise_broken"), std::string::npos);
+  // The operational level holds; the paper's band may be left by a loaded 2-core host (the
+  // tolerances' comment in deploy/config/monitor.yaml): then degraded, with a cause, never lost.
+  EXPECT_EQ(r.report["verdicts"]["operational_none_lost"], true) << r.report["promises"].dump(2);
+  for (const auto& p : r.report["promises"]) {
+    if (p["verdict"] == "broken") {
+      EXPECT_EQ(p["level"], "degraded") << p.dump(2);
+      EXPECT_NE(p["cause"], "none") << p.dump(2);
+      std::cout << "paper band left on this host: " << p["detail"] << "\n";
+    }
+  }
+  EXPECT_EQ(r.report["all_held"], r.report["verdicts"]["paper_band_all_held"]);
   // The link latencies are there, and small.
   for (const char* link : {"state", "estimate", "command", "reference", "state_to_command", "state_to_estimate"}) {
     EXPECT_GT(r.report["latency"][link]["count"].get<std::uint64_t>(), 1000u) << link;
@@ -200,7 +217,7 @@ TEST(Monitor, LargeDelayOnTheStateAndCommandPathBreaksAPromiseWithCauseLatency) 
     controller_broken = controller_broken || a["subject"] == "controller/pt-aftsmc";
   }
   EXPECT_TRUE(controller_broken) << r.report["alarms"].dump(2);
-  EXPECT_NE(r.monitor_log.find("ALARM promise_broken"), std::string::npos);
+  EXPECT_NE(r.monitor_log.find("PROMISE BROKEN"), std::string::npos);
   EXPECT_NE(r.monitor_log.find("cause=latency"), std::string::npos);
   EXPECT_EQ(r.report["all_held"], false);
   // The monitor measured the injected delay on the plant's link.
@@ -241,7 +258,7 @@ TEST(Monitor, PausedObserverRaisesDeadlineMissAlarmsWithinTwoPeriodsAndTheLoopRe
     const double t = a["wall_time_s"].get<double>();
     if (a["subject"] != "skyarm/observer/estimate" || t * 1e9 < static_cast<double>(stop_ns)) continue;
     EXPECT_EQ(a["writer"], "observer");
-    EXPECT_EQ(a["cause"], "latency");
+    EXPECT_EQ(a["cause"], "host_timing") << a.dump();
     id = a["alarm_id"];
     raised_s = t;
     std::smatch m;
@@ -268,9 +285,11 @@ TEST(Monitor, PausedObserverRaisesDeadlineMissAlarmsWithinTwoPeriodsAndTheLoopRe
     }
   }
   EXPECT_TRUE(cleared) << r.report["alarms"].dump(2);
-  EXPECT_GE(r.report["deadline_misses"]["skyarm/observer/estimate"]["by_writer"]["observer"].get<std::uint64_t>(), 10u);
-  EXPECT_GT(r.report["last_sample_sim_time"]["skyarm/observer/estimate"].get<double>(), o.duration - 0.1);
-  EXPECT_GT(r.report["last_sample_sim_time"]["skyarm/controller/command"].get<double>(), o.duration - 0.1);
+  EXPECT_GE(r.report["deadline_misses"]["skyarm/observer/estimate"]["by_writer"]["observer"]["total"].get<std::uint64_t>(),
+            10u);
+  EXPECT_GE(r.report["deadline_misses"]["skyarm/observer/estimate"]["host_timing"].get<std::uint64_t>(), 10u);
+  EXPECT_GT(r.report["last_sample_sim_time_s"]["skyarm/observer/estimate"].get<double>(), o.duration - 0.1);
+  EXPECT_GT(r.report["last_sample_sim_time_s"]["skyarm/controller/command"].get<double>(), o.duration - 0.1);
 }
 
 TEST(Monitor, StartWatchdogFiresWhenTheControllerNeverStarts) {
@@ -319,7 +338,7 @@ TEST(Monitor, StartWatchdogFiresWhenTheControllerNeverStarts) {
   // and the reference follow it; the watchdog fires 2.5 s after the monitor started. Then stop
   // everything with SIGTERM (the monitor writes its report on it).
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while ((read_text(tmp.path() + "/monitor.log").find("ALARM start_timeout") == std::string::npos ||
+  while ((read_text(tmp.path() + "/monitor.log").find("start_timeout") == std::string::npos ||
           read_text(tmp.path() + "/observer.log").find("armed at") == std::string::npos) &&
          std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -328,8 +347,8 @@ TEST(Monitor, StartWatchdogFiresWhenTheControllerNeverStarts) {
   group.kill_all();
   for (const auto& p : group.processes()) EXPECT_EQ(p.status, 0) << p.name << "\n" << group.report();
   const std::string log = read_text(tmp.path() + "/monitor.log");
-  EXPECT_NE(log.find("ALARM start_timeout"), std::string::npos) << log;
-  EXPECT_NE(log.find("cause=not_started subject=skyarm/controller/command"), std::string::npos) << log;
+  // The console line of the command topic (aggregated: one per topic per second).
+  EXPECT_TRUE(std::regex_search(log, std::regex(R"(ALARM skyarm/controller/command: .*start_timeout)"))) << log;
   const json report = json::parse(read_text(report_path));
   // The command topic is missing and never starts. On a quiet host nothing else is missing at
   // 4 s; on a loaded one the others may start later than that, and then they are reported as

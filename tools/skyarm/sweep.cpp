@@ -214,7 +214,15 @@ void read_run_outputs(const std::string& summary_path, const std::string& monito
       for (const json& p : report.at("promises")) {
         if (p.value("verdict", "") == "broken") {
           row->monitor_verdict = "broken";
-          add_note(row, "monitor: " + p.value("subject", "?") + " broken, cause " + p.value("cause", "?"));
+          std::string note = "monitor: " + p.value("subject", "?") + " broken (" + p.value("level", "?") + "), cause " +
+                             p.value("cause", "?");
+          // The alarm of the first sample over the band (docs/monitor.md): when, against the deadline.
+          if (p.contains("paper_band") && p.at("paper_band").value("first_violation_t_s", json()).is_number()) {
+            note += ", first violation and alarm at t = " +
+                    fmt_g(p.at("paper_band").at("first_violation_t_s").get<double>(), "%.3f") + " s (deadline " +
+                    fmt_g(p.value("deadline_s", 0.0), "%.3f") + " s)";
+          }
+          add_note(row, note);
         }
       }
     }
