@@ -270,6 +270,22 @@ processes:
   EXPECT_EQ(::access(out.c_str(), F_OK), 0) << "--out directory not created";
 }
 
+TEST(Launcher, QuietTellsTheChildrenToPrintOnlyTheirVerdicts) {
+  TempDir dir;
+  const std::string file = dir.file("quiet.yaml", R"(
+processes:
+  - name: show
+    executable: sh
+    args: [-c, "echo quiet=$$SKYARM_QUIET"]
+)");
+  Subprocess quiet({skyarm_binary(), "launch", "-q", file});
+  ASSERT_TRUE(quiet.wait(20)) << quiet.all();
+  EXPECT_NE(quiet.out().find("[show] quiet=1"), std::string::npos) << quiet.all();
+  Subprocess normal({skyarm_binary(), "launch", file});
+  ASSERT_TRUE(normal.wait(20)) << normal.all();
+  EXPECT_NE(normal.out().find("[show] quiet=\n"), std::string::npos) << normal.all();
+}
+
 struct BadFile {
   const char* name;
   const char* yaml;

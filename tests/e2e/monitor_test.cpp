@@ -166,7 +166,7 @@ TEST(Monitor, NoInjectedDelayNoBrokenPromiseAndEveryPromiseHeld) {
   print_promises(r.report);
   const auto broken = alarms_of(r.report, "promise_broken");
   // No deadline-miss alarm whose measured gap is below the deadline.
-  for (const auto& a : alarms_of(r.report, "deadline_miss")) EXPECT_GT(a["value"].get<double>(), 0.005) << a.dump();
+  for (const auto& a : alarms_of(r.report, "deadline_miss")) EXPECT_GE(a["value"].get<double>(), 0.005) << a.dump();
   if (r.starved) {
     std::cout << "the host starved the loop (" << r.plant_timer
               << "): a broken promise is then right, and must be blamed on timing\n";

@@ -521,7 +521,29 @@ int recheck(const RecheckOptions& o) {
   std::int64_t last_ns = 0;
   double last_sim_time = 0.0;
   bool shutdown = false;
-  while (std::optional<mcap::Message> m = reader->next()) {
+  // The recorder writes each topic's queued samples in turn, so the file is in arrival order
+  // per topic but not across topics: re-order by log time within kReorder_ns before feeding,
+  // as the live monitor sees them (its time rules must not run ahead of a topic's samples).
+  constexpr std::uint64_t kReorder_ns = 500'000'000;
+  std::multimap<std::uint64_t, mcap::Message> pending;
+  bool file_done = false;
+  auto next_in_time_order = [&]() -> std::optional<mcap::Message> {
+    while (!file_done && (pending.empty() || pending.rbegin()->first - pending.begin()->first < kReorder_ns)) {
+      std::optional<mcap::Message> m = reader->next();
+      if (!m) {
+        file_done = true;
+        break;
+      }
+      const std::uint64_t t = m->log_time;
+      pending.emplace(t, std::move(*m));
+    }
+    if (pending.empty()) return std::nullopt;
+    auto first = pending.begin();
+    mcap::Message m = std::move(first->second);
+    pending.erase(first);
+    return m;
+  };
+  while (std::optional<mcap::Message> m = next_in_time_order()) {
     const std::int64_t t = static_cast<std::int64_t>(m->log_time);
     if (!mon) mon.emplace(config, t);
     if (topic_of.find(m->channel_id) == topic_of.end()) {
