@@ -88,8 +88,11 @@ class QueueReader {
       while (r->take_next_sample(&scratch_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
         ++taken;
-        const std::int64_t now = runtime::wall_ns();
+        // Stamped under the queue's lock: a sample the loop's drain did not find was stamped
+        // after that drain began, so after the loop's `now` (its silence rule stays consistent
+        // with the receive times, whatever this thread's scheduling).
         std::lock_guard<std::mutex> lock(owner_->mutex_);
+        const std::int64_t now = runtime::wall_ns();
         if (owner_->queue_.size() >= kMaxQueue) {
           ++owner_->dropped_;
           continue;
@@ -403,8 +406,8 @@ struct MonitorNode::Impl {
       if (shutdown_seen) break;
       waker.wait_for_change(g, std::chrono::milliseconds(1));
     }
-    pump();
     const std::int64_t end = runtime::wall_ns();
+    pump();
     mon.tick(end);
     mon.finish(end);
     publish_alarms();

@@ -9,7 +9,7 @@
 # The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger then
 # writes its outputs (and the MCAP recording of every topic, <out>/run.mcap) and its exit ends
 # the launch (the others are stopped). Ctrl-C stops everything: each process gets grace_period
-# (5 s) between SIGTERM and SIGKILL, the logger its stop_grace (30 s) to write every output.
+# (5 s) between SIGTERM and SIGKILL, the logger its stop_grace (60 s) to write every output.
 name: demo
 grace_period: 5
 vars:
@@ -47,8 +47,9 @@ processes:
            --log-level, "${log_level}", --out, "${out}", --mcap, "${out}/run.mcap"]
     exit_ends_launch: true
     # On Ctrl-C the logger closes the MCAP, then writes the CSV, summary.json and the figures
-    # (a matplotlib run: 3-10 s on a loaded 2-core host); it gets up to 30 s before SIGKILL.
-    stop_grace: 30
+    # (a matplotlib run: 19 s at a load average of 17 on the shared 2-core VM, over 30 s at
+    # 20+); it gets up to 60 s before SIGKILL.
+    stop_grace: 60
   # The guarantee monitor (components/monitor/node.h): deadline misses, link latency, the
   # observer's and PT-AFTSMC's promises; alarms on skyarm/monitor/alarm; it exits on the
   # plant's SIM_SHUTDOWN and writes its report.

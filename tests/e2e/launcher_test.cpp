@@ -181,7 +181,8 @@ processes:
 
 TEST(Launcher, AProcessWithItsOwnStopGraceGetsThatLongToFinish) {
   // A process that needs 1.5 s after SIGTERM to write its outputs (the logger) keeps them with
-  // stop_grace: 5, while the launch's grace_period (0.5 s) still bounds a stubborn one.
+  // stop_grace: 5, while the launch's grace_period (0.5 s) still bounds a stubborn one
+  // (names of one length: the launcher pads its prefixes to the longest).
   TempDir dir;
   const std::string m = marker("slowstop");
   const std::string done = dir.path() + "/outputs_written";
@@ -192,20 +193,20 @@ processes:
     executable: sh
     args: [-c, "trap 'sleep 1.5; touch )" + done + R"(; exit 0' TERM; echo ready; while true; do sleep 0.1; done"]
     stop_grace: 5
-  - name: stubborn
+  - name: mulish
     executable: sh
     args: [-c, "trap '' TERM; echo ready; sleep )" + m + R"("]
 )");
   Subprocess launch({skyarm_binary(), "launch", file});
   ASSERT_TRUE(launch.wait_for_output("[writer] ready", 10)) << launch.all();
-  ASSERT_TRUE(launch.wait_for_output("[stubborn] ready", 10)) << launch.all();
+  ASSERT_TRUE(launch.wait_for_output("[mulish] ready", 10)) << launch.all();
   launch.signal(SIGINT);
   const auto status = launch.wait(20);
   ASSERT_TRUE(status) << launch.all();
   EXPECT_EQ(exit_code(*status), 0) << launch.all();
   EXPECT_TRUE(std::ifstream(done).good()) << "the writer was killed before it finished\n" << launch.all();
   EXPECT_EQ(launch.err().find("writer did not stop within the grace period"), std::string::npos) << launch.all();
-  EXPECT_NE(launch.err().find("stubborn did not stop within the grace period"), std::string::npos) << launch.all();
+  EXPECT_NE(launch.err().find("mulish did not stop within the grace period"), std::string::npos) << launch.all();
   EXPECT_TRUE(wait_until_gone(m, 5).empty());
   kill_marked(m);
 }
