@@ -9,8 +9,8 @@
 #
 # The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger then
 # writes its outputs (and the MCAP recording of every topic, <out>/run.mcap) and its exit ends
-# the launch (the others are stopped). Ctrl-C stops
-# everything (the logger still writes what it recorded).
+# the launch (the others are stopped). Ctrl-C stops everything: each process gets grace_period
+# (5 s) between SIGTERM and SIGKILL, the logger its stop_grace (60 s) to write every output.
 name: demo
 grace_period: 5
 vars:
@@ -28,6 +28,11 @@ vars:
   # memory + UDPv4 gets every sample twice, which costs 1.55x the CPU (bench/RESULTS.md,
   # "Recorder"). Realtime only: see docs/decisions.md for why lockstep.yaml does not.
   recorder_participant_profile: skyarm_participant_udp
+  # The monitor too: its readers have data-sharing off for the same reason (they copy every
+  # sample as it arrives; with data-sharing a loaded host lost a third of the states to the
+  # writer's keep-last-1 pool), and on UDPv4 only each sample arrives once (bench/RESULTS.md,
+  # "Demo CPU").
+  monitor_participant_profile: skyarm_participant_udp
   config_dir: ${launch_dir}/../config
   law: pt-aftsmc
   mode: realtime
@@ -37,6 +42,11 @@ vars:
   bridge: "0"
   bridge_port: "8765"
   bridge_address: 127.0.0.1
+  # The plant's first step waits for every reader of the state (observer, reference,
+  # controller, logger, monitor) and of the truth (logger, monitor): the recording and the
+  # monitor's checks start at step 0. A launch without the logger or the monitor lowers these.
+  min_state_readers: "5"
+  min_truth_readers: "2"
 processes:
   # Readers first, so nothing the plant publishes is missed; the plant waits for its readers
   # anyway (startup requirements), the delays only keep the start-up log readable.
@@ -48,14 +58,18 @@ processes:
            --config, "${config_dir}/logger.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --out, "${out}", --mcap, "${out}/run.mcap"]
     exit_ends_launch: true
+    # On Ctrl-C the logger closes the MCAP, then writes the CSV, summary.json and the figures
+    # (a matplotlib run: 19 s at a load average of 17 on the shared 2-core VM, over 30 s at
+    # 20+); it gets up to 60 s before SIGKILL.
+    stop_grace: 60
   # The guarantee monitor (components/monitor/node.h): deadline misses, link latency, the
   # observer's and PT-AFTSMC's promises; alarms on skyarm/monitor/alarm; it exits on the
   # plant's SIM_SHUTDOWN and writes its report.
   - name: monitor
     executable: monitor
     args: [--sched-policy, "${sched_policy}", --sched-priority, "30", "--lock-memory=${lock_memory}",
-           --mode, "${mode}", --domain, "${domain}",
-           --profiles, "${profiles}", --participant-profile, "${participant_profile}",
+           --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
+           --profiles, "${profiles}", --participant-profile, "${monitor_participant_profile}",
            --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
            --report, "${out}/monitor_report.json"]
   # Optional: the live view. UDPv4 only, like the recorder (its readers have data-sharing off).
@@ -94,4 +108,5 @@ processes:
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/plant.yaml", --startup-timeout, "${startup_timeout}",
-           --log-level, "${log_level}"]
+           --log-level, "${log_level}",
+           --min-state-readers, "${min_state_readers}", --min-truth-readers, "${min_truth_readers}"]
