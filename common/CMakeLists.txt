@@ -10,6 +10,8 @@ add_subdirectory(stats)
 add_subdirectory(monitor)
 # MCAP recording format (writer, reader, ros2msg schemas; libzstd, no DDS).
 add_subdirectory(mcap)
+# Hot-swap supervision: failover policy and command blend (docs/failover.md; no DDS).
+add_subdirectory(supervision)
 if(SKYARM_WITH_DDS)
   add_subdirectory(runtime)
   add_subdirectory(convert)
