@@ -3,7 +3,8 @@
 add_library(skyarm_component_common INTERFACE)
 target_include_directories(skyarm_component_common INTERFACE ${PROJECT_SOURCE_DIR})
 target_link_libraries(skyarm_component_common INTERFACE
-  skyarm_runtime skyarm_convert skyarm_sim skyarm_config skyarm_control skyarm_dynamics)
+  skyarm_runtime skyarm_convert skyarm_sim skyarm_config skyarm_control skyarm_dynamics
+  skyarm_supervision)
 
 foreach(component plant observer controller reference logger)
   add_library(skyarm_${component}_node STATIC ${component}/node.cpp)

@@ -9,6 +9,7 @@
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/runtime/yaml_config.h"
+#include "common/supervision/failover_policy.h"
 #include "components/common/node_util.h"
 
 namespace skyarm::components {
@@ -36,7 +37,13 @@ ControllerConfig ControllerConfig::load(const std::string& path) {
   rt.number("peer_timeout", &c.peer_timeout, runtime::YamlReader::positive());
   rt.number("stall_recovery", &c.stall_recovery, runtime::YamlReader::non_negative());
   rt.number("stall_after", &c.stall_after, runtime::YamlReader::positive());
+  rt.number("takeover_confirm", &c.takeover_confirm, runtime::YamlReader::positive());
   rt.finish();
+  if (c.takeover_confirm >= c.peer_timeout) {
+    throw config::ConfigError(path, "realtime.takeover_confirm",
+                              "= " + std::to_string(c.takeover_confirm) + ": must be < realtime.peer_timeout (" +
+                                  std::to_string(c.peer_timeout) + ")");
+  }
   auto comp = r.section("compensation");  // latency compensation (compensation.h)
   comp.boolean("enabled", &c.compensation.enabled);
   comp.integer("substeps", &c.compensation.substeps, 1, 100);
@@ -86,10 +93,11 @@ struct ControllerNode::Impl {
   std::uint32_t epoch = 0;
   std::uint64_t last_k = 0;
   bool acted_on_newest = true;
-  std::map<std::string, std::pair<int, std::int64_t>> peers;  // id -> (strength, last seen ns)
-
   // Hot swap (node.h "Hot swap").
+  supervision::FailoverPolicy policy;          // peers, strength, who may write (docs/failover.md)
   int strength = 0;                            // current OWNERSHIP_STRENGTH of command_writer
+  bool writing = true;                         // the last decision let it write
+  std::uint64_t withheld = 0;                  // commands computed and not written (standby of another law)
   std::vector<msg::SwitchRequest> requests;
   std::uint64_t switch_request_id = msg::kNoInput;
   std::uint32_t stalls = 0;
@@ -117,7 +125,8 @@ struct ControllerNode::Impl {
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         switch_reader(participant, mode, &waker, ReaderMode::kQueue),
         command_writer(participant, mode, {}, c.strength, &waker),
-        status_writer(participant, mode) {
+        status_writer(participant, mode),
+        policy(c.id, control::to_string(c.law), c.strength, failover_config(c)) {
     command_msg.controller_id(cfg.id);
     command_msg.law(control::to_string(cfg.law));
     status_msg.controller_id(cfg.id);
@@ -125,6 +134,19 @@ struct ControllerNode::Impl {
     strength = c.strength;
     law_running = cfg.shadow;
   }
+
+  static supervision::FailoverConfig failover_config(const ControllerConfig& c) {
+    supervision::FailoverConfig f;
+    f.peer_timeout = seconds(c.peer_timeout);
+    f.confirm_time = seconds(c.takeover_confirm);
+    return f;
+  }
+  static supervision::Duration seconds(double s) {
+    // Clamped: a non-finite or negative age from the wire is not a duration.
+    if (!(s >= 0.0)) s = 0.0;
+    return std::chrono::duration_cast<supervision::Duration>(std::chrono::duration<double>(std::min(s, 3600.0)));
+  }
+  static supervision::Duration now_d() { return supervision::Duration(runtime::monotonic_ns()); }
 
   void reject(const char* what, const std::string& why) {
     ++rejected;
@@ -164,20 +186,13 @@ struct ControllerNode::Impl {
       }
     }
     while (peer_reader.take_newer(&peer_rx, &peer_seen)) {
-      if (peer_rx.sample.controller_id().to_string() != cfg.id) {
-        peers[peer_rx.sample.controller_id().to_string()] = {peer_rx.sample.strength(), peer_rx.receive_ns};
-      }
+      policy.on_peer(peer_rx.sample.controller_id().to_string(), peer_rx.sample.law().to_string(),
+                     peer_rx.sample.strength(), supervision::Duration(peer_rx.receive_ns));
     }
   }
 
   /// No controller with a higher strength published a status within peer_timeout (+ `extra_ns`).
-  bool strongest(std::int64_t extra_ns = 0) const {
-    const std::int64_t now = runtime::monotonic_ns();
-    for (const auto& [id, p] : peers) {
-      if (p.first > strength && now - p.second < static_cast<std::int64_t>(cfg.peer_timeout * 1e9) + extra_ns) return false;
-    }
-    return true;
-  }
+  bool strongest() const { return policy.strongest(now_d()); }
 
   /// Active = the plant applies our commands (its newest state's applied_controller); before
   /// the plant applied anything: the strongest live controller.
@@ -199,13 +214,8 @@ struct ControllerNode::Impl {
       }
       switch_request_id = r.request_id();
       ++switches;
-      int top = strength;
-      bool above_all = true;
-      for (const auto& [id, p] : peers) {
-        top = std::max(top, p.first);
-        if (p.first >= strength) above_all = false;
-      }
-      if (above_all) {
+      const int top = policy.max_known_strength();
+      if (policy.above_all_known()) {
         spdlog::info("switch request {}: already the strongest (strength {})", r.request_id(), strength);
       } else if (top >= (1 << 30)) {
         reject("switch request", "strength would exceed 2^30");
@@ -213,6 +223,7 @@ struct ControllerNode::Impl {
         spdlog::info("switch request {} from '{}': strength {} -> {}", r.request_id(),
                      r.header().source_id().to_string(), strength, top + 1);
         strength = top + 1;
+        policy.set_strength(strength);
       } else {
         reject("switch request", "set_strength(" + std::to_string(top + 1) + ") failed");
       }
@@ -236,10 +247,7 @@ struct ControllerNode::Impl {
     acted_on_newest = true;
     owner = false;
     resync = true;
-    int below = -1;
-    for (const auto& [id, p] : peers) {
-      if (now - p.second < static_cast<std::int64_t>(cfg.peer_timeout * 1e9) + stalled_ns) below = std::max(below, p.first);
-    }
+    const int below = policy.strongest_live_peer(supervision::Duration(now), supervision::Duration(stalled_ns));
     spdlog::warn("stalled for {:.1f} ms (SIGSTOP or starvation): inputs dropped, silent for {:.0f} ms{}",
                  stalled_ns * 1e-6, cfg.stall_recovery * 1e3, was_active ? " (it was the active controller)" : "");
     if (was_active && below >= 0 && below <= strength) {
@@ -249,6 +257,7 @@ struct ControllerNode::Impl {
         spdlog::warn("stale owner: strength {} -> {} (below the controller that took over; "
                      "`skyarm switch {}` makes it active again)", strength, lowered, cfg.id);
         strength = lowered;
+        policy.set_strength(strength);
       }
     }
   }
@@ -317,7 +326,7 @@ struct ControllerNode::Impl {
     } else if (k <= last_k) {
       // Republished state: nothing new to compute; resend the command computed from it (it
       // may have been lost, and the plant waits for it before closing the loop).
-      if (k == last_k && commands > 0) command_writer.write(command_msg);
+      if (k == last_k && commands > 0 && writing) command_writer.write(command_msg);
       return;
     }
     last_k = k;
@@ -347,6 +356,12 @@ struct ControllerNode::Impl {
       ++stale_skips;  // stalled between the age check above and here: never publish it
       return;
     }
+    if (mode == ClockMode::kRealtime && !may_write()) {
+      ++withheld;  // standby of another law beside a live owner: computed (shadow), not written
+      ++commands;
+      publish_status(&out, sh);
+      return;
+    }
     bool ok = command_writer.write(command_msg);
     while (!ok && mode == ClockMode::kLockstep && !runtime::stop_requested()) {
       spdlog::warn("command write blocked (a reliable reader is not acknowledging); retrying");
@@ -356,6 +371,20 @@ struct ControllerNode::Impl {
     ++commands;
 
     publish_status(&out, sh);
+  }
+
+  /// The failover policy's verdict for the newest state (docs/failover.md); logs when it starts
+  /// or stops writing.
+  bool may_write() {
+    const supervision::Decision d = policy.decide(state_rx.sample.applied_controller().to_string(),
+                                                  seconds(state_rx.sample.applied_command_age()), now_d());
+    if (d.write != writing) {
+      spdlog::info("{} at t = {:.3f} s ({}; owner '{}', applied command age {:.1f} ms)",
+                   d.write ? "writing commands" : "withholding commands", state.t, supervision::to_string(d.reason),
+                   state_rx.sample.applied_controller().to_string(), state_rx.sample.applied_command_age() * 1e3);
+    }
+    writing = d.write;
+    return d.write;
   }
 
   /// The plant's newest state says whose command it applied: a change to us is a takeover,
@@ -472,6 +501,7 @@ std::string ControllerNode::summary() const {
   return "commands " + std::to_string(m.commands) + " (write failures " + std::to_string(m.write_failures) +
          "), " + (m.cfg.shadow ? "shadow" : "no shadow") + ", strength " + std::to_string(m.strength) +
          ", switch requests " + std::to_string(m.switches) + ", takeovers " + std::to_string(m.takeovers) +
+         ", commands withheld " + std::to_string(m.withheld) +
          ", stalls " + std::to_string(m.stalls) + ", demotions " + std::to_string(m.demotions) +
          ", idle steps " + std::to_string(m.idle_steps) + ", inputs rejected " + std::to_string(m.rejected) + ", stale states skipped " +
          std::to_string(m.stale_skips) + ", acted before the estimate " + std::to_string(m.estimate_late) +

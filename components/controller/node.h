@@ -38,10 +38,14 @@
 ///     command (PlantState.applied_controller); before the plant applied anything: no controller
 ///     with a higher strength published a status within realtime.peer_timeout.
 ///   shadow mode (controller.shadow: true, the default) a standby runs its law on the same
-///     inputs, adapts rho, and WRITES its commands at its lower strength: EXCLUSIVE ownership
-///     filters them out at the plant, and they keep its liveliness and deadline alive, so it
-///     takes over by ownership alone, one command DEADLINE after the owner's last command
-///     (SIGKILL), or at once when it becomes the strongest (switch).
+///     inputs and adapts rho. Whether it WRITES is the failover policy's call
+///     (common/supervision/failover_policy.h, docs/failover.md): a standby of the owner's law
+///     writes at its lower strength (EXCLUSIVE ownership filters it out at the plant; its
+///     liveliness and deadline stay alive), so it takes over by ownership alone one command
+///     DEADLINE after the owner's last command (SIGKILL); a standby of another law withholds its
+///     commands until the command the plant applies is older than realtime.takeover_confirm
+///     (20 ms: the owner has been silent that long) or it becomes the strongest (switch). The
+///     summary counts the withheld commands; the log says when it starts and stops writing.
 ///   --no-shadow (controller.shadow: false, the comparison case) a standby does not run its law
 ///     and writes nothing; it starts it (Controller::reset: rho = rho0, t0 = now) when it is
 ///     the strongest live controller, i.e. after a switch request, or realtime.peer_timeout
@@ -90,6 +94,7 @@ struct ControllerConfig {
   double peer_timeout = 0.1;      ///< realtime.peer_timeout, s
   double stall_recovery = 0.1;    ///< realtime.stall_recovery, s of silence after a detected stall
   double stall_after = 0.05;      ///< realtime.stall_after, s: a loop gap this long is a stall
+  double takeover_confirm = 0.02; ///< realtime.takeover_confirm, s (< peer_timeout): another law's owner silent this long
   bool shadow = true;             ///< controller.shadow (--no-shadow): a standby runs its law
   CompensationConfig compensation;  ///< compensation.*: latency compensation (compensation.h), off by default
   static ControllerConfig load(const std::string& path);

@@ -10,6 +10,7 @@ realtime:
   peer_timeout: 0.1          # s: a stronger controller silent this long no longer makes this one standby
   stall_after: 0.05          # s: the loop not running this long past its requested wait is a stall (SIGSTOP, starvation)
   stall_recovery: 0.1        # s of silence after this process noticed its own stall (SIGSTOP); a stalled owner also steps below the controller that took over
+  takeover_confirm: 0.02     # s: a standby of another law takes over only after the command the plant applies is this old (owner silent; < peer_timeout; docs/failover.md)
 compensation:                # latency compensation (components/controller/compensation.h); off = the paper's law
   enabled: false             # predict the state to the time the command acts (nominal model, delta_hat, commands in flight)
   substeps: 1                # RK4 steps per control period in the prediction
