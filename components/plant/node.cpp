@@ -12,6 +12,7 @@
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/runtime/yaml_config.h"
+#include "common/supervision/command_blend.h"
 #include "components/common/node_util.h"
 
 namespace skyarm::components {
@@ -58,6 +59,7 @@ PlantConfig PlantConfig::load(const std::string& path) {
   }
   auto hotswap = r.section("hotswap");
   hotswap.number("request_window", &c.request_window, runtime::YamlReader::positive());
+  hotswap.number("blend_time", &c.blend_time, runtime::YamlReader::non_negative());
   hotswap.finish();
   r.finish();
   return c;
@@ -173,9 +175,21 @@ struct PlantNode::Impl {
     std::uint64_t request_id = msg::kNoInput;
     double switch_time = 0.0, gap = 0.0, jump = 0.0;
     long gap_steps = 0;
+    double applied_jump = 0.0;          // largest applied step from the change to the blend's end
+    double own_step = 0.0;              // largest step of the new owner's own command meanwhile
+    double bound = 0.0;                 // CommandBlend::step_bound(own_step, h)
   };
   std::vector<OwnerChange> changes;
   std::uint64_t owner_changes = 0;
+
+  // Bumpless transfer at owner changes (docs/failover.md "Blend").
+  supervision::CommandBlend blend;
+  VectorN last_u = VectorN::Zero();     // the command integrated last (blended, or the safe action)
+  VectorN last_u_new = VectorN::Zero(); // the owner's command (before the blend) at the last tick
+  bool last_was_safe = false;           // the last step applied the safe action
+  bool change_open = false;             // an owner change whose blend is running
+  long change_k = -1;                   // the step it started at
+  OwnerChange open_change;
 
   Impl(const PlantConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c),
@@ -198,7 +212,8 @@ struct PlantNode::Impl {
         control_writer(participant, mode),
         command_reader(participant, mode, &waker, ReaderMode::kLatest),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
-        switch_reader(participant, mode, nullptr, ReaderMode::kQueue) {
+        switch_reader(participant, mode, nullptr, ReaderMode::kQueue),
+        blend(std::chrono::duration_cast<supervision::CommandBlend::Duration>(std::chrono::duration<double>(c.blend_time))) {
     if (mode == ClockMode::kRealtime && last_k < 0 && cfg.duration != 0.0) last_k = s.num_periods();
     reset_plant();
   }
@@ -221,6 +236,9 @@ struct PlantNode::Impl {
     fresh_controller.clear();
     fresh_ns = fresh_receive_ns = 0;
     fresh_k = -1;
+    blend = supervision::CommandBlend(blend.blend_time());  // a reset starts without a blend
+    change_open = false;
+    last_was_safe = false;
   }
 
   double t_of(long step) const { return static_cast<double>(step) * h; }
@@ -382,19 +400,17 @@ struct PlantNode::Impl {
         }
         ++owner_changes;
         spdlog::info("owner change {}: '{}' -> '{}' at t = {:.3f} s ({}): switch time {:.3f} ms, gap {:.3f} ms "
-                     "({} steps), jump {:.4g} (step change so far p50 {:.4g}, p99 {:.4g})",
+                     "({} steps), unblended jump {:.4g} (step change so far p50 {:.4g}, p99 {:.4g}), blend {:.0f} ms",
                      owner_changes, c.from, c.to, c.t,
                      requested ? "request " + std::to_string(c.request_id) : std::string("failover"),
-                     c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump, step_change.p50(), step_change.p99());
-        if (changes.size() < 1000) changes.push_back(c);
-        status_msg.last_switch_from(c.from);
-        status_msg.last_switch_to(c.to);
-        status_msg.last_switch_request_id(c.request_id);
-        status_msg.last_switch_time(c.switch_time);
-        status_msg.last_switch_gap(c.gap);
-        status_msg.last_switch_jump(c.jump);
+                     c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump, step_change.p50(), step_change.p99(),
+                     cfg.blend_time * 1e3);
+        if (change_open) close_change();  // a change inside a blend: the previous one ends here
+        blend.start(last_u, u_good, sim_time(k));
+        open_change = c;
+        change_open = true;
+        change_k = k;
         fresh_controller = u_good_controller;
-        publish_status();
       }
     }
     fresh_controller = u_good_controller;
@@ -402,6 +418,43 @@ struct PlantNode::Impl {
     fresh_ns = now;
     fresh_receive_ns = u_good_receive_ns;
     fresh_k = k;
+  }
+
+  supervision::CommandBlend::Duration sim_time(long step) const {
+    return std::chrono::duration_cast<supervision::CommandBlend::Duration>(std::chrono::duration<double>(t_of(step)));
+  }
+
+  /// The command to integrate at step k when the owner's command is `u_new` (the blend after an
+  /// owner change or after the safe action); measures the applied steps of an open change.
+  VectorN blended(const VectorN& u_new) {
+    if (last_was_safe && k > 0) blend.start(last_u, u_new, sim_time(k));  // leaving the safe action
+    const VectorN u = blend.apply(u_new, sim_time(k));
+    if (change_open) {
+      open_change.applied_jump = std::max(open_change.applied_jump, (u - last_u).norm());
+      if (k > change_k) open_change.own_step = std::max(open_change.own_step, (u_new - last_u_new).norm());
+    }
+    last_u_new = u_new;
+    return u;
+  }
+
+  /// The blend of the open owner change is over (or a new change starts, or the run ends): the
+  /// change is recorded and published with its largest applied step as last_switch_jump.
+  void close_change() {
+    change_open = false;
+    OwnerChange& c = open_change;
+    c.bound = blend.step_bound(c.own_step, std::chrono::duration_cast<supervision::CommandBlend::Duration>(
+                                               std::chrono::duration<double>(h)));
+    spdlog::info("owner change '{}' -> '{}' at t = {:.3f} s blended: largest applied step {:.4g} (unblended jump "
+                 "{:.4g}; bound {:.4g} = new owner's step {:.4g} + h / blend time x jump)",
+                 c.from, c.to, c.t, c.applied_jump, c.jump, c.bound, c.own_step);
+    if (changes.size() < 1000) changes.push_back(c);
+    status_msg.last_switch_from(c.from);
+    status_msg.last_switch_to(c.to);
+    status_msg.last_switch_request_id(c.request_id);
+    status_msg.last_switch_time(c.switch_time);
+    status_msg.last_switch_gap(c.gap);
+    status_msg.last_switch_jump(c.applied_jump);
+    publish_status();
   }
 
   void set_mode(msg::PlantMode m) {
@@ -415,6 +468,8 @@ struct PlantNode::Impl {
   /// Applies `u` over [t_k, t_(k+1)] and advances k.
   void integrate(const VectorN& u, std::uint64_t seq, const std::string& controller, double age) {
     plant.step(u, h);
+    last_u = u;
+    last_was_safe = controller == "safe_action";
     applied_seq = seq;
     applied_controller = controller;
     applied_age = age;
@@ -638,7 +693,9 @@ struct PlantNode::Impl {
         command_age.add(age);
         ++applied;
         if (fresh_pending) on_fresh_applied(now);
+        u = blended(u);
         integrate(u, u_good_seq, u_good_controller, age);
+        if (change_open && !blend.active(sim_time(k))) close_change();
       } else {
         integrate(u, msg::kNoInput, "safe_action", 0.0);
       }
@@ -646,6 +703,7 @@ struct PlantNode::Impl {
       maybe_status();
       if (last_k >= 0 && k >= last_k) break;
     }
+    if (change_open) close_change();
     run_end_ns = runtime::monotonic_ns();
     timer_skipped = timer.skipped_ticks();
     timer_lateness = timer.lateness().summary_ms();
@@ -708,11 +766,12 @@ std::string PlantNode::summary() const {
     for (std::size_t i = 0; i < m.changes.size(); ++i) {
       const auto& c = m.changes[i];
       std::snprintf(buf, sizeof buf,
-                    "; switch %zu '%s' -> '%s' at t = %.3f s (%s): time %.3f ms, gap %.3f ms (%ld steps), jump %.4g",
+                    "; switch %zu '%s' -> '%s' at t = %.3f s (%s): time %.3f ms, gap %.3f ms (%ld steps), jump %.4g "
+                    "(unblended %.4g, bound %.4g)",
                     i + 1, c.from.c_str(), c.to.c_str(), c.t,
                     c.request_id == msg::kNoInput ? "failover"
                                                   : ("request " + std::to_string(c.request_id)).c_str(),
-                    c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump);
+                    c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.applied_jump, c.jump, c.bound);
       s += buf;
     }
   }

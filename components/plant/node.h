@@ -72,6 +72,14 @@
 ///                  takeover, to within the one period between its last command and the kill).
 ///                Logged ("owner change N: ..."), in the summary ("switch N ...") and published
 ///                at once in PlantStatus (last_switch_*; owner, owner_changes).
+/// Blend (realtime; common/supervision/command_blend.h, docs/failover.md): at every owner change
+/// the plant does not step to the new owner's command; it applies the new owner's command plus
+/// the difference (last applied - new owner's first), decaying linearly to zero over
+/// hotswap.blend_time (20 ms; 0 turns it off). So no applied step exceeds the new owner's own
+/// step change + (h / blend_time) x the unblended jump. The same blend follows the safe action.
+/// The change is recorded when its blend ends: "jump" (last_switch_jump in PlantStatus, the
+/// summary's "switch N ... jump") is then the largest applied step from the change to the
+/// blend's end; "unblended" is ||u_new - u_old||, the jump without the blend; "bound" the bound.
 /// Stale guard: a resumed (SIGSTOPped) controller regains ownership silently in Fast DDS 2.9;
 /// commands it computed from states published more than stale.hold_after ago are rejected
 /// (counted: commands_rejected_stale); the controller itself also stays silent after a stall
@@ -105,6 +113,7 @@ struct PlantConfig {
   double republish_after = 0.25;  ///< lockstep.republish_after, s of wall time (< command_timeout)
   std::string source_id = "plant";
   double request_window = 5.0;    ///< hotswap.request_window, s: a SwitchRequest explains an owner change this long
+  double blend_time = 0.02;       ///< hotswap.blend_time, s (>= 0; 0: off): bumpless transfer at owner changes
 
   /// Reads deploy/config/plant.yaml. Throws config::ConfigError naming file and key.
   static PlantConfig load(const std::string& path);
