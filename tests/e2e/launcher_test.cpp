@@ -5,6 +5,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -17,8 +18,13 @@ namespace {
 
 /// A sleep whose command line is unique to this test, so orphan checks cannot see others'.
 std::string marker(const std::string& test) {
-  // sleep accepts a decimal: the digits make the command line unique per test and run.
-  return "1000." + std::to_string(::getpid()) + std::to_string(std::hash<std::string>{}(test) % 100000);
+  // sleep accepts a decimal: the digits make the command line unique per test and run. Fixed
+  // widths (pid: 7 digits, test: 5), so that no marker is a prefix of another test's or run's
+  // (pid 12 + test 34567 and pid 1234 + test 567 would both read 1000.1234567...).
+  char digits[16];
+  std::snprintf(digits, sizeof digits, "%07ld%05zu", static_cast<long>(::getpid()),
+                std::hash<std::string>{}(test) % 100000);
+  return std::string("1000.") + digits;
 }
 
 int exit_code(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
@@ -143,9 +149,20 @@ processes:
   Subprocess launch({skyarm_binary(), "launch", file});
   ASSERT_TRUE(launch.wait_for_output("[a] ready-a", 10)) << launch.all();
   ASSERT_TRUE(launch.wait_for_output("[b] ready-b", 10)) << launch.all();
-  // Two shells (their command lines carry the marker too) and three sleeps.
-  for (int i = 0; i < 100 && processes_with_marker(m).size() < 5; ++i) ::usleep(20 * 1000);
-  EXPECT_EQ(processes_with_marker(m).size(), 5u);
+  // Two shells (their command lines carry the marker too) and three sleeps, every fork exec'd.
+  // "[b] ready-b" comes after the forks, not after the execs: a forked shell that has not exec'd
+  // `setsid`/`sleep` yet carries the marker as well (five processes, but not these five), and it
+  // drops out of a scan while it execs. So wait for the names, and check the scan that ended the
+  // wait.
+  const std::vector<std::string> settled{"sh", "sh", "sleep", "sleep", "sleep"};
+  std::vector<std::string> names = names_with_marker(m);
+  for (int i = 0; i < 250 && names != settled; ++i) {
+    ::usleep(20 * 1000);
+    names = names_with_marker(m);
+  }
+  std::string seen;
+  for (const auto& n : names) seen += n + " ";
+  EXPECT_EQ(names, settled) << "processes with the marker: " << seen << "\n" << launch.all();
   launch.signal(SIGINT);
   const auto status = launch.wait(20);
   ASSERT_TRUE(status) << launch.all();

@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -163,6 +164,20 @@ inline std::vector<pid_t> processes_with_marker(const std::string& marker) {
   }
   ::closedir(proc);
   return found;
+}
+
+/// The executable names (/proc/PID/comm) of the live processes whose command line carries
+/// `marker`, sorted. A forked shell that has not exec'd yet still reads "sh" and carries the
+/// shell's command line; once it exec'd `sleep` it reads "sleep".
+inline std::vector<std::string> names_with_marker(const std::string& marker) {
+  std::vector<std::string> names;
+  for (pid_t pid : processes_with_marker(marker)) {
+    std::ifstream comm("/proc/" + std::to_string(pid) + "/comm");
+    std::string name;
+    if (std::getline(comm, name)) names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
 }
 
 /// Waits up to `timeout_s` for no process with `marker` to remain; returns what is left.
