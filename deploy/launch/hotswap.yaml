@@ -1,14 +1,16 @@
 # Hot swap (issue 5): the paper's scenario with THREE controllers side by side, every process
 # on this host, realtime, over Fast DDS on loopback. The plant's command reader is EXCLUSIVE:
 # it applies the strongest live controller (FTSMC at strength 30 here); AFTSMC (20) and
-# PT-AFTSMC (10) run in shadow mode (computing and adapting on the same inputs, writing at
-# their lower strengths, filtered out by ownership). While it runs:
+# PT-AFTSMC (10) run in shadow mode (computing and adapting on the same inputs). They run other
+# laws than the owner, so they withhold their commands until the owner has been silent for
+# realtime.takeover_confirm (20 ms) or a switch makes one the strongest; the plant blends every
+# owner change over hotswap.blend_time (20 ms). docs/failover.md. While it runs:
 #
 #   build/bin/skyarm launch deploy/launch/hotswap.yaml --out out/hotswap [--domain N]
 #   build/bin/skyarm switch controller/pt-aftsmc [--domain N]    # bumpless switch, measured
 #   build/bin/skyarm topic echo skyarm/plant/status [--domain N]  # owner, last_switch_*
-#   kill -KILL <pid of the active controller>    # failover to the strongest standby within
-#                                                # the command deadline + one period
+#   kill -KILL <pid of the active controller>    # failover to the strongest standby after
+#                                                # the confirmation time (another law)
 #
 # (killing a process ends a launch: the launcher treats an unexpected exit as a failure and
 # stops the others; the failover tests start the processes one by one instead:
