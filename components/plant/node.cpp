@@ -189,6 +189,7 @@ struct PlantNode::Impl {
   bool last_was_safe = false;           // the last step applied the safe action
   bool change_open = false;             // an owner change whose blend is running
   long change_k = -1;                   // the step it started at
+  bool open_blended = false;            // its blend was started (not at the loop's start)
   OwnerChange open_change;
 
   Impl(const PlantConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
@@ -406,7 +407,11 @@ struct PlantNode::Impl {
                      c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump, step_change.p50(), step_change.p99(),
                      cfg.blend_time * 1e3);
         if (change_open) close_change();  // a change inside a blend: the previous one ends here
-        blend.start(last_u, u_good, sim_time(k));
+        // The loop's first blend_time is not blended: the loop closed on whichever controller's
+        // command arrived first, and a bias of that size (start-up commands differ by 1e6 N)
+        // would be flown for the whole blend (docs/failover.md "Blend").
+        open_blended = t_of(k) >= cfg.blend_time;
+        if (open_blended) blend.start(last_u, u_good, sim_time(k));
         open_change = c;
         change_open = true;
         change_k = k;
@@ -442,8 +447,9 @@ struct PlantNode::Impl {
   void close_change() {
     change_open = false;
     OwnerChange& c = open_change;
-    c.bound = blend.step_bound(c.own_step, std::chrono::duration_cast<supervision::CommandBlend::Duration>(
-                                               std::chrono::duration<double>(h)));
+    c.bound = open_blended ? blend.step_bound(c.own_step, std::chrono::duration_cast<supervision::CommandBlend::Duration>(
+                                                              std::chrono::duration<double>(h)))
+                           : c.jump + c.own_step;
     spdlog::info("owner change '{}' -> '{}' at t = {:.3f} s blended: largest applied step {:.4g} (unblended jump "
                  "{:.4g}; bound {:.4g} = new owner's step {:.4g} + h / blend time x jump)",
                  c.from, c.to, c.t, c.applied_jump, c.jump, c.bound, c.own_step);

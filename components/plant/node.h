@@ -77,6 +77,8 @@
 /// the difference (last applied - new owner's first), decaying linearly to zero over
 /// hotswap.blend_time (20 ms; 0 turns it off). So no applied step exceeds the new owner's own
 /// step change + (h / blend_time) x the unblended jump. The same blend follows the safe action.
+/// Owner changes in the loop's first blend_time are not blended (start-up settles on the
+/// strongest controller; the first command was whichever arrived first).
 /// The change is recorded when its blend ends: "jump" (last_switch_jump in PlantStatus, the
 /// summary's "switch N ... jump") is then the largest applied step from the change to the
 /// blend's end; "unblended" is ||u_new - u_old||, the jump without the blend; "bound" the bound.

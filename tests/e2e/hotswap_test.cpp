@@ -15,12 +15,18 @@
 ///     summary line ("switch N 'a' -> 'b' at t = .. s (request|failover): time .. ms, gap ..
 ///     ms (.. steps), jump ..") and `skyarm switch`'s output.
 ///
-/// Timing bounds. The issue's bounds are nominal: failover within the command DEADLINE (5 ms)
-/// plus one period (1 ms); no gap over two periods. This VM has 2 cores shared with other
+/// Failover policy (docs/failover.md): a hot standby of the owner's law takes over at the
+/// command DEADLINE; a controller of another law only after the owner stayed silent for the
+/// controller's realtime.takeover_confirm (20 ms), or on `skyarm switch`; the plant blends every
+/// owner change over hotswap.blend_time (20 ms).
+///
+/// Timing bounds. The nominal bounds: failover within the command DEADLINE (5 ms) plus one
+/// period (1 ms) for the same law, the confirmation time (20 ms) plus one period for another
+/// law; no gap over two periods at a requested switch. This VM has 2 cores shared with other
 /// work; the plant's timer wakes late by ~0.1 ms at the median and a few ms at p99, and Fast
 /// DDS's deadline timer runs on an event thread that is scheduled no better. So:
-///   - failover time <= deadline + period + kSchedulingMargin (10 ms): 16 ms. Measured over
-///     several runs (docs/decisions.md "Hot swap"): about 5.5-7 ms, worst seen ~9 ms.
+///   - failover time <= nominal + kSchedulingMargin (10 ms): 16 ms (same law), 31 ms (another
+///     law). Measured: bench/failover_kills.py, README "Hot swap and failover".
 ///   - gap at a requested switch <= 2 plant steps, or, if the plant's timer itself ran late
 ///     there, <= the longest gap between one owner's commands in the same run (a late tick is
 ///     caught up, and the steps it catches up cannot carry fresh commands: that is the
@@ -31,10 +37,14 @@
 ///   - bumpless (same law, PT-AFTSMC primary -> PT-AFTSMC backup): the shadow-mode switch's
 ///     jump <= the run's p99 step-to-step change (see below); the no-shadow switch is
 ///     measured and reported, not bounded.
-///   - ownership after a switch/failover: the new owner's commands only, except deadline
-///     hand-backs (expect_owner_after): with the owner unscheduled for > 5 ms Fast DDS gives the
-///     stream to the standby until the owner's next command; allowed only as failovers timed
-///     >= deadline - period, under 1 % of the states, ending with the new owner.
+///   - jump at an owner change: the largest applied step from the change to the blend's end,
+///     <= the plant's stated bound (new owner's step + h / blend time x unblended jump).
+///   - ownership after a switch/failover: the new owner's commands only, except hand-backs
+///     (expect_owner_after): with the owner unscheduled for longer than the deadline (same-law
+///     standby) or the confirmation time (another law) the standby takes the stream until the
+///     owner's next command; allowed only as failovers timed no earlier than that minus one
+///     period, under 1 % of the states, ending with the new owner. A controller of another law
+///     never takes the stream while the owner is live (its commands are withheld).
 
 #include <signal.h>
 
@@ -65,6 +75,7 @@ namespace {
 
 constexpr double kPeriod = 1e-3;             // s, the paper scenario's control period
 constexpr double kDeadline = 5e-3;           // s, command DEADLINE (skyarm_profiles.xml)
+constexpr double kConfirm = 20e-3;           // s, realtime.takeover_confirm (controller.yaml)
 constexpr double kSchedulingMargin = 10e-3;  // s, see the file comment
 constexpr double kTrackingBand = 1e-2;       // algorithm.md §7
 constexpr double kMaxReferenceSpeed = 20.0;  // m/s
@@ -98,6 +109,7 @@ struct OwnerChange {
   bool requested = false;
   double time_ms = 0.0, gap_ms = 0.0, jump = 0.0;
   long gap_steps = 0;
+  double unblended = 0.0, bound = 0.0;  // jump without the blend, the plant's stated bound
 };
 
 struct PlantSummary {
@@ -111,7 +123,7 @@ struct PlantSummary {
 
 PlantSummary parse_plant(const std::string& log) {
   PlantSummary s;
-  const std::regex sw(R"(switch \d+ '([^']*)' -> '([^']*)' at t = ([0-9.]+) s \((failover|request \d+)\): time ([0-9.-]+) ms, gap ([0-9.]+) ms \((\d+) steps\), jump ([0-9.eE+-]+))");
+  const std::regex sw(R"(switch \d+ '([^']*)' -> '([^']*)' at t = ([0-9.]+) s \((failover|request \d+)\): time ([0-9.-]+) ms, gap ([0-9.]+) ms \((\d+) steps\), jump ([0-9.eE+-]+) \(unblended ([0-9.eE+-]+), bound ([0-9.eE+-]+)\))");
   for (auto it = std::sregex_iterator(log.begin(), log.end(), sw); it != std::sregex_iterator(); ++it) {
     const auto& m = *it;
     OwnerChange c;
@@ -123,6 +135,8 @@ PlantSummary parse_plant(const std::string& log) {
     c.gap_ms = std::stod(m[6]);
     c.gap_steps = std::stol(m[7]);
     c.jump = std::stod(m[8]);
+    c.unblended = std::stod(m[9]);
+    c.bound = std::stod(m[10]);
     s.changes.push_back(c);
   }
   std::smatch m;
@@ -300,6 +314,13 @@ std::size_t first_applied_by(const std::vector<StateRow>& rows, const std::strin
 /// time (owner's last command received -> other's first applied) is at least the deadline
 /// minus one period, i.e. ownership moved because the owner was silent, never by strength; the
 /// stream must return to `owner` (the last change), and such steps stay under 1 % of the states.
+/// The law of a controller id of these tests: controller/<law>, or pt-a / pt-b (PT-AFTSMC).
+std::string law_of(const std::string& id) {
+  const std::string name = id.substr(id.find('/') + 1);
+  if (name.rfind("pt-", 0) == 0 && name != "pt-aftsmc") return "pt-aftsmc";
+  return name;
+}
+
 void expect_owner_after(const std::vector<StateRow>& rows, const PlantSummary& plant, const OwnerChange& c,
                         const std::string& owner, const std::string& what) {
   std::size_t from = 0;
@@ -313,8 +334,10 @@ void expect_owner_after(const std::vector<StateRow>& rows, const PlantSummary& p
     if (ch.t <= c.t || ch.from != owner) continue;
     ++away;
     EXPECT_FALSE(ch.requested) << what << ": change away from the owner at t = " << ch.t;
-    EXPECT_GE(ch.time_ms, (kDeadline - kPeriod) * 1e3)
-        << what << ": '" << ch.to << "' took the stream at t = " << ch.t << " s while the owner was not past its deadline";
+    const bool same_law = law_of(ch.to) == law_of(owner);
+    EXPECT_GE(ch.time_ms, ((same_law ? kDeadline : kConfirm) - kPeriod) * 1e3)
+        << what << ": '" << ch.to << "' took the stream at t = " << ch.t << " s while the owner was not past its "
+        << (same_law ? "deadline" : "confirmation time");
   }
   std::cout << what << ": " << rows.size() - first << " states after the change, " << others
             << " applied by another controller in " << away << " deadline hand-backs\n";
@@ -421,18 +444,26 @@ TEST(HotSwap, SigkillOfTheActiveControllerFailsOverWithinTheDeadlineAndARestartA
   const OwnerChange* c = find_change(plant, ftsmc.id(), pt.id(), t_kill - 0.1);
   ASSERT_NE(c, nullptr) << loop.log_text("plant");
   EXPECT_FALSE(c->requested);
-  const double bound_ms = (kDeadline + kPeriod + kSchedulingMargin) * 1e3;
+  // Another law: the standby waits for the confirmation time, then the plant blends.
+  const double bound_ms = (kConfirm + kPeriod + kSchedulingMargin) * 1e3;
   std::cout << "SIGKILL at t ~ " << t_kill << " s: failover at t = " << c->t << " s, time " << c->time_ms
-            << " ms (bound " << bound_ms << " ms: deadline + period + margin), gap " << c->gap_ms << " ms ("
-            << c->gap_steps << " steps), jump " << c->jump << " (step change p50 " << plant.step_p50 << ", p99 "
-            << plant.step_p99 << ")\n";
+            << " ms (bound " << bound_ms << " ms: confirmation + period + margin), gap " << c->gap_ms << " ms ("
+            << c->gap_steps << " steps), applied jump " << c->jump << " (unblended " << c->unblended << ", bound "
+            << c->bound << "; step change p50 " << plant.step_p50 << ", p99 " << plant.step_p99 << ")\n";
   RecordProperty("failover_time_ms", std::to_string(c->time_ms));
   RecordProperty("failover_gap_ms", std::to_string(c->gap_ms));
+  RecordProperty("failover_jump", std::to_string(c->jump));
   EXPECT_LE(c->time_ms, bound_ms);
   EXPECT_LE(c->gap_ms, bound_ms);
+  EXPECT_LE(c->jump, c->bound * (1 + 1e-6) + 1e-9) << "a blended step exceeded the stated bound";
+  EXPECT_LT(c->jump, c->unblended) << "the blend did not spread the jump";
   // The restarted controller ran (computed in shadow) but the plant never applied it again.
   const std::string restarted = loop.log_text("ftsmc-restarted");
   EXPECT_NE(restarted.find("armed at t0"), std::string::npos) << restarted;
+  // Another law than the owner's: it computes in shadow and withholds its commands, so no
+  // deadline event can hand it the stream.
+  EXPECT_NE(restarted.find("withholding commands"), std::string::npos) << restarted;
+  EXPECT_EQ(restarted.find("writing commands"), std::string::npos) << restarted;
   const auto& rows = loop.rows();
   // The restarted controller (strength 10) never takes the stream by strength.
   expect_owner_after(rows, plant, *c, pt.id(), "after the failover");
@@ -442,6 +473,12 @@ TEST(HotSwap, SigkillOfTheActiveControllerFailsOverWithinTheDeadlineAndARestartA
   expect_tracking(rows, deadline, plant, "PT-AFTSMC after the failover");
   const std::string pt_log = loop.log_text("pt-aftsmc");
   EXPECT_NE(pt_log.find("took over the command stream"), std::string::npos) << pt_log;
+  // Another law: it started writing only once the owner was confirmed silent (the policy's
+  // verdict, logged with the applied command age the plant reported).
+  std::smatch w;
+  ASSERT_TRUE(std::regex_search(pt_log, w, std::regex(R"(writing commands at t = [0-9.]+ s \(owner silent \(confirmed\); owner 'controller/ftsmc', applied command age ([0-9.]+) ms\))")))
+      << pt_log;
+  EXPECT_GE(std::stod(w[1]), kConfirm * 1e3) << pt_log;  // printed to 0.1 ms
 }
 
 TEST(HotSwap, SigstoppedOwnerLosesTheStreamAndNeverTakesItBackWithStaleState) {
@@ -462,13 +499,14 @@ TEST(HotSwap, SigstoppedOwnerLosesTheStreamAndNeverTakesItBackWithStaleState) {
   const PlantSummary plant = parse_plant(loop.log_text("plant"));
   const OwnerChange* c = find_change(plant, aftsmc.id(), pt.id(), t_stop - 0.1);
   ASSERT_NE(c, nullptr) << loop.log_text("plant");
-  const double bound_ms = (kDeadline + kPeriod + kSchedulingMargin) * 1e3;
+  const double bound_ms = (kConfirm + kPeriod + kSchedulingMargin) * 1e3;  // another law
   std::cout << "SIGSTOP at t ~ " << t_stop << " s for 300 ms: takeover at t = " << c->t << " s, time "
             << c->time_ms << " ms, gap " << c->gap_ms << " ms, jump " << c->jump << "; plant rejected "
             << plant.rejected_stale << " stale commands\n";
   RecordProperty("sigstop_takeover_time_ms", std::to_string(c->time_ms));
   RecordProperty("sigstop_rejected_stale", std::to_string(plant.rejected_stale));
   EXPECT_LE(c->time_ms, bound_ms);
+  EXPECT_LE(c->jump, c->bound * (1 + 1e-6) + 1e-9);
   // The resumed controller never owns the stream again: no state after the takeover names it.
   // After SIGCONT it is one strength below the new owner: it only ever gets the stream in a
   // deadline hand-back (fresh state: the plant rejects stale commands), never by strength.
@@ -477,6 +515,67 @@ TEST(HotSwap, SigstoppedOwnerLosesTheStreamAndNeverTakesItBackWithStaleState) {
   const std::string log = loop.log_text("aftsmc");
   EXPECT_NE(log.find("stalled for"), std::string::npos) << log;
   EXPECT_NE(log.find("stale owner: strength 30 -> 19"), std::string::npos) << log;
+}
+
+TEST(HotSwap, SigkillOfTheOwnerHandsTheStreamToItsSameLawHotStandbyAtTheDeadlineNotToAnotherLaw) {
+  // pt-a owns; pt-b (same law) is its hot standby; FTSMC (another law) sits between them by
+  // strength and must not take over while pt-b is live.
+  const ControllerSpec pt_a{"pt-aftsmc", 30, kNoSharedMemory, "pt-a"}, ftsmc{"ftsmc", 20, {}, ""},
+      pt_b{"pt-aftsmc", 10, {}, "pt-b"};
+  Loop loop({pt_a, ftsmc, pt_b}, 4.0);
+  ASSERT_TRUE(loop.wait_for_time(1.5, 30)) << loop.report();
+  const pid_t victim = loop.pid("pt-a");
+  ASSERT_GT(victim, 0);
+  ASSERT_EQ(::kill(victim, SIGKILL), 0);
+  const double t_kill = loop.rows().back().t;
+  ASSERT_TRUE(loop.finish(40)) << loop.report();
+  for (const auto& p : loop.group().processes()) {
+    EXPECT_EQ(p.status, p.name == "pt-a" ? 128 + SIGKILL : 0) << p.name << "\n" << loop.report();
+  }
+  const PlantSummary plant = parse_plant(loop.log_text("plant"));
+  const OwnerChange* c = find_change(plant, pt_a.id(), pt_b.id(), t_kill - 0.1);
+  ASSERT_NE(c, nullptr) << loop.log_text("plant");
+  const double bound_ms = (kDeadline + kPeriod + kSchedulingMargin) * 1e3;
+  std::cout << "SIGKILL of pt-a at t ~ " << t_kill << " s: pt-b took over at t = " << c->t << " s, time "
+            << c->time_ms << " ms (bound " << bound_ms << " ms), applied jump " << c->jump << " (unblended "
+            << c->unblended << "; step change p99 " << plant.step_p99 << ")\n";
+  RecordProperty("same_law_failover_time_ms", std::to_string(c->time_ms));
+  EXPECT_FALSE(c->requested);
+  EXPECT_LE(c->time_ms, bound_ms);
+  EXPECT_LE(c->jump, c->bound * (1 + 1e-6) + 1e-9);
+  // FTSMC never applied after the kill (it withheld its commands beside a live owner).
+  std::size_t from = 0;
+  while (from < loop.rows().size() && loop.rows()[from].t < t_kill - 0.1) ++from;
+  for (std::size_t i = from; i < loop.rows().size(); ++i) {
+    ASSERT_NE(loop.rows()[i].applied, ftsmc.id()) << "at t = " << loop.rows()[i].t << " s";
+  }
+  expect_owner_after(loop.rows(), plant, *c, pt_b.id(), "after the same-law failover");
+}
+
+/// Bad failover settings: exit 2 naming the key, before any loop starts.
+TEST(HotSwapConfig, AConfirmationTimeNotBelowThePeerTimeoutOrANegativeBlendTimeExitsTwoNamingTheKey) {
+  testing::TempDir tmp;
+  const std::string ctl = tmp.path() + "/controller.yaml", plant = tmp.path() + "/plant.yaml";
+  std::ofstream(ctl) << "realtime:\n  peer_timeout: 0.05\n  takeover_confirm: 0.05\n";
+  std::ofstream(plant) << "hotswap:\n  blend_time: -0.01\n";
+  const std::string domain = std::to_string(testing::acquire_test_domain());
+  const std::vector<std::string> common{"--mode", "realtime", "--domain", domain, "--profiles",
+                                        source("deploy/qos/skyarm_profiles.xml"), "--scenario",
+                                        source("deploy/scenarios/paper.yaml"), "--startup-timeout", "5"};
+  testing::ProcessGroup group;
+  std::vector<std::string> c{bin("controller")}, p{bin("plant")};
+  c.insert(c.end(), common.begin(), common.end());
+  p.insert(p.end(), common.begin(), common.end());
+  c.insert(c.end(), {"--config", ctl});
+  p.insert(p.end(), {"--config", plant});
+  group.start("controller", c, tmp.path() + "/controller.log");
+  group.start("plant", p, tmp.path() + "/plant.log");
+  ASSERT_TRUE(group.wait_all(std::chrono::seconds(30))) << group.report();
+  for (const auto& proc : group.processes()) EXPECT_EQ(proc.status, 2) << proc.name << "\n" << group.report();
+  const std::string clog = read_file(tmp.path() + "/controller.log"), plog = read_file(tmp.path() + "/plant.log");
+  EXPECT_NE(clog.find("realtime.takeover_confirm"), std::string::npos) << clog;
+  EXPECT_NE(clog.find("must be < realtime.peer_timeout"), std::string::npos) << clog;
+  EXPECT_NE(plog.find("hotswap.blend_time"), std::string::npos) << plog;
 }
 
 /// One run of test 4: PT-AFTSMC "pt-a" (active) -> its backup PT-AFTSMC "pt-b" (standby, shadow
@@ -507,15 +606,19 @@ TEST(HotSwap, ShadowModeSwitchIsBumplessAndIsComparedWithoutShadow) {
   const OwnerChange with = bumpless_run(true, &with_plant);
   const OwnerChange without = bumpless_run(false, &without_plant);
   const double bound = with_plant.step_p99;
-  std::cout << "PT-AFTSMC pt-a -> pt-b at t ~ 2 s: jump with shadow mode " << with.jump << " (bound " << bound
-            << " = step change p99; p50 " << with_plant.step_p50
-            << "), without shadow mode " << without.jump << " (step change p50 " << without_plant.step_p50
-            << "); switch time " << with.time_ms << " / " << without.time_ms << " ms, gap " << with.gap_steps << " / "
-            << without.gap_steps << " steps\n";
-  RecordProperty("jump_shadow", std::to_string(with.jump));
-  RecordProperty("jump_no_shadow", std::to_string(without.jump));
+  // Shadowing is about the standby's command on the owner's state: the UNBLENDED jump (the
+  // plant's blend then spreads whatever is left; its largest applied step also holds the law's
+  // own steps over the blend, so it is checked against the plant's bound, not the p99).
+  std::cout << "PT-AFTSMC pt-a -> pt-b at t ~ 2 s: unblended jump with shadow mode " << with.unblended << " (bound "
+            << bound << " = step change p99; p50 " << with_plant.step_p50 << "), without shadow mode "
+            << without.unblended << " (step change p50 " << without_plant.step_p50 << "); largest applied step "
+            << with.jump << " / " << without.jump << "; switch time " << with.time_ms << " / " << without.time_ms
+            << " ms, gap " << with.gap_steps << " / " << without.gap_steps << " steps\n";
+  RecordProperty("jump_shadow", std::to_string(with.unblended));
+  RecordProperty("jump_no_shadow", std::to_string(without.unblended));
   ASSERT_GT(with_plant.step_p99, 0.0);
-  EXPECT_LE(with.jump, bound);
+  EXPECT_LE(with.unblended, bound);
+  EXPECT_LE(with.jump, with.bound * (1 + 1e-6) + 1e-9);
 }
 
 }  // namespace

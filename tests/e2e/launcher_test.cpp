@@ -21,7 +21,7 @@ std::string marker(const std::string& test) {
   // sleep accepts a decimal: the digits make the command line unique per test and run. Fixed
   // widths (pid: 7 digits, test: 5), so that no marker is a prefix of another test's or run's
   // (pid 12 + test 34567 and pid 1234 + test 567 would both read 1000.1234567...).
-  char digits[16];
+  char digits[32];
   std::snprintf(digits, sizeof digits, "%07ld%05zu", static_cast<long>(::getpid()),
                 std::hash<std::string>{}(test) % 100000);
   return std::string("1000.") + digits;
