@@ -71,7 +71,8 @@ bool FailoverPolicy::above_all_known() const {
 
 Decision FailoverPolicy::decide(const std::string& applied, Duration applied_age, Duration now) const {
   if (applied == id_) return {true, WriteReason::kOwner};
-  if (strongest(now)) return {true, WriteReason::kStrongest};
+  const bool top = strongest(now);
+  if (top && (applied.empty() || requested_)) return {true, WriteReason::kStrongest};
   if (applied.empty()) return {false, WriteReason::kWithheld};  // the loop closes on the strongest
   if (applied == kSafeAction) return {true, WriteReason::kPlantSafe};
   const auto owner = peers_.find(applied);

@@ -11,8 +11,11 @@
 /// would hand the aircraft to another law for a step. So a controller writes only when
 /// FailoverPolicy::decide says so:
 ///   1. it is the owner (the plant's newest state applied its command);
-///   2. it is the strongest live controller (no live peer is stronger): start-up, `skyarm
-///      switch` (which raises its strength), or every stronger one gone for peer_timeout;
+///   2. it is the strongest live controller (no live peer is stronger) AND either the loop has
+///      not closed yet or `skyarm switch` named it (on_switch_request; the switch raises its
+///      strength). Being the strongest because a stronger peer vanished is not enough: it then
+///      waits like any other standby (rules 4-5), so it cannot take the stream from a live
+///      same-law hot standby that already took over;
 ///   3. the plant applies the safe action (nobody's command);
 ///   4. the owner runs the same law (hot standby: writes in shadow, takes over at the DEADLINE);
 ///   5. the owner runs another law (or is unknown) and it has been silent for confirm_time on
@@ -71,6 +74,8 @@ class FailoverPolicy {
   FailoverPolicy(std::string self_id, std::string self_law, int strength, FailoverConfig config);
 
   void set_strength(int strength) { strength_ = strength; }
+  /// `skyarm switch` named this controller: rule 2 applies while it is the strongest.
+  void on_switch_request() { requested_ = true; }
   int strength() const { return strength_; }
   const std::string& id() const { return id_; }
 
@@ -97,6 +102,7 @@ class FailoverPolicy {
  private:
   std::string id_, law_;
   int strength_;
+  bool requested_ = false;
   FailoverConfig config_;
   std::map<std::string, Peer> peers_;
 };

@@ -215,6 +215,7 @@ struct ControllerNode::Impl {
       switch_request_id = r.request_id();
       ++switches;
       const int top = policy.max_known_strength();
+      policy.on_switch_request();  // may write while the strongest (failover_policy.h rule 2)
       if (policy.above_all_known()) {
         spdlog::info("switch request {}: already the strongest (strength {})", r.request_id(), strength);
       } else if (top >= (1 << 30)) {

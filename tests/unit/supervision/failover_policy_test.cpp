@@ -135,9 +135,24 @@ TEST(FailoverPolicy, StrongestAfterTheStrongerPeerTimesOutOrAfterASwitch) {
   EXPECT_FALSE(p.above_all_known());
   p.set_strength(p.max_known_strength() + 1);
   EXPECT_TRUE(p.above_all_known());
+  EXPECT_FALSE(p.decide("controller/a", kAge, t0 + milliseconds(1)).write) << "strongest, but not requested";
+  p.on_switch_request();
   const Decision d = p.decide("controller/a", kAge, t0 + milliseconds(1));
   EXPECT_TRUE(d.write);
   EXPECT_EQ(d.reason, WriteReason::kStrongest);
+}
+
+TEST(FailoverPolicy, AStrongerStandbyOfAnotherLawDoesNotTakeTheStreamFromALiveSameLawTakeover) {
+  // pt-a (30) died, its hot standby pt-b (10) took over at the deadline; FTSMC (20) becomes the
+  // strongest once pt-a's status is older than peer_timeout, and must still wait.
+  FailoverPolicy p("controller/ftsmc", "ftsmc", 20, config());
+  const Duration t0 = milliseconds(1000);
+  p.on_peer("controller/pt-a", "pt-aftsmc", 30, t0);
+  for (Duration now = t0; now < t0 + milliseconds(500); now += milliseconds(1)) {
+    p.on_peer("controller/pt-b", "pt-aftsmc", 10, now);
+    ASSERT_FALSE(p.decide("controller/pt-b", kAge, now).write) << (now - t0).count();
+  }
+  EXPECT_TRUE(p.strongest(t0 + milliseconds(500)));
 }
 
 TEST(FailoverPolicy, PlantSafeActionLetsEveryStandbyWrite) {
