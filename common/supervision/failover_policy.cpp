@@ -39,6 +39,7 @@ void FailoverPolicy::on_peer(const std::string& id, const std::string& law, int 
   p.law = law;
   p.strength = strength;
   p.last_seen = std::max(p.last_seen, now);
+  if (strength > strength_) outranked_ = true;
 }
 
 bool FailoverPolicy::strongest(Duration now, Duration extra) const {
@@ -72,7 +73,7 @@ bool FailoverPolicy::above_all_known() const {
 Decision FailoverPolicy::decide(const std::string& applied, Duration applied_age, Duration now) const {
   if (applied == id_) return {true, WriteReason::kOwner};
   const bool top = strongest(now);
-  if (top && (applied.empty() || requested_)) return {true, WriteReason::kStrongest};
+  if (top && (applied.empty() || requested_ || !outranked_)) return {true, WriteReason::kStrongest};
   if (applied.empty()) return {false, WriteReason::kWithheld};  // the loop closes on the strongest
   if (applied == kSafeAction) return {true, WriteReason::kPlantSafe};
   const auto owner = peers_.find(applied);

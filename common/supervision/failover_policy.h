@@ -11,9 +11,10 @@
 /// would hand the aircraft to another law for a step. So a controller writes only when
 /// FailoverPolicy::decide says so:
 ///   1. it is the owner (the plant's newest state applied its command);
-///   2. it is the strongest live controller (no live peer is stronger) AND either the loop has
-///      not closed yet or `skyarm switch` named it (on_switch_request; the switch raises its
-///      strength). Being the strongest because a stronger peer vanished is not enough: it then
+///   2. it is the strongest live controller (no live peer is stronger) AND the loop has not
+///      closed yet, or it was never outranked (the configured owner: it takes the stream from
+///      whichever weaker controller's command closed the loop), or `skyarm switch` named it
+///      (on_switch_request; the switch raises its strength). Being the strongest because a stronger peer vanished is not enough: it then
 ///      waits like any other standby (rules 4-5), so it cannot take the stream from a live
 ///      same-law hot standby that already took over;
 ///   3. the plant applies the safe action (nobody's command);
@@ -103,6 +104,7 @@ class FailoverPolicy {
   std::string id_, law_;
   int strength_;
   bool requested_ = false;
+  bool outranked_ = false;  // a stronger peer was seen
   FailoverConfig config_;
   std::map<std::string, Peer> peers_;
 };
