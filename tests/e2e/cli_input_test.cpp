@@ -66,7 +66,7 @@ TEST(CliInput, SetOfAnUndeclaredVariableIsAnErrorAndRos2SpellingIsAccepted) {
   const Result typo = run({bin("skyarm"), "launch", demo_file(), "--print", "--set", "lawz=ftsmc"});
   EXPECT_EQ(typo.code, 2) << typo.text;
   EXPECT_NE(typo.text.find("--set lawz"), std::string::npos) << typo.text;
-  EXPECT_NE(typo.text.find("declares no variable 'lawz'"), std::string::npos) << typo.text;
+  EXPECT_NE(typo.text.find("neither declares nor uses a variable 'lawz'"), std::string::npos) << typo.text;
   const Result ros = run({bin("skyarm"), "launch", demo_file(), "--print", "--set", "law:=ftsmc"});
   EXPECT_EQ(ros.code, 0) << ros.text;
   EXPECT_NE(ros.text.find("--law ftsmc"), std::string::npos) << ros.text;

@@ -168,7 +168,9 @@ TEST(MonitorRecheck, RealtimeRunRechecksAsLive) {
   const double period = live.at("config").at("deadline_period_s").get<double>();
   for (const json* r : {&live, &again}) {
     for (const auto& a : r->at("alarms")) {
-      if (a.at("kind") == "deadline_miss") EXPECT_GE(a.at("value").get<double>(), period) << a.dump();
+      if (a.at("kind") == "deadline_miss") {
+        EXPECT_GE(a.at("value").get<double>(), period) << a.dump();
+      }
     }
   }
   std::cout << "live: misses " << live.at("deadline_miss_causes").dump() << ", alarms " << live.at("alarm_counts").dump()

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 
@@ -196,18 +198,24 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
       vars[name] = substitute_variables(raw, vars, path, key);
     }
   }
-  // A value given for a variable the file does not declare would be silently unused (a typo).
+  // A value given for a variable the file neither declares nor uses would be silently unused
+  // (a typo).
+  std::string text;
+  {
+    std::ifstream in(path);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
   for (const auto& kv : command_line_vars) {
     const std::string& name = kv.first;
     if (name == "bin" || name == "launch_dir" || name == "domain" || name == "out") continue;
     const YAML::Node file_vars = root["vars"];
-    if (file_vars && file_vars[name]) continue;
+    if ((file_vars && file_vars[name]) || text.find("${" + name + "}") != std::string::npos) continue;
     std::string declared;
     if (file_vars) {
       for (const auto& d : file_vars) declared += (declared.empty() ? "" : ", ") + d.first.as<std::string>();
     }
     throw ConfigError("(command line)", "--set " + name,
-                      "the launch file " + path + " declares no variable '" + name + "' (its variables: " +
+                      "the launch file " + path + " neither declares nor uses a variable '" + name + "' (its variables: " +
                           (declared.empty() ? "none" : declared) + ")");
   }
 
