@@ -240,8 +240,18 @@ struct ControllerNode::Impl {
     return strongest();
   }
 
+  /// Changes the command writer's OWNERSHIP_STRENGTH with step_mutex released (`lock` holds it
+  /// on entry and on return): DataWriter::set_qos re-pairs the writer with every local reader
+  /// and takes their locks, which the input listeners hold while they wait for step_mutex.
+  bool set_strength_unlocked(std::unique_lock<std::mutex>& lock, int value) {
+    lock.unlock();
+    const bool ok = command_writer.set_strength(value);
+    lock.lock();
+    return ok;
+  }
+
   /// Switch requests naming this controller: become the strongest (max known strength + 1).
-  void handle_switch_requests() {
+  void handle_switch_requests(std::unique_lock<std::mutex>& lock) {
     requests.clear();
     if (switch_reader.take_all(&requests) == 0) return;
     for (const auto& r : requests) {
@@ -258,7 +268,7 @@ struct ControllerNode::Impl {
         spdlog::info("switch request {}: already the strongest (strength {})", r.request_id(), strength);
       } else if (top >= (1 << 30)) {
         reject("switch request", "strength would exceed 2^30");
-      } else if (command_writer.set_strength(top + 1)) {
+      } else if (set_strength_unlocked(lock, top + 1)) {
         spdlog::info("switch request {} from '{}': strength {} -> {}", r.request_id(),
                      r.header().source_id().to_string(), strength, top + 1);
         strength = top + 1;
@@ -273,7 +283,7 @@ struct ControllerNode::Impl {
   /// stopped (SIGSTOP) or starved. Everything it holds is stale: drop it, stay silent for
   /// stall_recovery, and if it owned the command stream, step below the strongest other live
   /// controller (which took over at its DEADLINE) so that it does not take the aircraft back.
-  void on_stall(std::int64_t stalled_ns) {
+  void on_stall(std::int64_t stalled_ns, std::unique_lock<std::mutex>& lock) {
     // Before its first command (start-up: discovery, first samples) a slow loop holds nothing
     // that could reach the plant: not a stall that matters.
     if (commands == 0) return;
@@ -291,7 +301,7 @@ struct ControllerNode::Impl {
                  stalled_ns * 1e-6, cfg.stall_recovery * 1e3, was_active ? " (it was the active controller)" : "");
     if (was_active && below >= 0 && below <= strength) {
       const int lowered = std::max(0, below - 1);
-      if (command_writer.set_strength(lowered)) {
+      if (set_strength_unlocked(lock, lowered)) {
         ++demotions;
         spdlog::warn("stale owner: strength {} -> {} (below the controller that took over; "
                      "`skyarm switch {}` makes it active again)", strength, lowered, cfg.id);
@@ -501,7 +511,7 @@ struct ControllerNode::Impl {
       const auto g = waker.generation();
       const std::int64_t top = runtime::monotonic_ns();
       if (mode == ClockMode::kRealtime && prev_top_ns > 0 && top - prev_top_ns - prev_wait_ns > stall_ns) {
-        on_stall(top - prev_top_ns - prev_wait_ns);
+        on_stall(top - prev_top_ns - prev_wait_ns, lock);
       }
       prev_top_ns = top;
       prev_wait_ns = 0;
@@ -510,7 +520,7 @@ struct ControllerNode::Impl {
         spdlog::info("shutdown requested by '{}'", control_rx.sample.header().source_id().to_string());
         break;
       }
-      handle_switch_requests();
+      handle_switch_requests(lock);
       poll_inputs();
       if (mode == ClockMode::kRealtime && top < recover_until_ns) {
         // Recovering from a stall: drain what piled up, act on nothing.
