@@ -24,7 +24,8 @@
 # Each of those runs twice by default (--rt "off on"): without realtime execution, and with
 # every process SCHED_FIFO and memory locked (docs/realtime.md; needs root, else each process
 # says it was refused and runs without). Next to every run, bench/proc_cpu.py measures the CPU
-# of each process over the run (after 3 s of start-up).
+# of each process from 3 s after its launch to 2 s before its end (a process that has exited
+# cannot be sampled).
 # The secured variants run the real loop only (no probe and no ping-pong: the bench tool has
 # no identity) and are compared with the `default` real loop of the same run (goal p50 <= 1.5x).
 # It writes bench/results/loop_latency.md (ratios real/baseline in the same run; goals p50 <=
@@ -54,7 +55,7 @@ while [ $# -gt 0 ]; do
   esac
 done
 case "$seconds" in ''|*[!0-9]*) echo "loop_latency.sh: --seconds must be a positive integer, got '$seconds'" >&2; exit 2 ;; esac
-[ "$seconds" -ge 5 ] || { echo "loop_latency.sh: --seconds must be >= 5 (the CPU window starts after 3 s)" >&2; exit 2; }
+[ "$seconds" -ge 8 ] || { echo "loop_latency.sh: --seconds must be >= 8 (CPU is measured from 3 s to S - 2 s)" >&2; exit 2; }
 for r in $rt_modes; do
   case "$r" in off|on) ;; *) echo "loop_latency.sh: --rt takes off and/or on, got '$r'" >&2; exit 2 ;; esac
 done
@@ -89,7 +90,7 @@ EOF
 # run NAME LAUNCH DOMAIN LOG [--set ...]: one launch, with the CPU of its processes measured.
 run() {
   local name="$1" launch="$2" domain="$3" log="$4"; shift 4
-  "$py" "$root/bench/proc_cpu.py" --domain "$domain" --delay 3 --window $((seconds - 2)) \
+  "$py" "$root/bench/proc_cpu.py" --domain "$domain" --delay 3 --window $((seconds - 5)) \
     --out "$work/$name.cpu.json" &
   local cpu_pid=$!
   if ! "$skyarm" launch "$launch" -q --domain "$domain" --out "$work/$name" --set seconds="$seconds" "$@" > "$log" 2>&1; then
@@ -159,8 +160,13 @@ def load(name):
     return json.load(open(path)) if os.path.exists(path) else None
 
 def cpu(name):
+    # Keyed by executable (proc_cpu.py adds ":<law>" to a controller's name): sum per executable.
     c = load(name + "_cpu")
-    return c["cpu_percent_of_one_core"] if c else {}
+    out = {}
+    for key, value in (c["cpu_percent_of_one_core"] if c else {}).items():
+        exe = key.split(":")[0].split("#")[0]
+        out[exe] = out.get(exe, 0.0) + value
+    return out
 
 def summary_figures(summary):
     f = {}
@@ -196,8 +202,8 @@ lines = [
     "and controller 48, reference 46) with memory locked; *rt off*: SCHED_OTHER. Histogram bins: 1.2 %% "
     "(runtime::LatencyHistogram, both sides). *secure*, *secure_all*: the real loop with every process "
     "secured (governance per-topic, resp. encrypt-all; docs/security.md), compared with the *default* real "
-    "loop of the same run and rt mode. CPU: percent of one core over the run after 3 s of "
-    "start-up, from /proc/PID/stat (bench/proc_cpu.py)." % (seconds, hops),
+    "loop of the same run and rt mode. CPU: percent of one core from 3 s after start to 2 s before the end of "
+    "the run, from /proc/PID/stat (bench/proc_cpu.py)." % (seconds, hops),
     "",
     "| transport | rt | system | samples | p50 ms | p99 ms | max ms | p50 ratio | p99 ratio | goals (1.1x / 1.2x) | CPU % of one core |",
     "|---|---|---|---|---|---|---|---|---|---|---|",
