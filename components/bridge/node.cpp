@@ -45,11 +45,6 @@ std::string bridge_profile(const runtime::TopicDescription& t) {
   return own;
 }
 
-std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
-  if (t.seconds() < 0) return 0;
-  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ull + t.nanosec();
-}
-
 class RelayReader : public dds::DataReaderListener {
  public:
   RelayReader(runtime::Participant& participant, const runtime::TopicDescription& topic)

@@ -77,11 +77,6 @@ std::string recorder_profile(const runtime::TopicDescription& t, ClockMode mode)
   return own;
 }
 
-std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
-  if (t.seconds() < 0) return 0;
-  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ull + t.nanosec();
-}
-
 /// One topic's raw DataReader: the samples' bytes as received, per-writer sequence accounting.
 class RawChannel : public dds::DataReaderListener {
  public:

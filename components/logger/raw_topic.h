@@ -25,6 +25,7 @@
 #include <fastcdr/exceptions/Exception.h>
 #include <fastdds/dds/topic/TopicDataType.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/Time_t.h>
 
 #include "common/runtime/topics.h"
 
@@ -80,6 +81,13 @@ std::string encode(const T& msg) {
   msg.serialize(cdr);
   out.resize(cdr.getSerializedDataLength());
   return out;
+}
+
+/// A DDS timestamp (SampleInfo's reception or source time) in ns since the epoch; 0 for an
+/// invalid (negative) time. The recorder's and the bridge's log and publish times.
+inline std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
+  if (t.seconds() < 0) return 0;
+  return static_cast<std::uint64_t>(t.seconds()) * 1000000000ull + t.nanosec();
 }
 
 }  // namespace skyarm::components
