@@ -1,37 +1,38 @@
-# SkyArm as containers (issue 7): one service per process, the paper scenario in realtime.
+# SkyArm as containers: one service per process, the paper scenario in realtime.
 #
-#   docker build -f docker/Dockerfile -t skyarm:latest .
-#   SKYARM_NETEM=delay=10ms docker-compose -f docker/docker-compose.yml up    # from the repo root
-#   docker-compose -f docker/docker-compose.yml --profile monitor up          # with the monitor
-#   docker-compose -f docker/docker-compose.yml --profile bridge up           # with the Foxglove bridge
-#   docker-compose -f docker/docker-compose.yml -f docker/docker-compose.tc.yml up   # tc netem
+#   scripts/docker-demo.sh                       # engine, base image, image, the run, the outputs
+#   docker build -f docker/Dockerfile --target runtime -t skyarm:latest .          # or by hand
+#   docker-compose -f docker/docker-compose.yml --profile monitor up                # from the repo root
+#   SKYARM_NETEM=delay=10ms docker-compose -f docker/docker-compose.yml up          # latency on the link
+#   docker-compose -f docker/docker-compose.yml --profile bridge up                 # with the Foxglove bridge
+#   docker-compose -f docker/docker-compose.yml -f docker/docker-compose.tc.yml up  # kernel tc netem
 #
 # Networks (fixed addresses, so the unicast discovery peers in docker/initial-peers.xml hold):
-#   flight 172.28.1.0/24: observer (.20) only there; plant .10, reference .11, logger .12,
-#                         monitor .13, bridge .14, router .2
-#   ground 172.28.2.0/24: controller (.30) and controller-standby (.31) only there; plant .10,
-#                         reference .11, logger .12, monitor .13, bridge .14, router .2
-# DDS discovery across compose networks: SPDP is multicast, and multicast stays inside one
-# Docker bridge network; Docker also isolates bridge networks from each other, and DDS does not
-# relay samples for others. So a container on both networks (plant, reference, logger,
-# monitor) reaches both sides itself, but the estimate (observer -> controller) needs an IP
-# path: the "router" container (on both, IP forwarding on), routes via it in the observer and
-# the controllers (SKYARM_ROUTES, applied by docker/entrypoint.sh, hence their NET_ADMIN), and
-# unicast initial peers so those two sides discover each other (docker/make-profiles.sh puts
-# docker/initial-peers.xml into the participant profile skyarm_participant_udp of the image's
-# profiles file). Transport: skyarm_participant_udp, UDPv4 only (shared memory across
+#   flight 172.28.1.0/24: the observer (.20), the router (.2)
+#   ground 172.28.2.0/24: plant .10, reference .11, logger .12, monitor .13, bridge .14,
+#                         controller .30, controller-standby .31, the router .2
+# The observer is the "other host": its traffic to and from everyone else crosses the router
+# container (IP forwarding on), which is where the tc variant slows it. Every other container
+# is on one network only: a participant on two networks announces both addresses, and every
+# writer then sends each sample to it twice (measured in docker/README.md).
+# DDS discovery across the two networks: SPDP multicast stays inside one Docker bridge network,
+# so the participants also announce themselves by unicast to the observer and the controllers
+# (docker/make-profiles.sh puts docker/initial-peers.xml into the participant profile
+# skyarm_participant_udp of the image's profiles file). Each side routes the other subnet via
+# the router (SKYARM_ROUTES, added by docker/entrypoint.sh as root, hence NET_ADMIN; the
+# process itself runs unprivileged without it). Transport: UDPv4 only (shared memory across
 # containers discovers peers and then moves no data).
 #
 # Latency injection on the observer-controller link: the host's SKYARM_NETEM (e.g.
-# delay=10ms,jitter=1ms) reaches the observer and the controllers as SKYARM_LINK_NETEM;
-# the entrypoint appends dst= filters for the other side's addresses, so only that link is
-# slowed (user-space, common/netem). Or use docker-compose.tc.yml (kernel netem on the router).
+# delay=10ms,jitter=1ms) reaches the observer and the controllers as SKYARM_LINK_NETEM; the
+# entrypoint appends dst= filters for the other side's addresses, so only that link is slowed
+# (user-space, common/netem). Or docker-compose.tc.yml: kernel netem on the router.
 #
 # The run: the plant steps SKYARM_DURATION s (default: the scenario's 20 s), then publishes
-# SIM_SHUTDOWN; every component exits 0 and the logger writes its CSV and summary.json into the
-# volume "recordings" (/recordings). Hot swap: controller-standby runs the same law at a lower
-# OWNERSHIP_STRENGTH (5 < 10) in shadow; stop "controller" and the plant takes the standby's
-# commands. NOT RUN here (no Docker engine); validated by tests/integration/docker_config_test.py.
+# SIM_SHUTDOWN; every component exits 0; the logger writes its CSV, summary.json and the MCAP
+# recording of every topic into the volume "recordings" (/recordings/run), the monitor its
+# report. Hot swap: controller-standby runs the same law at a lower OWNERSHIP_STRENGTH (5 < 10)
+# in shadow; `docker-compose stop controller` hands it the command stream.
 version: "3.9"
 
 x-skyarm: &skyarm
@@ -45,8 +46,26 @@ x-skyarm: &skyarm
   stop_grace_period: 5s
   ipc: private
 
+# Realtime execution (docs/realtime.md) in a container: the loop's services (plant, reference,
+# observer, both controllers) request SCHED_FIFO at the priorities of deploy/launch/demo.yaml
+# and locked memory. They get CAP_SYS_NICE and CAP_IPC_LOCK (the entrypoint keeps exactly these
+# two when it drops root) and a share of the engine's realtime budget, cpu_rt_runtime: us of
+# FIFO time per CPU in each 1 s period, plant 300, observer 150, each controller 200, reference
+# 100, i.e. all 950 ms the engine must have been given (dockerd --cpu-rt-runtime=950000, as
+# scripts/docker-lib.sh starts it). The kernel stops a container's FIFO threads for the rest of
+# the period once it has spent its share, so the shares are sized well above what each process
+# was measured to use (docker/README.md). The logger and the monitor run SCHED_OTHER: no budget
+# is left for them, and a throttled recorder would lose samples, a throttled monitor see
+# deadline misses that did not happen. Without the budget each process says so in one warning
+# and runs SCHED_OTHER.
+# SKYARM_SCHED_POLICY=other SKYARM_LOCK_MEMORY=false turns realtime execution off.
+
 x-env: &env
   SKYARM_DOMAIN: ${SKYARM_DOMAIN:-0}
+
+x-ground-env: &ground-env
+  SKYARM_DOMAIN: ${SKYARM_DOMAIN:-0}
+  SKYARM_ROUTES: "172.28.1.0/24 via 172.28.2.2"
 
 services:
   router:
@@ -69,17 +88,18 @@ services:
 
   logger:
     <<: *skyarm
-    environment: *env
+    cap_add: [NET_ADMIN]
+    environment: *ground-env
     command: [/opt/skyarm/bin/logger, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_udp,
               --config, /opt/skyarm/deploy/config/logger.yaml, --startup-timeout, "60",
-              --out, /recordings/run, --no-plots]
+              --out, /recordings/run, --mcap, /recordings/run/run.mcap, --no-plots]
     volumes:
       - recordings:/recordings
+    depends_on: [router]
     networks:
-      flight: {ipv4_address: 172.28.1.12}
       ground: {ipv4_address: 172.28.2.12}
     healthcheck:
       test: ["CMD-SHELL", "grep -qa logger /proc/1/cmdline"]
@@ -89,34 +109,35 @@ services:
 
   reference:
     <<: *skyarm
-    environment: *env
-    command: [/opt/skyarm/bin/reference, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
+    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
+    cpu_rt_runtime: 100000
+    environment: *ground-env
+    command: [/opt/skyarm/bin/reference, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "46",
+              "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_udp,
               --config, /opt/skyarm/deploy/config/reference.yaml, --startup-timeout, "60"]
+    depends_on: [router]
     networks:
-      flight: {ipv4_address: 172.28.1.11}
       ground: {ipv4_address: 172.28.2.11}
     healthcheck:
-      test: [CMD, /opt/skyarm/bin/skyarm, topic, echo, skyarm/reference/trajectory, --count, "1",
-             --wait, "5", --domain, "${SKYARM_DOMAIN:-0}",
-             --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
-             --participant-profile, skyarm_participant_udp]
-      interval: 10s
-      timeout: 8s
+      test: ["CMD-SHELL", "grep -qa reference /proc/1/cmdline"]
+      interval: 5s
+      timeout: 3s
       retries: 3
-      start_period: 30s
 
   observer:
     <<: *skyarm
-    cap_add: [NET_ADMIN]
+    cpu_rt_runtime: 150000
+    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
       SKYARM_ROUTES: "172.28.2.0/24 via 172.28.1.2"
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.2.30 172.28.2.31"
-    command: [/opt/skyarm/bin/observer, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
+    command: [/opt/skyarm/bin/observer, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48",
+              "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_udp,
@@ -125,24 +146,22 @@ services:
     networks:
       flight: {ipv4_address: 172.28.1.20}
     healthcheck:
-      test: [CMD, /opt/skyarm/bin/skyarm, topic, echo, skyarm/observer/status, --count, "1",
-             --wait, "5", --domain, "${SKYARM_DOMAIN:-0}",
-             --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
-             --participant-profile, skyarm_participant_udp]
-      interval: 10s
-      timeout: 8s
+      test: ["CMD-SHELL", "grep -qa observer /proc/1/cmdline"]
+      interval: 5s
+      timeout: 3s
       retries: 3
-      start_period: 30s
 
   controller:
     <<: *skyarm
-    cap_add: [NET_ADMIN]
+    cpu_rt_runtime: 200000
+    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
       SKYARM_ROUTES: "172.28.1.0/24 via 172.28.2.2"
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.1.20"
-    command: [/opt/skyarm/bin/controller, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
+    command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48",
+              "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_udp,
@@ -152,21 +171,22 @@ services:
     networks:
       ground: {ipv4_address: 172.28.2.30}
     healthcheck:
-      test: ["CMD-SHELL", "/opt/skyarm/bin/skyarm topic echo skyarm/controller/status --count 20 --wait 5 --domain $${SKYARM_DOMAIN} --profiles /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml --participant-profile skyarm_participant_udp | grep -q controller/primary"]
-      interval: 10s
-      timeout: 8s
+      test: ["CMD-SHELL", "grep -qa controller /proc/1/cmdline"]
+      interval: 5s
+      timeout: 3s
       retries: 3
-      start_period: 30s
 
   controller-standby:
     <<: *skyarm
-    cap_add: [NET_ADMIN]
+    cpu_rt_runtime: 200000
+    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
       SKYARM_ROUTES: "172.28.1.0/24 via 172.28.2.2"
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.1.20"
-    command: [/opt/skyarm/bin/controller, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
+    command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48",
+              "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_udp,
@@ -176,16 +196,16 @@ services:
     networks:
       ground: {ipv4_address: 172.28.2.31}
     healthcheck:
-      test: ["CMD-SHELL", "/opt/skyarm/bin/skyarm topic echo skyarm/controller/status --count 20 --wait 5 --domain $${SKYARM_DOMAIN} --profiles /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml --participant-profile skyarm_participant_udp | grep -q controller/standby"]
-      interval: 10s
-      timeout: 8s
+      test: ["CMD-SHELL", "grep -qa controller /proc/1/cmdline"]
+      interval: 5s
+      timeout: 3s
       retries: 3
-      start_period: 30s
 
   monitor:
     <<: *skyarm
+    cap_add: [NET_ADMIN]
     profiles: [monitor]
-    environment: *env
+    environment: *ground-env
     command: [/opt/skyarm/bin/monitor, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -194,8 +214,8 @@ services:
               --report, /recordings/monitor_report.json]
     volumes:
       - recordings:/recordings
+    depends_on: [router]
     networks:
-      flight: {ipv4_address: 172.28.1.13}
       ground: {ipv4_address: 172.28.2.13}
     healthcheck:
       test: ["CMD-SHELL", "grep -qa monitor /proc/1/cmdline"]
@@ -208,8 +228,9 @@ services:
   # loopback only (the protocol has no authentication).
   bridge:
     <<: *skyarm
+    cap_add: [NET_ADMIN]
     profiles: [bridge]
-    environment: *env
+    environment: *ground-env
     command: [/opt/skyarm/bin/bridge, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -218,8 +239,8 @@ services:
               --address, 0.0.0.0, --port, "8765"]
     ports:
       - "127.0.0.1:8765:8765"
+    depends_on: [router]
     networks:
-      flight: {ipv4_address: 172.28.1.14}
       ground: {ipv4_address: 172.28.2.14}
     healthcheck:
       test: ["CMD-SHELL", "grep -qa bridge /proc/1/cmdline"]
@@ -229,26 +250,26 @@ services:
 
   plant:
     <<: *skyarm
-    environment: *env
-    command: [/opt/skyarm/bin/plant, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
+    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
+    cpu_rt_runtime: 300000
+    environment: *ground-env
+    command: [/opt/skyarm/bin/plant, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "50",
+              "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_udp,
-              --config, /opt/skyarm/docker/config/plant.yaml, --startup-timeout, "60",
-              --duration, "${SKYARM_DURATION:-20}"]
-    depends_on: [logger, reference, observer, controller, controller-standby]
+              --config, /opt/skyarm/deploy/config/plant.yaml, --startup-timeout, "60",
+              --duration, "${SKYARM_DURATION:-20}",
+              --min-state-readers, "${SKYARM_MIN_STATE_READERS:-5}",
+              --min-truth-readers, "${SKYARM_MIN_TRUTH_READERS:-1}"]
+    depends_on: [router, logger, reference, observer, controller, controller-standby]
     networks:
-      flight: {ipv4_address: 172.28.1.10}
       ground: {ipv4_address: 172.28.2.10}
     healthcheck:
-      test: [CMD, /opt/skyarm/bin/skyarm, topic, echo, skyarm/plant/status, --count, "1",
-             --wait, "5", --domain, "${SKYARM_DOMAIN:-0}",
-             --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
-             --participant-profile, skyarm_participant_udp]
-      interval: 10s
-      timeout: 8s
+      test: ["CMD-SHELL", "grep -qa plant /proc/1/cmdline"]
+      interval: 5s
+      timeout: 3s
       retries: 3
-      start_period: 30s
 
 networks:
   flight:

@@ -11,7 +11,8 @@
 #      process (common/netem, user-space) delays only its datagrams to the other side of the
 #      link. Unset or empty: SKYARM_NETEM is unset, no latency injection.
 #   3. Drops root (uid/gid 10001, user "skyarm") unless SKYARM_RUN_AS_ROOT=1 (the router, which
-#      configures `tc` in the netem override), then execs the command: the component is PID 1
+#      configures `tc` in the netem override), keeping CAP_SYS_NICE and CAP_IPC_LOCK where the
+#      service has them (realtime execution), then execs the command: the component is PID 1
 #      and gets SIGTERM from `docker stop` directly.
 # A bad route or a failing `ip` exits 2 naming the route.
 set -eu
@@ -47,6 +48,17 @@ if [ "$#" -eq 0 ]; then
   exit 2
 fi
 if [ "$(id -u)" = 0 ] && [ "${SKYARM_RUN_AS_ROOT:-0}" != 1 ]; then
+  # Of the container's capabilities, the unprivileged process keeps (as ambient capabilities)
+  # only CAP_SYS_NICE and CAP_IPC_LOCK, and only when the service was given them (cap_add):
+  # SCHED_FIFO and mlockall for realtime execution. Bits 23 and 14 of the bounding set.
+  bounding=$(awk '/^CapBnd/ {print $2}' /proc/self/status)
+  keep=""
+  if [ $(( (0x$bounding >> 23) & 1 )) = 1 ]; then keep="$keep,+sys_nice"; fi
+  if [ $(( (0x$bounding >> 14) & 1 )) = 1 ]; then keep="$keep,+ipc_lock"; fi
+  if [ -n "$keep" ]; then
+    exec setpriv --reuid=10001 --regid=10001 --clear-groups --inh-caps="-all$keep" \
+      --ambient-caps="${keep#,}" -- "$@"
+  fi
   exec setpriv --reuid=10001 --regid=10001 --clear-groups --inh-caps=-all -- "$@"
 fi
 exec "$@"

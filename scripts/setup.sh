@@ -18,6 +18,7 @@ skyarm_packages=(
   libzstd-dev zlib1g-dev libssl-dev iproute2 openssl procps
   libwebsocketpp-dev libasio-dev  # components/bridge: the Foxglove WebSocket server (header-only)
   docker-compose  # tests/integration/docker_config_test.py: `docker-compose config` (no engine needed)
+  docker.io mmdebstrap  # the docker e2e test: an engine, and a base image bootstrapped from apt
 )
 
 skyarm_install_packages() {

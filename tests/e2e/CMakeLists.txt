@@ -93,3 +93,14 @@ skyarm_add_test(bridge_security_e2e_test SOURCES bridge_security_test.cpp
   LIBS skyarm_runtime skyarm_recording OpenSSL::Crypto LABELS e2e TIMEOUT 120)
 add_dependencies(bridge_security_e2e_test skyarm bridge)
 add_dependencies(launch_file_test bridge)  # demo.yaml with --set bridge=1
+
+# The compose demo on a real Docker engine (docker/README.md): the image from this build's
+# executables, the run, the failover after `docker-compose stop controller`, the promise and the
+# recording. Label docker only (not e2e): it needs an engine, which the test starts where it can
+# (root, docker.io installed); skipped, saying why, where it cannot. Serial: the compose
+# networks have fixed subnets, and a realtime loop beside other realtime tests on two cores
+# would measure the neighbours.
+add_test(NAME docker_demo_e2e
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/e2e/docker_demo_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} auto)
+set_tests_properties(docker_demo_e2e PROPERTIES LABELS docker TIMEOUT 900 SKIP_RETURN_CODE 77
+                     RUN_SERIAL TRUE)

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Validation of docker/ without a Docker engine (issue 7). CTest label integration.
+"""Validation of docker/ without a Docker engine. CTest label integration. The real engine run
+is tests/e2e/docker_demo_test.sh (label docker).
 
     docker_config_test.py --source <repo> --build <build dir>
 
@@ -7,7 +8,7 @@ What it checks (each failure names the file, service and rule; exit 1 on any fai
   1. compose: `docker-compose -f docker/docker-compose.yml config` (Debian's docker-compose
      1.29) accepts the file alone and with docker/docker-compose.tc.yml, with and without
      SKYARM_NETEM set; the services are the expected ones; the observer and the controllers
-     share no network; every component pins the participant profile skyarm_participant_udp and
+     share no network; only the router joins both networks; every component pins the participant profile skyarm_participant_udp and
      a private IPC namespace; every service has a health check; the logger mounts the
      recordings volume; the standby controller's strength is below the primary's.
   2. commands: every service's command from the `config` output, with the image paths mapped
@@ -19,8 +20,8 @@ What it checks (each failure names the file, service and rule; exit 1 on any fai
      composed and parsed. Expect exit 0 and "configuration OK". Without SKYARM_NETEM, the
      entrypoint must leave SKYARM_NETEM unset. The monitor is checked only when <build>/bin/monitor
      exists (it is being written; the test says so when it is absent).
-  3. health checks: every `skyarm topic echo` health check, mapped the same way, run with no
-     system up: it must get past option parsing and fail with "no writer ... discovered" (exit
+  3. health checks: every `skyarm topic echo` health check (the shipped file has none: each
+     check would start a DDS participant), mapped the same way, run with no system up: it must get past option parsing and fail with "no writer ... discovered" (exit
      1), not with a usage error (exit 2).
   4. Dockerfile, statically: FROM is Debian bookworm; every COPY source (outside --from) exists
      in the build context (the repository root); every --from=build source is produced by the
@@ -35,6 +36,7 @@ namespace and without SKYARM_ROUTES, and says so.
 """
 
 import argparse
+import fnmatch
 import os
 import re
 import shlex
@@ -98,9 +100,13 @@ def check_structure(cfg, tc):
     for ctl in ("controller", "controller-standby"):
         if nets.get("observer", set()) & nets.get(ctl, set()):
             fail("observer and %s share networks %s" % (ctl, nets["observer"] & nets[ctl]))
-    for bridge in ("plant", "router"):
-        if nets.get(bridge) != {"flight", "ground"}:
-            fail("%s must be on both networks, is on %s" % (bridge, nets.get(bridge)))
+    # Only the router joins both networks: a participant on two networks announces both
+    # addresses and every writer sends it each sample twice.
+    for name, n in nets.items():
+        if name != "router" and len(n) > 1:
+            fail("%s is on %s: only the router may join both networks" % (name, sorted(n)))
+    if nets.get("router") != {"flight", "ground"}:
+        fail("router must be on both networks, is on %s" % nets.get("router"))
     for name, svc in services.items():
         if "healthcheck" not in svc or not svc["healthcheck"].get("test"):
             fail("service %s has no health check" % name)
@@ -252,6 +258,18 @@ def dockerfile_stages(path):
     return lines
 
 
+def dockerignore_patterns(source):
+    """The context filter of the classic builder (<root>/.dockerignore): a pattern per line,
+    '**/' for any depth. BuildKit reads docker/Dockerfile.dockerignore, which must be the same."""
+    root_file = os.path.join(source, ".dockerignore")
+    patterns = [l.strip() for l in open(root_file) if l.strip() and not l.startswith("#")]
+    buildkit = os.path.join(source, "docker", "Dockerfile.dockerignore")
+    if open(root_file).read() != open(buildkit).read():
+        fail(".dockerignore and docker/Dockerfile.dockerignore differ")
+    return patterns + [p[3:] for p in patterns if p.startswith("**/")] + \
+        [os.path.join("*", p[3:]) for p in patterns if p.startswith("**/")]
+
+
 def check_dockerfile(source, build):
     path = os.path.join(source, "docker", "Dockerfile")
     lines = dockerfile_stages(path)
@@ -267,7 +285,7 @@ def check_dockerfile(source, build):
         elif word == "FROM":
             image, _, name = rest.partition(" AS ")
             image = re.sub(r"\$\{(\w+)\}", lambda m: args.get(m.group(1), ""), image.strip())
-            if not image.startswith("debian:bookworm"):
+            if image not in stages and not image.startswith("debian:bookworm"):
                 fail("Dockerfile: FROM %s is not Debian bookworm" % image)
             stage = name.strip()
             stages[stage] = {"run": [], "copy": []}
@@ -275,8 +293,8 @@ def check_dockerfile(source, build):
             stages[stage]["run"].append(rest)
         elif word == "COPY":
             stages[stage]["copy"].append(rest)
-    if set(stages) != {"build", "runtime"}:
-        fail("Dockerfile stages are %s, expected build and runtime" % sorted(stages))
+    if set(stages) != {"runtime-base", "build", "runtime"}:
+        fail("Dockerfile stages are %s, expected runtime-base, build and runtime" % sorted(stages))
         return
     # COPY sources.
     for name, st in stages.items():
@@ -311,11 +329,11 @@ def check_dockerfile(source, build):
         for p in plist:
             if p not in found or found[p].strip() == "(none)":
                 fail("Dockerfile (stage %s): apt package %s has no candidate in apt-cache policy" % (name, p))
-    ok("Dockerfile apt packages exist: build %d, runtime %d" % (len(pkgs["build"]), len(pkgs["runtime"])))
+    ok("Dockerfile apt packages exist: build %d, runtime %d" % (len(pkgs["build"]), len(pkgs["runtime-base"])))
     # Runtime libraries cover what the executables link.
     r = run(["apt-cache", "depends", "--recurse", "--no-recommends", "--no-suggests", "--no-conflicts",
-             "--no-breaks", "--no-replaces", "--no-enhances", "--no-pre-depends"] + pkgs["runtime"])
-    closure = set(pkgs["runtime"]) | {"libc6", "libgcc-s1", "libstdc++6"}  # in bookworm-slim
+             "--no-breaks", "--no-replaces", "--no-enhances", "--no-pre-depends"] + pkgs["runtime-base"])
+    closure = set(pkgs["runtime-base"]) | {"libc6", "libgcc-s1", "libstdc++6"}  # in bookworm-slim
     closure |= {l.strip().split(":")[0] for l in r.stdout.splitlines() if l and not l.startswith(" ")}
     closure |= {l.split("Depends:")[1].strip().strip("<>").split(":")[0]
                 for l in r.stdout.splitlines() if "Depends:" in l}
@@ -335,14 +353,22 @@ def check_dockerfile(source, build):
         fail("Dockerfile runtime stage lacks packages the executables link: %s" % missing)
     ok("runtime packages cover the linked libraries (%s)" % ", ".join(sorted(needed)))
     # The build stage's COPY set configures as in the image.
-    with tempfile.TemporaryDirectory(prefix="skyarm-docker-ctx-") as ctx:
+    ignored = dockerignore_patterns(source)
+
+    def ignore(directory, names):
+        rel = os.path.relpath(directory, source)
+        return [n for n in names
+                if any(fnmatch.fnmatch(os.path.normpath(os.path.join(rel, n)), p) for p in ignored)]
+    with tempfile.TemporaryDirectory(prefix="skyarm-docker-ctx-") as tmp:
+        ctx = os.path.join(tmp, "src")
+        os.makedirs(ctx)
         for rest in stages["build"]["copy"]:
             parts = shlex.split(rest)
             for src in parts[:-1]:
                 s = os.path.join(source, src)
-                d = os.path.join(ctx, src.rstrip("/"))
+                d = os.path.normpath(os.path.join(ctx, src.rstrip("/")))
                 if os.path.isdir(s):
-                    shutil.copytree(s, d, ignore=shutil.ignore_patterns("build*", "out"))
+                    shutil.copytree(s, d, ignore=ignore, dirs_exist_ok=True)
                 else:
                     shutil.copy2(s, d)
         b = os.path.join(ctx, "_build")

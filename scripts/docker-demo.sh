@@ -1,0 +1,191 @@
+#!/usr/bin/env bash
+# The demo in containers: one container per process (docker/docker-compose.yml), the paper
+# scenario in realtime, PT-AFTSMC with a standby controller in shadow. Starts what is missing
+# (the Debian packages docker.io, docker-compose and mmdebstrap; a Docker engine; a
+# debian:bookworm-slim base image bootstrapped from apt when no registry is reachable), builds
+# the image, runs the compose demo to its end, copies the recordings volume to --out and prints
+# the logger's and the monitor's verdicts. docker/README.md says what each service does.
+#
+#   scripts/docker-demo.sh [--prebuilt BUILD_DIR] [--duration S] [--out DIR] [--project NAME]
+#                          [--domain N] [--netem SPEC | --tc-netem SPEC] [--stop-controller-after S]
+#                          [--no-monitor] [--build-only]
+#
+#   --prebuilt BUILD_DIR       put the executables of a host build into the image instead of
+#                              compiling them in it (seconds instead of minutes)
+#   --duration S               plant seconds (default: the scenario's 20)
+#   --out DIR                  where the recordings go (default out/docker)
+#   --project NAME             compose project name (default skyarm)
+#   --domain N                 DDS domain id inside the containers (default 0)
+#   --netem SPEC               user-space latency on the observer-controller link, e.g.
+#                              delay=10ms,jitter=1ms (the SKYARM_NETEM syntax of the README)
+#   --tc-netem SPEC            kernel netem on the router instead (docker-compose.tc.yml), e.g.
+#                              "delay 10ms"; stops with an error where the kernel lacks sch_netem
+#   --stop-controller-after S  `docker-compose stop controller` S seconds after the plant's
+#                              loop starts: the standby takes over (the failover demo)
+#   --no-monitor               without the guarantee monitor service
+#   --build-only               build the image and stop
+# Exit status: 0 when the run ended and every service exited 0, 1 otherwise, 2 on bad usage or
+# a missing engine.
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+root="$(cd "$here/.." && pwd)"
+# shellcheck source=scripts/docker-lib.sh
+source "$here/docker-lib.sh"
+
+usage() { sed -n '2,/^set -euo/p' "${BASH_SOURCE[0]}" | sed '$d' | sed 's/^# \{0,1\}//' >&2; exit 2; }
+number() { [[ "$2" =~ ^[0-9]+([.][0-9]+)?$ ]] || { echo "docker-demo: $1 needs a number of seconds, got '$2'" >&2; exit 2; }; }
+
+prebuilt="" duration="" out="$root/out/docker" project="skyarm" domain=0 stop_after="" monitor=1 build_only=0
+netem="" tc_netem=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --prebuilt) [ $# -ge 2 ] || usage; prebuilt="$(cd "$2" && pwd)"; shift 2 ;;
+    --duration) [ $# -ge 2 ] || usage; number "$1" "$2"; duration="$2"; shift 2 ;;
+    --out) [ $# -ge 2 ] || usage; out="$2"; shift 2 ;;
+    --project) [ $# -ge 2 ] || usage; project="$2"; shift 2 ;;
+    --domain) [ $# -ge 2 ] || usage
+      [[ "$2" =~ ^[0-9]+$ ]] && [ "$2" -le 232 ] || { echo "docker-demo: --domain must be 0..232, got '$2'" >&2; exit 2; }
+      domain="$2"; shift 2 ;;
+    --stop-controller-after) [ $# -ge 2 ] || usage; number "$1" "$2"; stop_after="$2"; shift 2 ;;
+    --netem) [ $# -ge 2 ] || usage; netem="$2"; shift 2 ;;
+    --tc-netem) [ $# -ge 2 ] || usage; tc_netem="$2"; shift 2 ;;
+    --no-monitor) monitor=0; shift ;;
+    --build-only) build_only=1; shift ;;
+    -h|--help) usage ;;
+    *) echo "docker-demo: unknown argument '$1'" >&2; usage ;;
+  esac
+done
+
+missing=()
+for p in docker.io docker-compose mmdebstrap; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  sudo=""; [ "$(id -u)" -ne 0 ] && sudo="sudo"
+  skyarm_docker_log "installing: ${missing[*]}"
+  $sudo apt-get update -qq
+  $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+skyarm_docker_engine || exit 2
+skyarm_docker_base_image || exit 2
+skyarm_docker_build_image "$root" "$prebuilt" || { skyarm_docker_log "the image did not build"; exit 1; }
+[ "$build_only" = 1 ] && { skyarm_docker_log "image $SKYARM_IMAGE built"; exit 0; }
+
+compose=(docker-compose -f "$root/docker/docker-compose.yml" -p "$project")
+if [ -n "$netem" ] && [ -n "$tc_netem" ]; then echo "docker-demo: --netem and --tc-netem exclude each other" >&2; exit 2; fi
+[ -n "$tc_netem" ] && compose+=(-f "$root/docker/docker-compose.tc.yml")
+export SKYARM_NETEM="$netem" SKYARM_TC_NETEM="$tc_netem"
+# The plant's first step waits for every reader of the state (observer, reference, both
+# controllers, logger, and the monitor) and of the truth (logger, monitor).
+export SKYARM_MIN_STATE_READERS=5 SKYARM_MIN_TRUTH_READERS=1
+if [ "$monitor" = 1 ]; then
+  compose+=(--profile monitor)
+  SKYARM_MIN_STATE_READERS=6 SKYARM_MIN_TRUTH_READERS=2
+fi
+export SKYARM_IMAGE SKYARM_DOMAIN="$domain"
+[ -n "$duration" ] && export SKYARM_DURATION="$duration"
+
+# The compose networks have fixed subnets (the discovery peers name fixed addresses): a second
+# project up at the same time would share them, and the two systems would talk to each other.
+for net in $(docker network ls -q --filter driver=bridge); do
+  info="$(docker network inspect -f '{{index .Labels "com.docker.compose.project"}} {{range .IPAM.Config}}{{.Subnet}} {{end}}' "$net")"
+  other="${info%% *}"
+  if [ -n "$other" ] && [ "$other" != "$project" ] && [[ "$info" == *172.28.[12].0/24* ]]; then
+    skyarm_docker_log "the compose project '$other' is up with the same subnets (172.28.1.0/24, 172.28.2.0/24):" \
+      "stop it first (docker-compose -p $other down -v)"
+    exit 2
+  fi
+done
+
+cleanup() { "${compose[@]}" down -v --remove-orphans >/dev/null 2>&1 || true; }
+trap cleanup EXIT
+trap 'exit 130' INT TERM
+cleanup
+skyarm_docker_log "starting the services (project $project, domain $domain)"
+"${compose[@]}" up -d --no-build >&2
+
+plant="$("${compose[@]}" ps -q plant)"
+router="$("${compose[@]}" ps -q router)"
+mkdir -p "$out"
+# The router refuses at start what it cannot do (a tc netem without sch_netem): stop then.
+sleep 2
+if [ "$(docker inspect -f '{{.State.Running}}' "$router")" != true ]; then
+  skyarm_docker_log "the router exited $(docker inspect -f '{{.State.ExitCode}}' "$router"):"
+  docker logs "$router" 2>&1 | tail -5 >&2
+  exit 1
+fi
+# CPU per service while the loop runs: every container's cgroup CPU time (cpuacct.usage, ns),
+# sampled every second from the first command on, into $out/cpu_samples.txt; the table at the
+# end is each service's CPU time over its own sampled span, in % of one core.
+wait_loop_closed() {
+  local _
+  for _ in $(seq 1 1200); do
+    # grep reads to the end (no -q): with pipefail, an early exit would fail the pipeline (SIGPIPE)
+    docker logs "$plant" 2>&1 | grep "loop closed: first command" >/dev/null && return 0
+    [ "$(docker inspect -f '{{.State.Running}}' "$plant" 2>/dev/null)" = true ] || return 1
+    sleep 0.2
+  done
+  return 1
+}
+sample_cpu() {
+  local id name file
+  wait_loop_closed || return 0
+  while [ "$(docker inspect -f '{{.State.Running}}' "$plant" 2>/dev/null)" = true ]; do
+    for id in $("${compose[@]}" ps -q); do
+      file="/sys/fs/cgroup/cpuacct/docker/$(docker inspect -f '{{.Id}}' "$id" 2>/dev/null)/cpuacct.usage"
+      [ -r "$file" ] || file="/sys/fs/cgroup/system.slice/docker-$(docker inspect -f '{{.Id}}' "$id" 2>/dev/null).scope/cpu.stat"
+      [ -r "$file" ] || continue
+      name="$(docker inspect -f '{{index .Config.Labels "com.docker.compose.service"}}' "$id" 2>/dev/null)"
+      if [[ "$file" == *cpu.stat ]]; then
+        echo "$(date +%s.%N) $name $(awk '/^usage_usec/ {print $2 * 1000}' "$file")"
+      else
+        echo "$(date +%s.%N) $name $(cat "$file")"
+      fi
+    done
+    sleep 1
+  done > "$out/cpu_samples.txt"
+}
+sample_cpu &
+sampler=$!
+if [ -n "$stop_after" ]; then
+  wait_loop_closed || true
+  sleep "$stop_after"
+  skyarm_docker_log "stopping the active controller (docker-compose stop controller)"
+  "${compose[@]}" stop controller >&2
+fi
+skyarm_docker_log "waiting for the plant to end its run"
+docker wait "$plant" >/dev/null
+status=0
+services=(plant reference observer controller controller-standby logger)
+[ "$monitor" = 1 ] && services+=(monitor)
+for s in "${services[@]}"; do
+  id="$("${compose[@]}" ps -q "$s")"
+  [ -n "$id" ] || { skyarm_docker_log "$s: no container"; status=1; continue; }
+  timeout 90 docker wait "$id" >/dev/null || { skyarm_docker_log "$s did not exit within 90 s"; status=1; }
+  code="$(docker inspect -f '{{.State.ExitCode}}' "$id")"
+  # The controller stopped on purpose exits as `docker stop` makes it (0 on SIGTERM).
+  if [ "$code" != 0 ]; then skyarm_docker_log "$s exited $code"; status=1; fi
+done
+wait "$sampler" 2>/dev/null || true
+"${compose[@]}" logs --no-color > "$out/compose.log" 2>&1 || true
+if [ -s "$out/cpu_samples.txt" ]; then
+  awk '{ if (!($2 in t0)) { t0[$2] = $1; c0[$2] = $3 } t1[$2] = $1; c1[$2] = $3 }
+       END { for (s in t0) if (t1[s] > t0[s])
+               printf "%-20s %6.1f %% of one core\n", s, 100 * (c1[s] - c0[s]) / 1e9 / (t1[s] - t0[s]) }' \
+    "$out/cpu_samples.txt" | sort > "$out/cpu.txt"
+  skyarm_docker_log "CPU per service while the loop ran ($out/cpu.txt):"
+  cat "$out/cpu.txt" >&2
+fi
+logger="$("${compose[@]}" ps -q logger)"
+docker cp "$logger:/recordings/." "$out/" || { skyarm_docker_log "could not copy /recordings"; status=1; }
+skyarm_docker_log "recordings and the services' logs in $out"
+# The verdicts, short: the plant's loop figures, the recorder's losses, the monitor's promise.
+plant_line="$(grep -h "plant.*summary: steps" "$out/compose.log" | tail -1)"
+for field in "steps [0-9]* (t = [0-9.]* s)" "holding [0-9]* steps, safe [0-9]* steps" \
+             "loop latency [^;]*" "owner changes [0-9]*" "timer lateness [^;]*"; do
+  echo "[docker] plant: $(grep -o "$field" <<<"$plant_line" | head -1)" >&2
+done
+grep -h "logger.*summary:" "$out/compose.log" | grep -o "recorded [0-9]* samples on [0-9]* topics, lost [0-9]*" |
+  sed 's/^/[docker] logger: /' >&2 || true
+grep -h "all promises held" "$out/compose.log" | sed 's/.*\] /[docker] monitor: /' >&2 || true
+exit $status

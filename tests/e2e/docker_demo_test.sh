@@ -1,0 +1,130 @@
+#!/usr/bin/env bash
+# The compose demo on a real Docker engine (CTest docker_demo_e2e, label docker):
+#
+#   docker_demo_test.sh SOURCE_DIR BUILD_DIR DOMAIN
+#
+# Builds the image from runtime-base and BUILD_DIR's executables (docker/Dockerfile.prebuilt),
+# runs the compose demo with the monitor for 25 s of plant time, stops the active controller
+# 10 s after the loop closed (`docker-compose stop controller`) and checks, from the recordings
+# volume and the services' logs:
+#   - every service exited 0, the plant ran every step (25 s: the standby re-arms the promise at
+#     the takeover, due by t0 + Tc2 + Tc3 = 20 s, and the monitor checks it after that);
+#   - exactly one owner change, a failover from controller/primary to controller/standby, and
+#     no other owner change;
+#   - the monitor's verdict: PT-AFTSMC's promise held;
+#   - the logger recorded an MCAP (a non-empty file in the volume) and lost no sample;
+#   - the kernel netem override: where this kernel lacks sch_netem, the demo stops at start
+#     with the router's message (and runs where it has it).
+# Exit 77 (CTest SKIP_RETURN_CODE) with the reason when no Docker engine answers or can be
+# started here. A dockerd this test started is stopped at the end; the compose project, its
+# volume and the test image are removed, also on failure.
+set -uo pipefail
+if [ $# -ne 3 ]; then echo "usage: docker_demo_test.sh SOURCE_DIR BUILD_DIR DOMAIN" >&2; exit 2; fi
+source_dir="$(cd "$1" && pwd)" build_dir="$(cd "$2" && pwd)" domain="$3"
+# DOMAIN auto: the tests' allocation (tests/common/test_domain.h): the first id in [1, 232] whose
+# lock file no other live process holds, from a pid-derived start; held until this shell exits.
+if [ "$domain" = auto ]; then
+  mkdir -p /tmp/skyarm-test-domains
+  for i in $(seq 0 231); do
+    candidate=$(( 1 + ($$ + i) % 232 ))
+    exec {domain_fd}>>"/tmp/skyarm-test-domains/$candidate.lock"
+    if flock -n "$domain_fd"; then domain=$candidate; break; fi
+    exec {domain_fd}>&-
+  done
+  [ "$domain" != auto ] || { echo "FAIL: no free DDS test domain"; exit 1; }
+fi
+# shellcheck source=scripts/docker-lib.sh
+source "$source_dir/scripts/docker-lib.sh"
+
+export SKYARM_IMAGE="skyarm-test:$$"
+project="skyarm-test-$$"
+work="$(mktemp -d /tmp/skyarm-docker-test.XXXXXX)"
+cleanup() {
+  docker-compose -f "$source_dir/docker/docker-compose.yml" -p "$project" --profile monitor \
+    down -v --remove-orphans >/dev/null 2>&1 || true
+  docker image rm "$SKYARM_IMAGE" >/dev/null 2>&1 || true
+  skyarm_docker_engine_stop
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+if ! command -v docker-compose >/dev/null 2>&1; then
+  echo "SKIPPED: docker-compose is not installed (apt-get install docker-compose)"
+  exit 77
+fi
+if ! skyarm_docker_engine; then
+  echo "SKIPPED: no Docker engine answers here and none could be started (see above)"
+  exit 77
+fi
+
+"$source_dir/scripts/docker-demo.sh" --prebuilt "$build_dir" --project "$project" --domain "$domain" \
+  --duration 25 --stop-controller-after 10 --out "$work/out"
+rc=$?
+if [ $rc -ne 0 ]; then
+  echo "FAIL: scripts/docker-demo.sh exited $rc; the services' logs:"
+  tail -60 "$work/out/compose.log" 2>/dev/null
+  exit 1
+fi
+
+/usr/bin/python3 - "$work/out" <<'EOF'
+import json, os, re, sys
+
+out = sys.argv[1]
+failures = []
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what)
+    if not ok:
+        failures.append(what)
+
+log = open(os.path.join(out, "compose.log"), errors="replace").read()
+plant = [l for l in log.splitlines() if l.startswith("plant") and "summary: steps" in l]
+check(len(plant) == 1, "the plant logged its end-of-run summary")
+if plant:
+    line = plant[0]
+    m = re.search(r"steps (\d+) \(t = ([0-9.]+) s\)", line)
+    check(m is not None and int(m.group(1)) == 25000, "the plant ran 25000 steps (%s)" % (m.group(1) if m else "?"))
+    m = re.search(r"owner changes (\d+)", line)
+    check(m is not None and int(m.group(1)) == 1, "exactly one owner change (%s)" % (m.group(1) if m else "?"))
+    sw = re.findall(r"switch \d+ '([^']*)' -> '([^']*)' at t = ([0-9.]+) s \((\w+)\)", line)
+    check(len(sw) == 1 and sw[0][:2] == ("controller/primary", "controller/standby") and sw[0][3] == "failover",
+          "the owner change is the failover primary -> standby (%s)" % sw)
+    m = re.search(r"loop latency ([^;]*)", line)
+    print("     loop latency: %s" % (m.group(1) if m else "?"))
+
+rec = os.path.join(out, "run")
+summary = json.load(open(os.path.join(rec, "summary.json")))
+recording = summary.get("distributed", {}).get("recording", {})
+mcap = recording.get("mcap", "")
+mcap_file = os.path.join(rec, os.path.basename(mcap)) if mcap else ""
+check(bool(mcap_file) and os.path.isfile(mcap_file) and recording.get("messages_written", 0) > 20000,
+      "the logger recorded an MCAP into the volume (%s, %s messages)" % (mcap or "none", recording.get("messages_written")))
+check(recording.get("lost") == 0, "the logger lost no sample (%s)" % recording.get("lost"))
+
+report = json.load(open(os.path.join(out, "monitor_report.json")))
+check(report.get("all_held") is True, "the monitor: every promise held in the paper's band (all_held %s)"
+      % report.get("all_held"))
+sys.exit(1 if failures else 0)
+EOF
+[ $? -eq 0 ] || exit 1
+
+# The kernel netem variant: where this kernel has no sch_netem, the router must refuse at start
+# (exit 1, saying so) and the demo stop, instead of running without the delay.
+probe_ns="skyarm-netem-probe-$$"
+has_netem=0
+if ip netns add "$probe_ns" 2>/dev/null; then
+  ip netns exec "$probe_ns" tc qdisc add dev lo root netem delay 1ms 2>/dev/null && has_netem=1
+  ip netns del "$probe_ns"
+fi
+"$source_dir/scripts/docker-demo.sh" --prebuilt "$build_dir" --project "$project" --domain "$domain" \
+  --duration 2 --no-monitor --tc-netem "delay 5ms" --out "$work/tc" > "$work/tc.log" 2>&1
+rc=$?
+if [ $has_netem = 1 ]; then
+  if [ $rc -eq 0 ]; then echo "ok   the tc netem variant ran (this kernel has sch_netem)"
+  else echo "FAIL the tc netem variant exited $rc on a kernel with sch_netem"; tail -20 "$work/tc.log"; exit 1; fi
+elif [ $rc -ne 0 ] && grep -q "needs the kernel's netem qdisc" "$work/tc.log"; then
+  echo "ok   without sch_netem the tc variant stops at start, saying so (exit $rc)"
+else
+  echo "FAIL without sch_netem the tc variant exited $rc without the router's refusal:"
+  tail -20 "$work/tc.log"
+  exit 1
+fi
