@@ -7,6 +7,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/builtin/data/WriterProxyData.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <spdlog/spdlog.h>
 
@@ -97,6 +98,27 @@ class Participant::DiscoveryListener : public dds::DomainParticipantListener {
       } else if (info.status == Status::REMOVED_PARTICIPANT ||
                  info.status == Status::DROPPED_PARTICIPANT) {
         if (it != d.end()) d.erase(it);
+        // Its writers go with it, whether or not a REMOVED_WRITER was reported for each.
+        auto& w = owner_->remote_writers_;
+        for (auto wit = w.begin(); wit != w.end();) {
+          if (wit->first.guidPrefix == info.info.m_guid.guidPrefix) wit = w.erase(wit);
+          else ++wit;
+        }
+      }
+    }
+    owner_->discovery_waker_.notify();
+  }
+  void on_publisher_discovery(dds::DomainParticipant* p,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+    const auto& guid = info.info.guid();
+    if (p != nullptr && guid.guidPrefix == p->guid().guidPrefix) return;  // our own writer
+    {
+      std::lock_guard<std::mutex> lock(owner_->discovered_mutex_);
+      if (info.status == Status::REMOVED_WRITER) {
+        owner_->remote_writers_.erase(guid);
+      } else {
+        owner_->remote_writers_[guid] = info.info.topicName().to_string();
       }
     }
     owner_->discovery_waker_.notify();
@@ -236,6 +258,12 @@ std::vector<std::string> Participant::discovered_participants() const {
   std::vector<std::string> names;
   for (const auto& p : discovered_) names.push_back(p.second.empty() ? p.first : p.second);
   return names;
+}
+
+int Participant::remote_writers(const std::string& topic) const {
+  std::lock_guard<std::mutex> lock(discovered_mutex_);
+  return static_cast<int>(std::count_if(remote_writers_.begin(), remote_writers_.end(),
+                                        [&](const auto& w) { return w.second == topic; }));
 }
 
 namespace detail {

@@ -20,6 +20,7 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -42,6 +43,7 @@
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/rtps/common/Guid.h>
 
 #include "common/netem/netem_config.h"
 #include "common/runtime/clock.h"
@@ -140,6 +142,12 @@ class Participant {
   /// Names of the remote participants discovered so far (for "waiting for ..." messages).
   std::vector<std::string> discovered_participants() const;
 
+  /// Remote writers of `topic` known from discovery (the participant listener's
+  /// on_publisher_discovery, so no local reader is needed: a relay can tell a topic is live
+  /// before it subscribes). Counted whatever their QoS; this participant's own writers are not.
+  /// A writer leaves the count when it is removed or its participant is removed or dropped.
+  int remote_writers(const std::string& topic) const;
+
   /// Wakes on discovery changes (the startup wait uses it).
   Waker& discovery_waker() { return discovery_waker_; }
 
@@ -154,6 +162,7 @@ class Participant {
   Waker discovery_waker_;
   mutable std::mutex discovered_mutex_;
   std::vector<std::pair<std::string, std::string>> discovered_;  // (guid prefix, name)
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::string> remote_writers_;  // writer -> topic
 };
 
 namespace detail {
