@@ -45,13 +45,16 @@ std::string bridge_profile(const runtime::TopicDescription& t) {
   return own;
 }
 
+/// One DDS reader of a relayed topic, alive while some client needs the topic.
 class RelayReader : public dds::DataReaderListener {
  public:
   RelayReader(runtime::Participant& participant, const runtime::TopicDescription& topic)
-      : participant_(participant), topic_(topic), profile_(bridge_profile(topic)) {
-    reader_ = runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
+      : participant_(participant), profile_(bridge_profile(topic)) {
+    reader_ = runtime::detail::create_reader(participant_, topic.name, make_raw_type(topic), profile_, this);
   }
   ~RelayReader() override { runtime::detail::delete_reader(participant_, reader_); }
+  RelayReader(const RelayReader&) = delete;
+  RelayReader& operator=(const RelayReader&) = delete;
 
   template <class F>
   std::size_t take(F&& f) {
@@ -64,13 +67,9 @@ class RelayReader : public dds::DataReaderListener {
       f(sample_, t);
       ++n;
     }
-    taken_ += n;
     return n;
   }
 
-  const runtime::TopicDescription& topic() const { return topic_; }
-  int matched() const { return counters_.matched.load(); }
-  std::uint64_t taken() const { return taken_; }
   std::uint64_t dds_lost() const { return counters_.samples_lost.load(); }
 
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
@@ -80,16 +79,24 @@ class RelayReader : public dds::DataReaderListener {
     counters_.samples_lost += static_cast<std::uint64_t>(s.total_count_change);
   }
 
-  std::uint32_t channel = 0;  ///< 0: not advertised
-
  private:
   runtime::Participant& participant_;
-  const runtime::TopicDescription& topic_;
   std::string profile_;
   runtime::ReaderCounters counters_;
   dds::DataReader* reader_ = nullptr;
   RawSample sample_;
-  std::uint64_t taken_ = 0;
+};
+
+/// A SkyArm topic as the bridge sees it: its channel (advertised while the topic has a
+/// writer, known from discovery) and its reader (only while a client needs the topic).
+struct Relay {
+  explicit Relay(const runtime::TopicDescription& t) : topic(t) {}
+  const runtime::TopicDescription& topic;
+  std::uint32_t channel = 0;  ///< 0: not advertised
+  std::unique_ptr<RelayReader> reader;
+  std::uint64_t taken = 0;          ///< over every reader this topic had
+  std::uint64_t lost = 0;           ///< DDS-reported losses of the readers deleted so far
+  std::uint64_t readers_created = 0;
 };
 
 bridge::ServerOptions server_options(const BridgeConfig& c) {
@@ -146,7 +153,7 @@ struct BridgeNode::Impl {
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
   runtime::Participant participant;
-  std::vector<std::unique_ptr<RelayReader>> readers;
+  std::vector<std::unique_ptr<Relay>> relays;
   bridge::Views views;
   std::uint32_t tf_channel = 0, scene_channel = 0, tracking_channel = 0, alarm_channel = 0;
   std::int64_t last_scene_ns = 0, last_series_ns = 0;
@@ -157,7 +164,7 @@ struct BridgeNode::Impl {
   Impl(const BridgeConfig& c, const sim::Scenario& scenario, const runtime::CommonOptions& common)
       : cfg(c), server(open_server(c)), participant(common.participant(c.source_id)),
         views(scenario.true_model_params(), scenario.metrics) {
-    for (const auto& t : runtime::kAllTopics) readers.push_back(std::make_unique<RelayReader>(participant, t));
+    for (const auto& t : runtime::kAllTopics) relays.push_back(std::make_unique<Relay>(t));
     tf_channel = server->add_channel({"skyarm/bridge/tf", "json", "foxglove.FrameTransforms",
                                       bridge::frame_transforms_schema(), "jsonschema"});
     scene_channel = server->add_channel({"skyarm/bridge/scene", "json", "foxglove.SceneUpdate",
@@ -170,16 +177,52 @@ struct BridgeNode::Impl {
                  cfg.address, server->port(), cfg.scene_rate, cfg.series_rate);
   }
 
-  /// Relayed channels follow their topic's writers.
+  /// The DDS topics the computed channels are made from.
+  static bool feeds_3d(const std::string& name) {
+    return name == runtime::topic::kPlantState || name == runtime::topic::kReference;
+  }
+  static bool feeds_tracking(const std::string& name) {
+    namespace tn = runtime::topic;
+    return name == tn::kPlantState || name == tn::kReference || name == tn::kPlantTruth || name == tn::kEstimate ||
+           name == tn::kControllerStatus;
+  }
+
+  /// Readers on demand: a topic is read while a client subscribes to its channel or to a
+  /// computed channel made from it, and its reader is deleted when the last such client
+  /// leaves, so that a bridge nobody watches adds no reader to any writer of the loop.
+  void update_readers() {
+    const bool want_3d = server->has_subscribers(tf_channel) || server->has_subscribers(scene_channel);
+    const bool want_series = server->has_subscribers(tracking_channel);
+    const bool want_alarms = server->has_subscribers(alarm_channel);
+    for (auto& r : relays) {
+      const std::string name = r->topic.name;
+      const bool relayed = r->channel != 0 && server->has_subscribers(r->channel);
+      const bool needed = relayed || (want_3d && feeds_3d(name)) || (want_series && feeds_tracking(name)) ||
+                          (want_alarms && name == runtime::topic::kMonitorAlarm);
+      if (needed && !r->reader) {
+        r->reader = std::make_unique<RelayReader>(participant, r->topic);
+        ++r->readers_created;
+        spdlog::info("bridge: reading {} on DDS (a client wants it{})", name,
+                     relayed ? "" : ": a computed channel is made from it");
+      } else if (!needed && r->reader) {
+        r->lost += r->reader->dds_lost();
+        r->reader.reset();
+        spdlog::info("bridge: no client wants {}: its DDS reader is deleted", name);
+      }
+    }
+  }
+
+  /// Relayed channels follow their topic's writers, as discovery reports them (no reader is
+  /// needed to know a topic is live).
   void update_advertisements() {
-    for (auto& r : readers) {
-      const bool live = r->matched() > 0;
+    for (auto& r : relays) {
+      const bool live = participant.remote_writers(r->topic.name) > 0;
       if (live && r->channel == 0) {
-        const RecorderSchema s = recorder_schema(r->topic());
-        r->channel = server->add_channel({r->topic().name, "cdr", s.name, s.data, s.encoding});
-        spdlog::info("bridge: advertising {} (channel {})", r->topic().name, r->channel);
+        const RecorderSchema s = recorder_schema(r->topic);
+        r->channel = server->add_channel({r->topic.name, "cdr", s.name, s.data, s.encoding});
+        spdlog::info("bridge: advertising {} (channel {})", r->topic.name, r->channel);
       } else if (!live && r->channel != 0) {
-        spdlog::info("bridge: {} has no writer any more: unadvertised (channel {})", r->topic().name, r->channel);
+        spdlog::info("bridge: {} has no writer any more: unadvertised (channel {})", r->topic.name, r->channel);
         server->remove_channel(r->channel);
         r->channel = 0;
       }
@@ -209,10 +252,11 @@ struct BridgeNode::Impl {
     msg::PlantState state;
     std::uint64_t state_time = 0;
     std::size_t n = 0;
-    for (auto& r : readers) {
-      const std::string name = r->topic().name;
+    for (auto& r : relays) {
+      if (!r->reader) continue;
+      const std::string name = r->topic.name;
       const std::uint32_t ch = r->channel;
-      n += r->take([&](const RawSample& s, std::uint64_t t) {
+      const std::size_t taken = r->reader->take([&](const RawSample& s, std::uint64_t t) {
         if (ch != 0 && server->has_subscribers(ch)) server->publish(ch, t, std::make_shared<const std::string>(s.bytes));
         if (want_series) {
           if (name == tn::kReference) {
@@ -244,6 +288,8 @@ struct BridgeNode::Impl {
           }
         }
       });
+      r->taken += taken;
+      n += taken;
     }
     if (newest_state != nullptr) {
       const std::int64_t now = runtime::monotonic_ns();
@@ -280,6 +326,7 @@ struct BridgeNode::Impl {
         update_advertisements();
         last_adverts = now;
       }
+      update_readers();
       const auto g = waker.generation();
       if (drain() == 0) waker.wait_for_change(g, poll);
       else std::this_thread::sleep_for(poll);
@@ -298,12 +345,13 @@ int BridgeNode::port() const { return impl_->server->port(); }
 std::string BridgeNode::summary() const {
   const Impl& m = *impl_;
   std::string s = "taken:";
-  std::uint64_t lost = 0;
-  for (const auto& r : m.readers) {
-    if (r->taken() > 0) s += std::string(" ") + r->topic().name + " " + std::to_string(r->taken());
-    lost += r->dds_lost();
+  std::uint64_t lost = 0, created = 0;
+  for (const auto& r : m.relays) {
+    if (r->taken > 0) s += std::string(" ") + r->topic.name + " " + std::to_string(r->taken);
+    lost += r->lost + (r->reader ? r->reader->dds_lost() : 0);
+    created += r->readers_created;
   }
-  s += "; lost by DDS " + std::to_string(lost) + "; undecodable " + std::to_string(m.undecodable) +
+  s += "; DDS readers created " + std::to_string(created) + "; lost by DDS " + std::to_string(lost) + "; undecodable " + std::to_string(m.undecodable) +
        "; states drawn " + std::to_string(m.states_drawn) + "; " + m.server->summary();
   return s;
 }

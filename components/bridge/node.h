@@ -4,9 +4,14 @@
 /// topic live, plus the views it computes (views.h). docs/bridge.md is the user's guide.
 ///
 /// I/O contract
-///   reads   every topic of runtime::kAllTopics with pass-through readers (raw_topic.h: the CDR
-///           bytes as received, never decoded to relay) and profiles that never slow a writer:
-///           periodic, reference, telemetry and every lockstep topic through recorder_reader
+///   reads   on demand: a topic of runtime::kAllTopics is read only while a client subscribes
+///           to its channel or to a bridge channel computed from it (tf and scene: state and
+///           reference; tracking: state, reference, truth, estimate, controller status;
+///           alarms: the monitor's alarms), and its DataReader is deleted when the last such
+///           client leaves. A bridge nobody watches has no reader, so it adds nothing to the
+///           loop's writers. Pass-through readers (raw_topic.h: the CDR bytes as received,
+///           never decoded to relay) with profiles that never slow a writer: periodic,
+///           reference, telemetry and every lockstep topic through recorder_reader
 ///           (best-effort, deep history; a best-effort reader matches a reliable writer and
 ///           sends no acknowledgements, so a lockstep loop never waits for the bridge), the
 ///           command topic through recorder_command_reader (EXCLUSIVE: the owner's commands),
@@ -16,9 +21,10 @@
 ///   serves  ws://ADDRESS:PORT (default 127.0.0.1:8765), subprotocol foxglove.websocket.v1:
 ///           one channel per SkyArm topic, named as the topic, encoding "cdr", schema the ROS 2
 ///           msg definition the recorder writes to MCAP (schemaEncoding "ros2msg"), advertised
-///           while the topic has a matched writer and unadvertised when it has none; and the
-///           bridge channels of views.h (encoding "json", schemaEncoding "jsonschema"),
-///           always advertised. Each message carries the bridge's receive time.
+///           while discovery reports a writer of the topic (Participant::remote_writers: no
+///           reader needed) and unadvertised when it reports none; and the bridge channels of
+///           views.h (encoding "json", schemaEncoding "jsonschema"), always advertised. Each
+///           message carries the bridge's receive time.
 ///
 /// Rates: relayed topics at their own rate (every sample taken is sent to each subscriber);
 /// skyarm/bridge/tf and skyarm/bridge/scene at most scene_rate (default 50 Hz), and
@@ -28,7 +34,8 @@
 ///
 /// Slow clients: foxglove_server.h (bounded per-client buffer, drops counted and logged).
 /// Runs until SIGINT/SIGTERM (a SIM_SHUTDOWN is relayed, it does not stop the bridge), then
-/// prints a summary: samples taken per topic, messages sent and dropped, clients.
+/// prints a summary: samples taken per topic, DDS readers created, messages sent and dropped,
+/// clients.
 ///
 /// Parameters: --address, --port, --scene-rate, --series-rate, --max-client-buffer;
 /// deploy/config/bridge.yaml (address, port, scene_rate, series_rate, max_client_buffer,
