@@ -291,6 +291,13 @@ struct BridgeNode::Impl {
       r->taken += taken;
       n += taken;
     }
+    // The reference of a state is computed from it, so the first states arrive before any
+    // reference: while a reference writer exists and none has arrived, nothing is drawn (a
+    // scene or a tracking error without eta_d), and the next state is drawn instead.
+    if (newest_state != nullptr && !views.has_reference() &&
+        participant.remote_writers(runtime::topic::kReference) > 0) {
+      newest_state = nullptr;
+    }
     if (newest_state != nullptr) {
       const std::int64_t now = runtime::monotonic_ns();
       const bool scene_due = want_3d && now - last_scene_ns >= static_cast<std::int64_t>(1e9 / cfg.scene_rate);

@@ -60,6 +60,8 @@ class Views {
   static std::string alarm_log(const msg::MonitorAlarm& a, std::uint64_t stamp_ns);
 
   std::uint64_t rejected() const { return rejected_; }
+  /// True once a reference sample has been received (a state drawn before has no eta_d).
+  bool has_reference() const { return last_reference_.has_value(); }
 
  private:
   struct RefSample {
