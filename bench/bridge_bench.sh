@@ -2,15 +2,20 @@
 # What the Foxglove bridge costs the 1 kHz loop, one command:
 #
 #   bench/bridge_bench.sh [--seconds S] [--rounds N] [--build DIR] [--domain D]
+#                         [--conditions "none idle client [client-shm]"]
 #
 # Runs the realtime loop of bench/launch/loop.yaml (plant, reference, observer, PT-AFTSMC
 # controller, default transports) for S simulated seconds (default 20), N rounds (default 2)
-# of three conditions interleaved, so that drift of a shared machine's load hits all of them:
-#   none     no bridge
-#   idle     the bridge running (DDS readers of every topic, UDPv4 participant), no client
-#   client   the bridge with a client subscribed to every channel (every relayed topic at its
-#            rate, the 3D at 50 Hz, the tracking series at 100 Hz): tests/interop/bridge's
-#            `client.mjs sink` over the real @foxglove/ws-protocol client
+# of the conditions interleaved, so that drift of a shared machine's load hits all of them:
+#   none        no bridge
+#   idle        the bridge running, no client (it reads DDS on demand: no reader then), on
+#               the UDPv4-only participant like the launch files
+#   client      the same bridge with a client subscribed to every channel (every relayed topic
+#               at its rate, the 3D at 50 Hz, the tracking series at 100 Hz, so a reader of
+#               every topic): tests/interop/bridge's `client.mjs sink` over the real
+#               @foxglove/ws-protocol client; the loop starts once the client is subscribed
+#   client-shm  as client, the bridge on the default participant (shared memory + UDPv4);
+#               not in the default list
 # and reports, per condition, the plant's own loop latency (its end-of-run summary: state k
 # published -> command from state k received, monotonic clock) p50 and p99, and for the
 # bridge its CPU over the run (utime + stime from /proc/PID/stat, in % of one core) and the
@@ -25,14 +30,16 @@ build="${SKYARM_BUILD_DIR:-$root/build}"
 seconds=20
 rounds=2
 domain=195
+conditions="none idle client"
 
-usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
     --rounds) rounds="$2"; shift 2 ;;
     --build) build="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
+    --conditions) conditions="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "bridge_bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -40,6 +47,10 @@ done
 for v in "$seconds" "$rounds" "$domain"; do
   case "$v" in ''|*[!0-9]*) echo "bridge_bench.sh: --seconds, --rounds and --domain take positive integers, got '$v'" >&2; exit 2 ;; esac
 done
+for c in $conditions; do
+  case "$c" in none|idle|client|client-shm) ;; *) echo "bridge_bench.sh: unknown condition '$c' (none, idle, client, client-shm)" >&2; exit 2 ;; esac
+done
+case " $conditions " in *" none "*) ;; *) echo "bridge_bench.sh: --conditions must include none (the ratios' baseline)" >&2; exit 2 ;; esac
 [ "$seconds" -ge 2 ] && [ "$rounds" -ge 1 ] || { echo "bridge_bench.sh: --seconds >= 2 and --rounds >= 1" >&2; exit 2; }
 for exe in skyarm bridge plant observer controller reference bench_loop_pingpong; do
   [ -x "$build/bin/$exe" ] || { echo "bridge_bench.sh: $build/bin/$exe not built" >&2; exit 2; }
@@ -69,7 +80,9 @@ run_one() {  # condition round
   mkdir -p "$dir"
   bridge_pid=""; client_pid=""
   if [ "$cond" != none ]; then
-    "$build/bin/bridge" --domain "$domain" --port 0 --participant-profile skyarm_participant_udp \
+    local profile=skyarm_participant_udp
+    [ "$cond" = client-shm ] && profile=skyarm_participant
+    "$build/bin/bridge" --domain "$domain" --port 0 --participant-profile "$profile" \
       --log-level info > "$dir/bridge.log" 2>&1 &
     bridge_pid=$!
     local port=""
@@ -79,10 +92,18 @@ run_one() {  # condition round
       sleep 0.1
     done
     [ -n "$port" ] || { echo "bridge_bench.sh: the bridge did not start" >&2; cat "$dir/bridge.log" >&2; exit 1; }
-    if [ "$cond" = client ]; then
+    if [ "$cond" != idle ]; then
       node "$node_dir/client.mjs" sink --url "ws://127.0.0.1:$port" --stop "$dir/stop" --mcap none \
         > "$dir/client.log" 2>&1 &
       client_pid=$!
+      # The loop starts once the client holds its subscriptions (the bridge reads on demand).
+      for _ in $(seq 1 300); do
+        grep -q "client: ready" "$dir/client.log" && break
+        kill -0 "$client_pid" 2>/dev/null || break
+        sleep 0.1
+      done
+      grep -q "client: ready" "$dir/client.log" || {
+        echo "bridge_bench.sh: the client did not get ready" >&2; cat "$dir/client.log" >&2; exit 1; }
     fi
     c0="$(cpu_ticks "$bridge_pid")"
   fi
@@ -115,14 +136,14 @@ run_one() {  # condition round
 }
 
 for r in $(seq 1 "$rounds"); do
-  for cond in none idle client; do run_one "$cond" "$r"; done
+  for cond in $conditions; do run_one "$cond" "$r"; done
 done
 load_after="$(uptime)"
 
 out="$root/bench/results/bridge_bench.md"
 mkdir -p "$(dirname "$out")"
 {
-  echo "# Bridge cost (bench/bridge_bench.sh --seconds $seconds --rounds $rounds)"
+  echo "# Bridge cost (bench/bridge_bench.sh --seconds $seconds --rounds $rounds --conditions \"$conditions\")"
   echo
   echo "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores. Load before: ${load_before#*load average: }; after: ${load_after#*load average: }."
   echo
@@ -132,11 +153,11 @@ mkdir -p "$(dirname "$out")"
   echo
   echo "Per condition, mean over the rounds, and the ratio to \`none\`:"
   echo
-  awk -F'\t' '{n[$1]++; p50[$1]+=$3; p99[$1]+=$4; if ($5 != "-") cpu[$1]+=$5}
+  awk -F'\t' -v conds="$conditions" '{n[$1]++; p50[$1]+=$3; p99[$1]+=$4; if ($5 != "-") cpu[$1]+=$5}
     END {
       printf "| condition | p50 (ms) | p50 / none | p99 (ms) | p99 / none | bridge CPU (%%) |\n| --- | ---: | ---: | ---: | ---: | ---: |\n";
-      split("none idle client", order, " ");
-      for (i = 1; i <= 3; i++) { c = order[i]; if (!n[c]) continue;
+      k = split(conds, order, " ");
+      for (i = 1; i <= k; i++) { c = order[i]; if (!n[c]) continue;
         a = p50[c] / n[c]; b = p99[c] / n[c]; a0 = p50["none"] / n["none"]; b0 = p99["none"] / n["none"];
         printf "| %s | %.3f | %.2f | %.3f | %.2f | %s |\n", c, a, a / a0, b, b / b0, (c == "none" ? "-" : sprintf("%.1f", cpu[c] / n[c])) } }' "$results"
 } > "$out"

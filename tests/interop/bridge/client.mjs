@@ -163,9 +163,12 @@ function misbehave() {
 await new Promise((resolve) => client.on("open", resolve));
 log("connected");
 if (phase === "run") misbehave();
-// Ready: the main client holds its bridge-channel subscriptions (run) or is connected (play).
+// Ready: the main client holds its bridge-channel subscriptions (run: tf, scene, tracking;
+// sink: those and the alarms), or is connected (play, live). The relayed topics' channels come
+// when their writers do.
 const t0 = Date.now();
-while (phase === "run" && subscriptions.size < 3 && Date.now() - t0 < 20000) await new Promise((r) => setTimeout(r, 50));
+const readyCount = phase === "run" ? 3 : phase === "sink" ? 4 : 0;
+while (subscriptions.size < readyCount && Date.now() - t0 < 20000) await new Promise((r) => setTimeout(r, 50));
 log("ready");
 while (!fs.existsSync(stopFile)) await new Promise((r) => setTimeout(r, 100));
 client.close();
