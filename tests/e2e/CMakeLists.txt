@@ -88,14 +88,15 @@ add_dependencies(export_run_e2e_test skyarm plant observer controller reference 
 skyarm_add_test(cli_input_test SOURCES cli_input_test.cpp LABELS integration TIMEOUT 120)
 add_dependencies(cli_input_test skyarm plant observer)
 
-# The Foxglove bridge's DDS Security identity: reads every topic, may publish none.
-skyarm_add_test(bridge_security_e2e_test SOURCES bridge_security_test.cpp
-  LIBS skyarm_runtime skyarm_recording OpenSSL::Crypto LABELS e2e TIMEOUT 120)
-add_dependencies(bridge_security_e2e_test skyarm bridge)
-add_dependencies(launch_file_test bridge)  # demo.yaml with --set bridge=1
 # The bridge reads DDS on demand: no client, no reader; a subscription creates it, data flows.
 skyarm_add_test(bridge_demand_e2e_test SOURCES bridge_demand_test.cpp
   LIBS skyarm_runtime skyarm_recording nlohmann_json::nlohmann_json Threads::Threads LABELS e2e TIMEOUT 180)
 target_include_directories(bridge_demand_e2e_test SYSTEM PRIVATE ${SKYARM_WEBSOCKETPP_INCLUDE} ${SKYARM_ASIO_INCLUDE})
 target_compile_definitions(bridge_demand_e2e_test PRIVATE ASIO_STANDALONE _WEBSOCKETPP_CPP11_STL_)
 add_dependencies(bridge_demand_e2e_test bridge)
+
+# The Foxglove bridge's DDS Security identity: reads every topic, may publish none.
+skyarm_add_test(bridge_security_e2e_test SOURCES bridge_security_test.cpp
+  LIBS skyarm_runtime skyarm_recording OpenSSL::Crypto LABELS e2e TIMEOUT 120)
+add_dependencies(bridge_security_e2e_test skyarm bridge)
+add_dependencies(launch_file_test bridge)  # demo.yaml with --set bridge=1
