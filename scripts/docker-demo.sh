@@ -104,8 +104,13 @@ cleanup
 skyarm_docker_log "starting the services (project $project, domain $domain)"
 "${compose[@]}" up -d --no-build >&2
 
-plant="$("${compose[@]}" ps -q plant)"
-router="$("${compose[@]}" ps -q router)"
+# Container ids by compose label: `docker-compose ps` takes seconds to start on a busy host.
+container() {
+  docker ps -aq --filter "label=com.docker.compose.project=$project" \
+    --filter "label=com.docker.compose.service=$1" | head -1
+}
+plant="$(container plant)"
+router="$(container router)"
 mkdir -p "$out"
 # The router refuses at start what it cannot do (a tc netem without sch_netem): stop then.
 sleep 2
@@ -115,68 +120,80 @@ if [ "$(docker inspect -f '{{.State.Running}}' "$router")" != true ]; then
   exit 1
 fi
 # CPU per service while the loop runs: every container's cgroup CPU time (cpuacct.usage, ns),
-# sampled every second from the first command on, into $out/cpu_samples.txt; the table at the
-# end is each service's CPU time over its own sampled span, in % of one core.
-wait_loop_closed() {
-  local _
-  for _ in $(seq 1 1200); do
+# sampled every second into $out/cpu_samples.txt; the table at the end is each service's CPU
+# time from the loop's first command to its last sample, in % of one core.
+running() { [ "$(docker inspect -f '{{.State.Running}}' "$1" 2>/dev/null)" = true ]; }
+# loop_start: the wall time (s since the epoch) of the plant's first command, from its log line
+# "[HH:MM:SS.mmm] [plant] [info] loop closed: ..."; waits for it while the plant runs.
+loop_start() {
+  local line _
+  for _ in $(seq 1 600); do
     # grep reads to the end (no -q): with pipefail, an early exit would fail the pipeline (SIGPIPE)
-    docker logs "$plant" 2>&1 | grep "loop closed: first command" >/dev/null && return 0
-    [ "$(docker inspect -f '{{.State.Running}}' "$plant" 2>/dev/null)" = true ] || return 1
-    sleep 0.2
+    line="$(docker logs "$plant" 2>&1 | grep "loop closed: first command" | head -1)" || true
+    if [ -n "$line" ]; then
+      date -d "$(sed 's/^\[\([0-9:.]*\)\].*/\1/' <<<"$line")" +%s.%N
+      return 0
+    fi
+    running "$plant" || return 1
+    sleep 0.5
   done
   return 1
 }
 sample_cpu() {
-  local id name file
-  wait_loop_closed || return 0
-  while [ "$(docker inspect -f '{{.State.Running}}' "$plant" 2>/dev/null)" = true ]; do
-    for id in $("${compose[@]}" ps -q); do
-      file="/sys/fs/cgroup/cpuacct/docker/$(docker inspect -f '{{.Id}}' "$id" 2>/dev/null)/cpuacct.usage"
-      [ -r "$file" ] || file="/sys/fs/cgroup/system.slice/docker-$(docker inspect -f '{{.Id}}' "$id" 2>/dev/null).scope/cpu.stat"
-      [ -r "$file" ] || continue
-      name="$(docker inspect -f '{{index .Config.Labels "com.docker.compose.service"}}' "$id" 2>/dev/null)"
-      if [[ "$file" == *cpu.stat ]]; then
-        echo "$(date +%s.%N) $name $(awk '/^usage_usec/ {print $2 * 1000}' "$file")"
-      else
-        echo "$(date +%s.%N) $name $(cat "$file")"
-      fi
-    done
+  local ids id name
+  # One docker call per second for the ids and names (each call costs a few hundred ms), then
+  # the cgroup files directly.
+  ids="$(docker ps --no-trunc --filter "label=com.docker.compose.project=$project" \
+           --format '{{.ID}} {{.Label "com.docker.compose.service"}}')"
+  while running "$plant"; do
+    while read -r id name; do
+      [ -r "/sys/fs/cgroup/cpuacct/docker/$id/cpuacct.usage" ] &&
+        echo "$(date +%s.%N) $name $(cat "/sys/fs/cgroup/cpuacct/docker/$id/cpuacct.usage" 2>/dev/null)"
+    done <<<"$ids"
     sleep 1
   done > "$out/cpu_samples.txt"
 }
+skyarm_docker_log "the services are up"
 sample_cpu &
 sampler=$!
 if [ -n "$stop_after" ]; then
-  wait_loop_closed || true
-  sleep "$stop_after"
-  skyarm_docker_log "stopping the active controller (docker-compose stop controller)"
-  "${compose[@]}" stop controller >&2
+  if t0="$(loop_start)"; then
+    # From the loop's first command, not from now: starting the containers takes seconds.
+    sleep "$(awk -v t0="$t0" -v d="$stop_after" -v now="$(date +%s.%N)" 'BEGIN { w = t0 + d - now; print (w > 0 ? w : 0) }')"
+    skyarm_docker_log "stopping the active controller (docker-compose stop controller), $stop_after s after the loop closed"
+    "${compose[@]}" stop controller >&2
+  else
+    skyarm_docker_log "the loop never closed: the controller is not stopped"
+  fi
 fi
 skyarm_docker_log "waiting for the plant to end its run"
 docker wait "$plant" >/dev/null
 status=0
 services=(plant reference observer controller controller-standby logger)
 [ "$monitor" = 1 ] && services+=(monitor)
+# The others exit on the plant's SIM_SHUTDOWN: 90 s for all of them together, then they are
+# reported and stopped with the project.
+deadline=$(( $(date +%s) + 90 ))
 for s in "${services[@]}"; do
-  id="$("${compose[@]}" ps -q "$s")"
+  id="$(container "$s")"
   [ -n "$id" ] || { skyarm_docker_log "$s: no container"; status=1; continue; }
-  timeout 90 docker wait "$id" >/dev/null || { skyarm_docker_log "$s did not exit within 90 s"; status=1; }
+  left=$(( deadline - $(date +%s) )); [ $left -gt 0 ] || left=1
+  timeout "$left" docker wait "$id" >/dev/null || { skyarm_docker_log "$s did not exit within 90 s of the plant"; status=1; continue; }
   code="$(docker inspect -f '{{.State.ExitCode}}' "$id")"
   # The controller stopped on purpose exits as `docker stop` makes it (0 on SIGTERM).
   if [ "$code" != 0 ]; then skyarm_docker_log "$s exited $code"; status=1; fi
 done
 wait "$sampler" 2>/dev/null || true
 "${compose[@]}" logs --no-color > "$out/compose.log" 2>&1 || true
-if [ -s "$out/cpu_samples.txt" ]; then
-  awk '{ if (!($2 in t0)) { t0[$2] = $1; c0[$2] = $3 } t1[$2] = $1; c1[$2] = $3 }
+if [ -s "$out/cpu_samples.txt" ] && t0="$(loop_start)"; then
+  awk -v start="$t0" '$1 >= start && NF == 3 { if (!($2 in t0)) { t0[$2] = $1; c0[$2] = $3 } t1[$2] = $1; c1[$2] = $3 }
        END { for (s in t0) if (t1[s] > t0[s])
                printf "%-20s %6.1f %% of one core\n", s, 100 * (c1[s] - c0[s]) / 1e9 / (t1[s] - t0[s]) }' \
     "$out/cpu_samples.txt" | sort > "$out/cpu.txt"
   skyarm_docker_log "CPU per service while the loop ran ($out/cpu.txt):"
   cat "$out/cpu.txt" >&2
 fi
-logger="$("${compose[@]}" ps -q logger)"
+logger="$(container logger)"
 docker cp "$logger:/recordings/." "$out/" || { skyarm_docker_log "could not copy /recordings"; status=1; }
 skyarm_docker_log "recordings and the services' logs in $out"
 # The verdicts, short: the plant's loop figures, the recorder's losses, the monitor's promise.

@@ -23,7 +23,7 @@ SKYARM_DOCKERD_LOG="${SKYARM_DOCKERD_LOG:-/var/log/skyarm-dockerd.log}"
 # Set to the pid of the dockerd started here (empty when an engine was already running).
 SKYARM_DOCKERD_STARTED_PID=""
 
-skyarm_docker_log() { echo "[docker] $*" >&2; }
+skyarm_docker_log() { echo "[docker $(date +%T)] $*" >&2; }
 
 skyarm_docker_engine() {
   if ! command -v docker >/dev/null 2>&1; then
