@@ -1,4 +1,4 @@
-// Benchmarks of the observer and the control laws (algorithm.md §3-§6): one periodic step
+// Benchmarks of the observer and the control laws (docs/algorithm.md §3-§6): one periodic step
 // each. Target: observer step + controller step <= 1% of the 1 ms control period (10 us).
 // Each step includes its own evaluation of the nominal model (M0, C0 eta_dot + G0, LLT).
 

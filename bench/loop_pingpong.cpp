@@ -16,9 +16,9 @@
 /// like the real plant) and measures, on its own monotonic clock, state k written -> the
 /// command carrying header.state_seq = k received (in the listener). Relays answer in their
 /// listener: the bare minimum Fast DDS needs for a hop. With --handoff they instead latch the
-/// sample in the listener and wake a loop thread that publishes, the components' own pattern
-/// (conventions.md "callbacks latch, the tick computes"): the difference between the two is
-/// the cost of that pattern, with no control math in it. Latencies go into the runtime's
+/// sample in the listener and wake a loop thread that publishes, the latch-then-wake pattern
+/// (docs/realtime.md says why the components compute in the listener instead): the
+/// difference between the two is the cost of that pattern, with no control math in it. Latencies go into the runtime's
 /// LatencyHistogram, the same one the plant uses, so both sides are binned identically.
 ///
 /// `--role probe` reads skyarm/plant/status (the real plant's p50/p99/max) and writes the last

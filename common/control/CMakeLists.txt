@@ -1,4 +1,4 @@
-# Observer, adaptive gain, FTSMC, AFTSMC and PT-AFTSMC (algorithm.md §3-§6). Eigen only.
+# Observer, adaptive gain, FTSMC, AFTSMC and PT-AFTSMC (docs/algorithm.md §3-§6). Eigen only.
 add_library(skyarm_control STATIC
   params.cpp
   observer.cpp

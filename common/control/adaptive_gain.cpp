@@ -1,5 +1,5 @@
 /// @file
-/// Adaptive switching gain (algorithm.md §4). At s == epsilon sign(0) = 0, so inside the band
+/// Adaptive switching gain (docs/algorithm.md §4). At s == epsilon sign(0) = 0, so inside the band
 /// rho_dot = D1 - D2; at the band edges the clamp keeps rho in [rho_a, rho_b].
 
 #include "common/control/adaptive_gain.h"

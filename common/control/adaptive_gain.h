@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Adaptive switching gain rho(t) shared by AFTSMC and PT-AFTSMC (algorithm.md §4):
+/// Adaptive switching gain rho(t) shared by AFTSMC and PT-AFTSMC (docs/algorithm.md §4):
 ///
 ///     D1 = d (1 + k1 exp(-s)),  D2 = d (1 + k2 exp(-s)),   s = ||S_j||
 ///     rho >= rho_b:          rho_dot = D2 (sign(s - epsilon) - 1)

@@ -1,5 +1,5 @@
 /// @file
-/// FTSMC, AFTSMC and PT-AFTSMC (algorithm.md §4, §6 step 3). The formulas are in
+/// FTSMC, AFTSMC and PT-AFTSMC (docs/algorithm.md §4, §6 step 3). The formulas are in
 /// controllers.h; this file evaluates them elementwise on fixed-size vectors (no allocation).
 ///
 /// Decisions where the spec is silent:
@@ -11,7 +11,7 @@
 /// - Powers are fused where exact (|x|^(1-a) = |x| / |x|^a, one pow per coordinate and term
 ///   pair); results match the plain formulas to ~1e-15 relative and are deterministic.
 ///
-/// Compensation trade-off (algorithm.md §4). kEstimatePlusResidual (the paper's u1) subtracts
+/// Compensation trade-off (docs/algorithm.md §4). kEstimatePlusResidual (the paper's u1) subtracts
 /// delta_hat + S; with S = delta - delta_hat this cancels delta exactly in continuous time, and
 /// in measured-acceleration mode delta_hat + S is the raw one-step disturbance measurement, so
 /// the observer's estimate cancels out of the command. Under model error it closes a loop on

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// FTSMC, AFTSMC and PT-AFTSMC (paper eq. 58, Theorems 2 and 3; algorithm.md §4).
+/// FTSMC, AFTSMC and PT-AFTSMC (paper eq. 58, Theorems 2 and 3; docs/algorithm.md §4).
 ///
 /// Every law has the form
 ///
@@ -43,7 +43,7 @@ const char* to_string(Law law);
 /// Parses the names above; std::nullopt otherwise.
 std::optional<Law> parse_law(const std::string& name);
 
-/// What a controller reads at step k (algorithm.md §6 step 3).
+/// What a controller reads at step k (docs/algorithm.md §6 step 3).
 struct ControlInputs {
   VectorN eta = VectorN::Zero();
   VectorN eta_dot = VectorN::Zero();

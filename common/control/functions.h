@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Elementwise functions of algorithm.md's notation, inline and allocation-free.
+/// Elementwise functions of the notation in docs/algorithm.md, inline and allocation-free.
 ///
 ///     sig^a(x)_i = |x_i|^a sign(x_i)
 ///     Sat_phi(x)_i = sign(x_i) if |x_i| > phi, else x_i / phi
@@ -51,7 +51,7 @@ inline double sig_pair(double x, double a, double c_lo, double c_hi) {
   return sign(x) * ax * (c_lo / p + c_hi * p);
 }
 
-/// The nonsingular continuation of sig^(1-r) (algorithm.md §4): outside |w| < eps_s it is
+/// The nonsingular continuation of sig^(1-r) (docs/algorithm.md §4): outside |w| < eps_s it is
 /// sig^(1-r)(w); inside it is the C1 odd continuation
 ///     (1+r) eps_s^-r w - r eps_s^(-r-1) sig^2(w)
 /// with the same value and slope at |w| = eps_s, so its derivative is bounded by

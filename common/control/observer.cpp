@@ -1,5 +1,5 @@
 /// @file
-/// Predefined-time nonlinear disturbance observer (algorithm.md §3, §6 step 2).
+/// Predefined-time nonlinear disturbance observer (docs/algorithm.md §3, §6 step 2).
 ///
 /// Decisions where the spec is silent:
 /// - Differentiation mode, first step after reset(): S_0 = 0 and z_0 = eta_dot_0 - xi_0, where

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Predefined-time nonlinear disturbance observer (paper Theorem 1, algorithm.md §3).
+/// Predefined-time nonlinear disturbance observer (paper Theorem 1, docs/algorithm.md §3).
 ///
 /// With l = p1/q1, a_l = 2^(l/2 - 1), b_l = 2^(-1 - l/2) N^(l/2), g1 = 2 / (l Tc1):
 ///
@@ -10,7 +10,7 @@
 ///                     + g1 (a_l sig^(1-l)(S) + b_l sig^(1+l)(S))
 ///
 /// If ||delta_dot|| <= sigma, S = 0 for all t >= t0 + Tc1 whatever the initial estimate.
-/// Discrete schedule (algorithm.md §6 step 2): step() computes S_k from the state at t_k and
+/// Discrete schedule (docs/algorithm.md §6 step 2): step() computes S_k from the state at t_k and
 /// the command applied over the last period, returns delta_hat_k and S_k, then advances
 /// delta_hat by forward Euler. In differentiation mode xi advances by the trapezoidal rule.
 

@@ -1,5 +1,5 @@
 /// @file
-/// Validation of the observer and controller parameters (algorithm.md §5).
+/// Validation of the observer and controller parameters (docs/algorithm.md §5).
 ///
 /// Every rule throws std::invalid_argument with the message
 /// `<prefix>.<key> = <value>: must be <rule>`; exponent ratios are reported under the pair of

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Parameters of the observer and the controllers, validated at construction against
-/// algorithm.md §5. A violated rule throws std::invalid_argument whose message names the key,
+/// docs/algorithm.md §5. A violated rule throws std::invalid_argument whose message names the key,
 /// the value and the rule, e.g. `controller.Tc2 = -1: must be > 0`. The paper's parity
 /// conditions on exponents are not needed with sig^a; they are returned as warnings.
 
@@ -10,7 +10,7 @@
 
 namespace skyarm::control {
 
-/// How the observer obtains the acceleration it needs for S (algorithm.md §3).
+/// How the observer obtains the acceleration it needs for S (docs/algorithm.md §3).
 enum class ObserverMode {
   kMeasuredAcceleration,  ///< (a) the state carries a measured eta_ddot
   kDifferentiation,       ///< (b) S is the backward difference of z over one period
@@ -35,7 +35,7 @@ struct ObserverParams {
                                     double delta_dot_bound = -1.0) const;
 };
 
-/// Adaptive gain rho(t) of AFTSMC and PT-AFTSMC (algorithm.md §4).
+/// Adaptive gain rho(t) of AFTSMC and PT-AFTSMC (docs/algorithm.md §4).
 struct AdaptiveGainParams {
   double rho0 = 1.0;
   double rho_a = 0.5;
@@ -47,7 +47,7 @@ struct AdaptiveGainParams {
   void validate(const std::string& prefix = "controller.adaptive") const;
 };
 
-/// What the controller subtracts to cancel the disturbance (algorithm.md §4).
+/// What the controller subtracts to cancel the disturbance (docs/algorithm.md §4).
 enum class Compensation {
   kEstimatePlusResidual,  ///< delta_c = delta_hat + S (the paper's u1; default)
   kEstimate,              ///< delta_c = delta_hat (conventional)

@@ -15,7 +15,7 @@
 /// buys time until fresh commands resume or a person takes over. A disturbance still acts
 /// and is not compensated.
 ///
-/// Not part of the paper (algorithm.md does not cover faults); the gains are per-coordinate
+/// Not part of the paper, which does not cover faults (docs/algorithm.md §8); the gains are per-coordinate
 /// plant configuration (deploy/config/plant.yaml, `safe.damping`).
 
 #include "common/dynamics/model.h"

@@ -58,7 +58,7 @@ void fill_header(const HeaderFields& fields, msg::SampleHeader* header);
 
 // ---- per message -----------------------------------------------------------------------
 
-/// The plant's report at t_k (algorithm.md §6 step 1).
+/// The plant's report at t_k (docs/algorithm.md §6 step 1).
 struct PlantStateData {
   double t = 0.0;
   VectorN eta = VectorN::Zero();
@@ -92,7 +92,7 @@ void to_msg(const VectorN& u, msg::ControlCommand* m);
 void to_msg(const VectorN& delta, msg::PlantTruth* m);
 [[nodiscard]] bool from_msg(const msg::PlantTruth& m, VectorN* delta, std::string* error);
 
-/// The controller's inputs assembled from the three decoded samples (algorithm.md §6 step 3).
+/// The controller's inputs assembled from the three decoded samples (docs/algorithm.md §6 step 3).
 control::ControlInputs control_inputs(const PlantStateData& state, const ReferenceData& reference,
                                       const EstimateData& estimate);
 

@@ -4,7 +4,7 @@
 /// templates on the scalar, so that one evaluation with Eigen's forward-mode AutoDiff scalar
 /// yields M(eta) together with its exact partial derivatives.
 ///
-/// algorithm.md §1 writes, for each rigid body k (airframe, link 1, link 2),
+/// docs/algorithm.md §1 writes, for each rigid body k (airframe, link 1, link 2),
 ///
 ///     M(eta) = sum_k ( m_k J_v_k^T J_v_k + J_w_k^T H_k J_w_k )
 ///     airframe: J_v = [I3 0 0],  J_w = [0 Q 0]
@@ -53,7 +53,7 @@
 /// The planar arm is a serial chain of kNumJoints links rotating about the body y axis:
 /// link j's absolute angle is a_j = q_1 + .. + q_j, R_j = Ry(a_j), e(a) = Ry(a) e_x =
 /// [cos a, 0, -sin a], p_j = sum_{i<j} l_i e(a_i) + (l_j/2) e(a_j), J_w_j has e_y in the
-/// columns of joints 1..j. For two joints this is exactly algorithm.md §1.
+/// columns of joints 1..j. For two joints this is exactly docs/algorithm.md §1.
 
 #include <array>
 #include <cmath>
@@ -233,7 +233,7 @@ void inertia_blocks_from_arm_trig(const ArmTerms<T>& arm, const T& sphi, const T
 
   const T sphi_cth = sphi * cth, cphi_cth = cphi * cth;
 
-  // Q (omega_b^b = Q Phi_dot), algorithm.md §1, column by column:
+  // Q (omega_b^b = Q Phi_dot), docs/algorithm.md §1, column by column:
   //   Q = [[1, 0, -s(theta)], [0, c(phi), s(phi)c(theta)], [0, -s(phi), c(phi)c(theta)]].
   // M_rr = Lambda^T K Lambda, Lambda = blockdiag(Q, I), written out for the sparsity of K
   // (K_ww = [[A, 0, B], [0, D, 0], [B, 0, E]], K_wq non-zero in row y only):

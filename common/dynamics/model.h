@@ -2,7 +2,7 @@
 /// @file
 /// Euler-Lagrange model of the aerial manipulator: M(eta), C(eta, eta_dot), G(eta).
 ///
-/// algorithm.md §1. For each rigid body k (airframe, link 1, link 2):
+/// docs/algorithm.md §1. For each rigid body k (airframe, link 1, link 2):
 ///
 ///     M(eta) = sum_k ( m_k J_v_k^T J_v_k + J_w_k^T H_k J_w_k )
 ///
@@ -30,7 +30,7 @@
 
 namespace skyarm::dynamics {
 
-/// Physical parameters (algorithm.md §1, paper Table 1). SI units.
+/// Physical parameters (docs/algorithm.md §1, paper Table 1). SI units.
 struct ModelParams {
   double gravity = 9.81;                                 ///< m/s^2, along -z
   double airframe_mass = 2.0;                            ///< kg
@@ -38,11 +38,11 @@ struct ModelParams {
   std::array<double, kNumJoints> link_mass{0.5, 0.5};    ///< kg
   std::array<double, kNumJoints> link_length{0.15, 0.15};///< m
   /// Link inertia, diagonal in the link frame: (x along the link, y the joint axis, z).
-  /// Table 1's "Ix = Iy = 0.001, Iz = 0" read as zero about the long axis (algorithm.md §1).
+  /// Table 1's "Ix = Iy = 0.001, Iz = 0" read as zero about the long axis (docs/algorithm.md §1).
   std::array<Eigen::Vector3d, kNumJoints> link_inertia{Eigen::Vector3d(0.0, 0.001, 0.001),
                                                        Eigen::Vector3d(0.0, 0.001, 0.001)};
 
-  /// Throws std::invalid_argument naming the key, the value and the rule (algorithm.md §5):
+  /// Throws std::invalid_argument naming the key, the value and the rule (docs/algorithm.md §5):
   /// masses and lengths > 0, inertias >= 0 (airframe inertias > 0), gravity >= 0, all finite.
   void validate() const;
 
@@ -106,7 +106,7 @@ class Model {
   /// dM/d eta_i for every i, exact (AutoDiff). Entries for x, y, z are zero.
   std::array<MatrixN, kDof> mass_matrix_partials(const VectorN& eta) const;
 
-  /// C(eta, eta_dot) from the Christoffel symbols of M (algorithm.md §1):
+  /// C(eta, eta_dot) from the Christoffel symbols of M (docs/algorithm.md §1):
   /// C_kj = sum_i 0.5 (dM_kj/deta_i + dM_ki/deta_j - dM_ij/deta_k) eta_dot_i.
   MatrixN coriolis_matrix(const VectorN& eta, const VectorN& eta_dot) const;
 

@@ -92,8 +92,8 @@ VectorN Plant::measured_acceleration() const {
 }
 
 // The period h is the caller's (validated once by the scenario/config layer); step() neither
-// checks nor throws, as the periodic step must not (conventions.md, "constant model, mutable
-// workspace"). Every VectorN below is fixed-size: no allocation.
+// checks nor throws, as the periodic step must not (docs/architecture.md, "Layers of `common/`":
+// the math core sizes everything once). Every VectorN below is fixed-size: no allocation.
 //
 // Substep s spans [t_s, t_(s+1)], t_s = t_start + s dt, computed from the period start so that
 // t does not accumulate rounding, and so that substep s's last stage and substep s+1's first

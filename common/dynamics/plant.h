@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The true plant: integrates M eta_ddot + C eta_dot + G = sat(u) + f(t), plus an injected
-/// disturbance delta_inj(t) in acceleration space (algorithm.md §1 and §6).
+/// disturbance delta_inj(t) in acceleration space (docs/algorithm.md §1 and §6).
 ///
 ///     eta_ddot = M^-1 (sat(u) + f(t) - C eta_dot - G) + delta_inj(t)
 ///
@@ -48,7 +48,7 @@ class Plant {
                        const VectorN& u_applied) const;
 
   /// The acceleration a perfect IMU + encoders report at the current state under the command
-  /// applied over the last period (algorithm.md §6 step 1). The model terms it evaluates at
+  /// applied over the last period (docs/algorithm.md §6 step 1). The model terms it evaluates at
   /// the current state are kept (a cache, hence `mutable`) and reused by the next step()'s first
   /// RK4 stage, which needs the same M, C eta_dot + G, f and delta_inj: the numbers are
   /// bit-identical with or without the cache, one model evaluation per period cheaper. Not for

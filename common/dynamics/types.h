@@ -2,7 +2,7 @@
 /// @file
 /// Sizes and Eigen types shared by the whole math core.
 ///
-/// The generalized coordinates are `eta = [x y z phi theta psi q1 .. qJ]` (algorithm.md §1):
+/// The generalized coordinates are `eta = [x y z phi theta psi q1 .. qJ]` (docs/algorithm.md §1):
 /// inertial position of the airframe's centre of mass (m, inertial frame, z up), ZYX Euler
 /// angles (rad), and the arm's joint angles (rad). The number of joints is a compile-time
 /// constant so that every vector and matrix in the periodic step is fixed-size and the step

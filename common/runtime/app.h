@@ -1,6 +1,7 @@
 #pragma once
 /// @file
-/// The one main() shape every component shares (conventions.md pattern 8).
+/// The one main() shape every component shares: build, run, stop on a signal, exit 0/2/1
+/// (docs/architecture.md, "Layers of `common/`").
 ///
 ///     int main(int argc, char** argv) {
 ///       return skyarm::runtime::run_component(argc, argv, "plant", "SkyArm plant",

@@ -33,7 +33,7 @@
 
 namespace skyarm::runtime {
 
-/// How the loop is clocked (architecture.md "Clocks").
+/// How the loop is clocked (docs/architecture.md, "Modes").
 enum class ClockMode {
   kRealtime,  ///< plant on an absolute-deadline wall-clock timer; others react to samples
   kLockstep,  ///< plant publishes state k and waits for the command computed from state k

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The in-process closed loop: algorithm.md §6, step for step. This is the oracle the lockstep
+/// The in-process closed loop: docs/algorithm.md §6, step for step. This is the oracle the lockstep
 /// distributed run must reproduce to 1e-9, so the order of calls below is the contract, and the
 /// pieces (plant, observer, controller, reference) are exposed for the distributed components
 /// to make the same calls on the same classes.
@@ -28,7 +28,7 @@
 ///     observer itself runs on every state as it is measured: fed the delayed sequence it would
 ///     compute exactly the same numbers d_s steps later. The reference is eta_d(t_k): a
 ///     controller not told about latency compares its state with eta_d at its own time
-///     (algorithm.md §4), which is what the distributed controller does.
+///     (docs/algorithm.md §4), which is what the distributed controller does.
 ///   - command delay d_c: the command computed at step k is applied over [t_(k+d_c),
 ///     t_(k+d_c+1)]; the plant applies u = 0 over the first d_c periods (u_(-1) = 0). The
 ///     observer gets the command actually applied (Plant::last_applied_command()), as the

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// What a run reports (algorithm.md §7), computed from the step records alone so that the
+/// What a run reports (docs/algorithm.md §7), computed from the step records alone so that the
 /// distributed run's logger can reuse it on what it recorded.
 ///
 /// Definitions (h = control period, samples k = 0..K, w = eta - eta_d):

@@ -79,7 +79,7 @@ std::vector<std::string> Scenario::warnings() const {
   if (observer.phi != controller.phi) {
     std::ostringstream msg;
     msg << "observer.phi = " << observer.phi << " differs from controller.phi = "
-        << controller.phi << " (algorithm.md §3: the Sat boundary layer is shared)";
+        << controller.phi << " (docs/algorithm.md §3: the Sat boundary layer is shared)";
     out.push_back(msg.str());
   }
   return out;

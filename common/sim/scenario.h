@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Everything one closed-loop run needs, as plain data (algorithm.md §2 and §6). The defaults
+/// Everything one closed-loop run needs, as plain data (docs/algorithm.md §2 and §6). The defaults
 /// are the paper's §5 scenario ("paper mode": true model = nominal model, no external force,
 /// the paper's disturbance injected in acceleration space); `paper_scenario()` returns them.
 /// common/config reads and writes this struct as YAML, key for key.
@@ -15,7 +15,7 @@
 
 namespace skyarm::sim {
 
-/// Model-error mode (algorithm.md §1): the true plant differs from the nominal model the
+/// Model-error mode (docs/algorithm.md §1): the true plant differs from the nominal model the
 /// observer and controllers use. The defaults are no error (paper mode).
 struct ModelError {
   double mass_scale = 1.0;     ///< true masses = nominal * mass_scale
@@ -26,14 +26,14 @@ struct ModelError {
   }
 };
 
-/// Initial condition at t0 = 0 (algorithm.md §2 (reading): all zero).
+/// Initial condition at t0 = 0 (docs/algorithm.md §2 (reading): all zero).
 struct InitialState {
   VectorN eta = VectorN::Zero();
   VectorN eta_dot = VectorN::Zero();
   VectorN delta_hat = VectorN::Zero();  ///< the observer's delta_hat(0); xi(0) = eta_dot(0)
 };
 
-/// Tolerance bands of algorithm.md §7.
+/// Tolerance bands of docs/algorithm.md §7.
 struct MetricTolerances {
   double tracking_band = 1e-2;  ///< on |w_i| (m or rad)
   double observer_band = 1e-2;  ///< on ||S|| and ||delta - delta_hat|| (m/s^2, rad/s^2)
@@ -66,7 +66,7 @@ struct Scenario {
 
   /// Non-fatal findings: the params' parity warnings, sigma below the injected disturbance's
   /// derivative bound (under model error the total disturbance also holds model terms that
-  /// no bound covers: said so), and observer.phi != controller.phi (algorithm.md §3 says the
+  /// no bound covers: said so), and observer.phi != controller.phi (docs/algorithm.md §3 says the
   /// boundary layer is shared).
   std::vector<std::string> warnings() const;
 };

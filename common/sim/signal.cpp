@@ -185,7 +185,7 @@ bool Signal::operator==(const Signal& other) const {
 }
 
 Signal paper_disturbance() {
-  // algorithm.md §2: each coordinate a sum of a cos(w t) e^(-l t).
+  // docs/algorithm.md §2: each coordinate a sum of a cos(w t) e^(-l t).
   Signal::Terms terms;
   terms[0] = {{0.8, 0.3, 0.0, 0.0}};
   terms[1] = {{0.8, 0.25, 0.0, 0.25}};

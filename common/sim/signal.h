@@ -5,7 +5,7 @@
 ///
 ///     s_i(t) = c_i + sum_j a_ij cos(w_ij t + phase_ij) exp(-l_ij t)
 ///
-/// with value, first and second derivative analytic (algorithm.md §2: the paper's disturbance
+/// with value, first and second derivative analytic (docs/algorithm.md §2: the paper's disturbance
 /// is a sum of `a cos(w t) exp(-l t)` terms and its reference is 20 cos t, 20 sin t =
 /// 20 cos(t - pi/2) and constants). A constant set-point is the zero-term case.
 ///
@@ -58,7 +58,7 @@ class Signal : public dynamics::TimeFunction {
   ///     | d/dt a cos(w t + ph) e^(-l t) | = |a| e^(-l t) |w sin(.) + l cos(.)| <= |a| sqrt(w^2 + l^2)
   /// summed over the terms of a coordinate, then the norm over coordinates. Conservative (it
   /// ignores phase relations between terms), exact for a single undamped cosine. This is the
-  /// `Delta` that algorithm.md §3 asks the observer's sigma to dominate.
+  /// `Delta` that docs/algorithm.md §3 asks the observer's sigma to dominate.
   double derivative_norm_bound() const;
 
   /// Throws std::invalid_argument naming `prefix[i].terms[j].field`, the value and the rule:
@@ -112,7 +112,7 @@ inline bool operator==(const SignalTerm& a, const SignalTerm& b) {
          a.decay == b.decay;
 }
 
-/// The paper's §5 disturbance delta(t) (algorithm.md §2; the 8th coordinate repeats the 7th).
+/// The paper's §5 disturbance delta(t) (docs/algorithm.md §2; the 8th coordinate repeats the 7th).
 Signal paper_disturbance();
 /// The paper's §5 reference eta_d(t) = [20 cos t, 20 sin t, 25, pi/3, pi/6, pi/12, pi/2, pi/3].
 Signal paper_reference();

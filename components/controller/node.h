@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The controller process: one control law (FTSMC, AFTSMC or PT-AFTSMC, built by
-/// control::make_controller, algorithm.md §4) between the plant's state, the observer's
+/// control::make_controller, docs/algorithm.md §4) between the plant's state, the observer's
 /// estimate and the reference, publishing generalized-force commands.
 ///
 /// I/O contract
@@ -17,13 +17,13 @@
 ///              skyarm/controller/status     ControllerStatus    every step (law, active/standby,
 ///                                           rho, surface norm, Tc2/Tc3, t0, its u)
 ///
-/// When it acts (step k, algorithm.md §6 step 3):
+/// When it acts (step k, docs/algorithm.md §6 step 3):
 ///   lockstep: when it holds state k, the estimate computed from state k (header.state_seq = k)
 ///     and the reference for k (header.state_seq = k), all of the state's epoch.
 ///   realtime: on each new state k, as soon as the estimate computed from it arrives, or after
 ///     realtime.estimate_wait with the newest estimate it has; with the newest reference (the
 ///     reference runs on its own clock: a controller not told about latency compares its state
-///     with eta_d at its own current time, algorithm.md §4). A state older than
+///     with eta_d at its own current time, docs/algorithm.md §4). A state older than
 ///     realtime.max_input_age on arrival-to-use (the process itself stalled, e.g. SIGSTOP) is
 ///     not acted on: the controller stays silent until fresh state arrives.
 /// The command carries header.state_seq/estimate_seq/reference_seq = the samples used, the

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The observer process: control::Observer (predefined-time disturbance observer, paper
-/// Theorem 1, algorithm.md §3) over the plant's state stream.
+/// Theorem 1, docs/algorithm.md §3) over the plant's state stream.
 ///
 /// I/O contract
 ///   reads      skyarm/plant/state        PlantState           periodic_reader | lockstep_reader

@@ -13,7 +13,7 @@
 ///              skyarm/sim/control    SimControl   status_reader (pause, resume, reset, shutdown)
 ///              skyarm/controller/switch  SwitchRequest  request_reader (only to time the handover)
 ///
-/// Step k (algorithm.md §6), t_k = k h: publish state k = (eta_k, eta_dot_k, measured
+/// Step k (docs/algorithm.md §6), t_k = k h: publish state k = (eta_k, eta_dot_k, measured
 /// eta_ddot_k under u_(k-1), u_applied = u_(k-1)) with header.seq = k, and truth k
 /// (delta_k = eta_ddot_k - M0^-1 (u_(k-1) - C0 eta_dot_k - G0), the nominal-model total
 /// disturbance, exactly as sim::ClosedLoop records it); then integrate [t_k, t_(k+1)] with the

@@ -1,4 +1,4 @@
-# The paper's scenario (algorithm.md §2) as a distributed system: every process on this host,
+# The paper's scenario (docs/algorithm.md §2) as a distributed system: every process on this host,
 # realtime (the plant on a 1 kHz absolute-deadline timer), over Fast DDS on loopback. The
 # logger records what the processes published and writes the same outputs as `skyarm sim`
 # (<out>/<law>.csv, summary.json, scenario.yaml, plots). Run by scripts/demo.sh; alone:

@@ -1,4 +1,4 @@
-# The paper's scenario in LOCKSTEP (architecture.md "Clocks"): the plant publishes state k and
+# The paper's scenario in LOCKSTEP (docs/architecture.md, "Modes"): the plant publishes state k and
 # waits for the command computed from it; the observer and the controller act on matching
 # sequence numbers. Deterministic, faster than real time, and it must reproduce the in-process
 # simulator's trajectory (the logger's --exact-csv writes every record with 17 significant

@@ -1,4 +1,4 @@
-# Model-error mode (algorithm.md §1): the true plant is 20 % heavier with 30 % more inertia than
+# Model-error mode (docs/algorithm.md §1): the true plant is 20 % heavier with 30 % more inertia than
 # the nominal model the observer and controllers use, and an external force f(t) acts on it (a
 # gusty wind on x/y, a payload bump on z, a yaw torque). The total disturbance the observer
 # sees is then the paper's eq. (24): delta_inj plus the model mismatch plus M^-1 f.
@@ -9,7 +9,7 @@
 #   observer: {sigma: 8}
 # restores the assumption and the guarantee holds (worst 6.9e-3 against the 1e-2 band); much
 # larger sigma does not help, because the discrete switching term chatters by about h * sigma.
-# Keep inertia_scale > 0.5 with compensation estimate_plus_residual: algorithm.md §4 shows that
+# Keep inertia_scale > 0.5 with compensation estimate_plus_residual: docs/algorithm.md §4 shows that
 # loop is unstable when the true inertia is below half the nominal one.
 scenario: model_error
 duration: 20.0

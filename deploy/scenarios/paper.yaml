@@ -1,6 +1,6 @@
 # The paper's §5 simulation scenario (Zhao, Qian, Zhang, Electronics 2024, 13, 2746), every
-# value spelled out. Symbols follow the paper; "(reading)" marks a choice of
-# /work/shared/spec/algorithm.md where the paper's text is silent or garbled.
+# value spelled out. Symbols follow the paper; "(reading)" marks how SkyArm reads
+# the paper where its text is garbled (docs/algorithm.md §9 lists the readings and choices).
 # This file loads to exactly sim::paper_scenario() (tests/unit/sim checks it).
 #
 # Signals (disturbance, reference, model_error.external_force): a sequence of 8 coordinates
@@ -10,7 +10,7 @@
 
 scenario: paper
 duration: 20.0          # s, the span of the paper's Figures 2-5
-control_period: 0.001   # h, s (algorithm.md §6: 1 kHz)
+control_period: 0.001   # h, s (docs/algorithm.md §6: 1 kHz)
 
 model:                  # nominal model M0, C0, G0: paper Table 1
   gravity: 9.81                        # g, m/s^2 along -z (z up)
@@ -92,7 +92,7 @@ controller:
   q2: 3.0
   nu: 0.4               # (reading) the text's "mu = 0.4" in the controller list is nu
   phi: 0.1              # (reading) Sat boundary layer, shared with the observer
-  eps_s: 0.001          # nonsingular continuation radius of sig^(1-r) (algorithm.md §4)
+  eps_s: 0.001          # nonsingular continuation radius of sig^(1-r) (docs/algorithm.md §4)
   # (paper) delta_c = delta_hat + S, the paper's u1; or: estimate (delta_c = delta_hat)
   compensation: estimate_plus_residual
   adaptive:             # rho(t), shared by AFTSMC and PT-AFTSMC
@@ -104,6 +104,6 @@ controller:
     k2: 4.0             # (reading) D2 = d (1 + k2 exp(-||S||))
     epsilon: 2.5
 
-metrics:                # algorithm.md §7
+metrics:                # docs/algorithm.md §7
   tracking_band: 0.01   # on |w_i|, m or rad
   observer_band: 0.01   # on ||S|| and ||delta - delta_hat||

@@ -8,8 +8,8 @@
 ///
 /// Convergence check (PT-AFTSMC promises w = 0 for t >= t0 + Tc2 + Tc3 = 10 s) and its
 /// tolerance. The in-process simulator checks max_i |w_i| <= 1e-2 after the deadline
-/// (algorithm.md §7's band). In realtime the controller acts on a state one loop latency old
-/// and compares it with eta_d at its own, later, time (algorithm.md §4 "Timing inputs"), and
+/// (docs/algorithm.md §7's band). In realtime the controller acts on a state one loop latency old
+/// and compares it with eta_d at its own, later, time (docs/algorithm.md §4 "Timing inputs"), and
 /// the plant applies a command that is one "applied command age" old; on the paper's
 /// reference (x_d = 20 cos t, y_d = 20 sin t, |eta_dot_d| <= 20 m/s) a staleness tau shows as
 /// a tracking error of about 20 m/s * tau. On a shared 2-core machine a tick is sometimes
@@ -55,7 +55,7 @@
 namespace skyarm::test {
 namespace {
 
-constexpr double kTrackingBand = 1e-2;        // algorithm.md §7
+constexpr double kTrackingBand = 1e-2;        // docs/algorithm.md §7
 constexpr double kMaxReferenceSpeed = 20.0;   // m/s, |d/dt 20 cos t|
 constexpr double kStalenessBudget = 5e-3;     // s, the command/state DEADLINE
 

@@ -77,7 +77,7 @@ constexpr double kPeriod = 1e-3;             // s, the paper scenario's control 
 constexpr double kDeadline = 5e-3;           // s, command DEADLINE (skyarm_profiles.xml)
 constexpr double kConfirm = 20e-3;           // s, realtime.takeover_confirm (controller.yaml)
 constexpr double kSchedulingMargin = 10e-3;  // s, see the file comment
-constexpr double kTrackingBand = 1e-2;       // algorithm.md §7
+constexpr double kTrackingBand = 1e-2;       // docs/algorithm.md §7
 constexpr double kMaxReferenceSpeed = 20.0;  // m/s
 constexpr double kStalenessBudget = 5e-3;    // s
 // Bumpless bound: the jump of a shadow-mode switch is no larger than the 99th percentile of the

@@ -70,7 +70,7 @@
 namespace skyarm::test {
 namespace {
 
-constexpr double kTrackingBand = 1e-2;       // algorithm.md §7
+constexpr double kTrackingBand = 1e-2;       // docs/algorithm.md §7
 constexpr double kMaxReferenceSpeed = 20.0;  // m/s, |d/dt 20 cos t|
 constexpr double kStateBytes = 4 * 8 * 8;    // eta, eta_dot, eta_ddot, u_applied: 8 doubles each
 constexpr double kEstimateBytes = 2 * 8 * 8; // delta_hat, s

@@ -1,4 +1,4 @@
-# Unit tests of the observer, the adaptive gain and the three control laws (algorithm.md §3-§6).
+# Unit tests of the observer, the adaptive gain and the three control laws (docs/algorithm.md §3-§6).
 skyarm_add_test(control_params_test SOURCES params_test.cpp LIBS skyarm_control LABELS unit)
 skyarm_add_test(control_functions_test SOURCES functions_test.cpp LIBS skyarm_control LABELS unit)
 skyarm_add_test(control_adaptive_gain_test SOURCES adaptive_gain_test.cpp LIBS skyarm_control

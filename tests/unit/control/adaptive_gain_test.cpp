@@ -1,4 +1,4 @@
-// Adaptive switching gain (algorithm.md §4): grows at 2 D1 while s > epsilon, decays at 2 D2
+// Adaptive switching gain (docs/algorithm.md §4): grows at 2 D1 while s > epsilon, decays at 2 D2
 // while s < epsilon, stays in [rho_a, rho_b].
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// FTSMC, AFTSMC and PT-AFTSMC (algorithm.md §4): each law's command against a direct hand
+// FTSMC, AFTSMC and PT-AFTSMC (docs/algorithm.md §4): each law's command against a direct hand
 // evaluation of its formula, the nonsingular continuation, the adaptive schedule, determinism.
 
 #include <cmath>
@@ -57,7 +57,7 @@ VectorN hand_command(const Model& model, const ControlInputs& in, const VectorN&
   return u;
 }
 
-/// FTSMC/AFTSMC desired acceleration written out from algorithm.md §4.
+/// FTSMC/AFTSMC desired acceleration written out from docs/algorithm.md §4.
 VectorN hand_v_fast_terminal(const ControllerParams& p, const ControlInputs& in, double gain,
                              bool adaptive) {
   const double r1 = p.m / p.n, r0 = p.p / p.q;

@@ -1,5 +1,5 @@
-// The elementwise functions of algorithm.md's notation and the nonsingular continuation of
-// sig^(1-r) (algorithm.md §4).
+// The elementwise functions of docs/algorithm.md (Notation) and the nonsingular continuation of
+// sig^(1-r) (docs/algorithm.md §4).
 
 #include <cmath>
 

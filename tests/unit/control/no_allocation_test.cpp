@@ -1,5 +1,5 @@
 // "Constant model, mutable workspace": the periodic steps of the observer and of every control
-// law do not allocate (conventions.md, pattern 2). Counted by replacing global operator new in
+// law do not allocate (docs/architecture.md, "Layers of `common/`"). Counted by replacing global operator new in
 // this test binary only.
 
 #include <atomic>

@@ -1,4 +1,4 @@
-// Predefined-time disturbance observer (algorithm.md §3, §6 step 2) on an OPEN-LOOP plant:
+// Predefined-time disturbance observer (docs/algorithm.md §3, §6 step 2) on an OPEN-LOOP plant:
 // GIVEN the true plant (= nominal model) with a smooth injected disturbance delta(t),
 // ||delta_dot|| <= 1.5 < sigma = 2, and a bounded open-loop command,
 // WHEN the observer runs the §6 schedule at h = 1 ms from delta_hat(0) in {0, +5, -5}^N,
@@ -261,7 +261,7 @@ TEST(Observer, DifferenceModeStartsWithZeroResidualAndUsesTheTrapezoidalRule) {
     return VectorN(model.mass_matrix(e).ldlt().solve(u - model.coriolis_vector(e, ed) -
                                                       model.gravity_vector(e)));
   };
-  // Hand recursion of algorithm.md §3 (b) / §6 step 2 over a few steps with a varying command:
+  // Hand recursion of docs/algorithm.md §3 (b) / §6 step 2 over a few steps with a varying command:
   //   xi_k = xi_(k-1) + h/2 (a(x_(k-1), u_k) + a(x_k, u_k)) + h delta_hat_(k-1),
   //   S_k = (z_k - z_(k-1))/h, z = eta_dot - xi, S_0 = 0; delta_hat_(k+1) = delta_hat_k + h rate(S_k).
   VectorN xi = eta_dot0, z_prev = VectorN::Zero(), dh = dh0, dh_prev = dh0;

@@ -1,4 +1,4 @@
-// Validation of the observer and controller parameters (algorithm.md §5): every rule throws
+// Validation of the observer and controller parameters (docs/algorithm.md §5): every rule throws
 // std::invalid_argument naming the key, the value and the rule; parity conditions only warn.
 
 #include <cmath>

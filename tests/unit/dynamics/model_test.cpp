@@ -1,4 +1,4 @@
-/// Properties of the Euler-Lagrange model (algorithm.md §1): M matches the per-body Jacobian
+/// Properties of the Euler-Lagrange model (docs/algorithm.md §1): M matches the per-body Jacobian
 /// sum, is symmetric positive definite, its AutoDiff partials are exact, M_dot - 2C is skew,
 /// G = dU/deta, and parameter validation names the key, the value and the rule.
 

@@ -1,4 +1,4 @@
-/// Properties of the plant integrator (algorithm.md §1, §6): energy conservation in free
+/// Properties of the plant integrator (docs/algorithm.md §1, §6): energy conservation in free
 /// motion with RK4's 4th-order error scaling, actuator saturation, the measured acceleration,
 /// the disturbance and force seams, option validation and bit-identical replays.
 

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Test-only reference: algorithm.md §1 written literally, one per-body Jacobian at a time,
+/// Test-only reference: docs/algorithm.md §1 written literally, one per-body Jacobian at a time,
 /// in plain double (no factorisation, no AutoDiff). The production model must agree with it.
 
 #include "common/dynamics/model.h"

@@ -1,4 +1,4 @@
-// The in-process closed loop against the paper's promises (algorithm.md §3, §4, §6, §7).
+// The in-process closed loop against the paper's promises (docs/algorithm.md §3, §4, §6, §7).
 //
 // GIVEN the paper's §5 scenario (or a variation of its initial state)
 // WHEN the loop runs on the §6 schedule
