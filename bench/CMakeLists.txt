@@ -3,7 +3,7 @@ add_executable(bench_math_core dynamics_bench.cpp control_bench.cpp sim_bench.cp
 target_link_libraries(bench_math_core PRIVATE skyarm_sim benchmark::benchmark benchmark::benchmark_main)
 target_include_directories(bench_math_core PRIVATE ${PROJECT_SOURCE_DIR})
 
-# Tools engineer: the loop-latency baseline (bare Fast DDS ping-pong with the loop's hops,
+# The loop-latency baseline (bare Fast DDS ping-pong with the loop's hops,
 # types and QoS) and the probe of the real plant's measurement; run by bench/loop_latency.sh.
 if(SKYARM_WITH_DDS)
   add_executable(bench_loop_pingpong loop_pingpong.cpp)
@@ -11,15 +11,15 @@ if(SKYARM_WITH_DDS)
   target_include_directories(bench_loop_pingpong PRIVATE ${PROJECT_SOURCE_DIR})
 endif()
 
-# Netem engineer: the latency-injection decorator's send-path cost.
+# The latency-injection decorator's send-path cost.
 if(SKYARM_WITH_DDS)
   include(netem_bench.cmake)
 endif()
 
-# MCAP engineer: the MCAP writer/reader cost.
+# The MCAP writer/reader cost.
 include(mcap_bench.cmake)
 
-# Recorder engineer: the bare-subscriber baseline of the recorder's CPU benchmark (recorder_bench.sh).
+# The bare-subscriber baseline of the recorder's CPU benchmark (recorder_bench.sh).
 if(SKYARM_WITH_DDS)
   add_executable(bench_recorder_baseline recorder_bench.cpp)
   target_link_libraries(bench_recorder_baseline PRIVATE skyarm_logger_node CLI11::CLI11)

@@ -1,4 +1,4 @@
-// MCAP writer/reader cost (the MCAP engineer). The recorder's budget is 10 % of one core for
+// MCAP writer/reader cost. The recorder's budget is 10 % of one core for
 // every topic of a 1 kHz loop (~10 messages per ms); these give the per-message cost of
 // Writer::write (chunking, indexes, CRC, zstd, fdatasync at each chunk close) against a
 // baseline measured in the same run: appending the same bytes to a buffer. Payloads are real

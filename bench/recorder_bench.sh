@@ -1,5 +1,5 @@
 #!/bin/bash
-# Recorder CPU benchmark (issue 6): the logger recording EVERY topic of the realtime 1 kHz loop
+# Recorder CPU benchmark: the logger recording EVERY topic of the realtime 1 kHz loop
 # to MCAP, against a bare subscriber of the same topics (bench_recorder_baseline: the same raw
 # readers and profiles, samples taken and dropped) running in the SAME run. For each, CPU time
 # (utime + stime from /proc/PID/stat) over the plant's run, as a share of one core

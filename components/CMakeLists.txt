@@ -12,18 +12,18 @@ foreach(component plant observer controller reference logger)
   add_executable(${component} ${component}/main.cpp)
   target_link_libraries(${component} PRIVATE skyarm_${component}_node)
 endforeach()
-# Recorder engineer: the logger records every topic to MCAP through pass-through types.
+# The logger records every topic to MCAP through pass-through types (bytes, not decoded).
 # skyarm_recording: the pass-through types and the per-topic schemas, shared with the bridge.
 add_library(skyarm_recording STATIC logger/raw_topic.cpp logger/recorder_schemas.cpp)
 target_link_libraries(skyarm_recording PUBLIC skyarm_component_common skyarm_mcap_schemas)
 target_link_libraries(skyarm_logger_node PUBLIC skyarm_recording skyarm_mcap skyarm_mcap_schemas)
-# Latency-sensitivity engineer: the controller's latency compensation (issue 4).
+# The controller's optional latency compensation (docs/algorithm.md §8).
 target_sources(skyarm_controller_node PRIVATE controller/compensation.cpp)
 # Rebuilding the simulator's outputs from a run's samples (the logger and `skyarm export`).
 add_library(skyarm_loop_records STATIC logger/loop_records.cpp)
 target_link_libraries(skyarm_loop_records PUBLIC skyarm_component_common)
 target_link_libraries(skyarm_logger_node PUBLIC skyarm_loop_records)
-# The guarantee monitor (issue 4): components/monitor/CMakeLists.txt.
+# The guarantee monitor process: components/monitor/CMakeLists.txt.
 add_subdirectory(monitor)
 # The Foxglove WebSocket bridge: components/bridge/CMakeLists.txt.
 add_subdirectory(bridge)

@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// Latency compensation (issue 4, beyond the paper): the math core, no DDS.
+/// Latency compensation (beyond the paper, docs/algorithm.md §8): the math core, no DDS.
 ///
 /// The paper's laws assume fresh inputs. Over a network the controller's state is `n` control
 /// periods old by the time its command acts: the state it holds is x(t_s), the command it

@@ -70,7 +70,7 @@ struct WriterOptions {
   std::uint64_t chunk_size = 1 << 20;  ///< bytes of uncompressed records per chunk (soft)
   double flush_period = 0.5;           ///< s of wall time: a chunk older than this is closed
                                        ///< (<= 0: no time-based closing)
-  int compression_level = 3;           ///< zstd level (added by the MCAP engineer)
+  int compression_level = 3;           ///< zstd level (1 fast .. 19 small)
 };
 
 /// Counts, per channel and in all, for `info` and for the recorder's own accounting.
@@ -80,7 +80,7 @@ struct Statistics {
   std::uint64_t message_end_time = 0;
   std::uint32_t chunk_count = 0;
   std::map<std::uint16_t, std::uint64_t> channel_message_counts;
-  // Added by the MCAP engineer (the Statistics record's remaining fields):
+  // The Statistics record's remaining fields (MCAP spec), so `skyarm info` can print them:
   std::uint16_t schema_count = 0;
   std::uint32_t channel_count = 0;
   std::uint32_t attachment_count = 0;
@@ -143,7 +143,7 @@ struct FileSummary {
   /// "truncated at byte 123456 inside a chunk record (needs 70000 bytes, 512 left)".
   std::string stopped;
   std::uint64_t bytes_read = 0;    ///< offset of the first byte not accepted
-  // Added by the MCAP engineer:
+  // For diagnostics of a damaged or partial file:
   std::uint64_t file_size = 0;
   /// The summary section's Statistics record, if the file has one (closed files do).
   std::optional<Statistics> recorded_statistics;

@@ -1,4 +1,4 @@
-# The guarantee monitor's core (issue 4): deadline accounting, latency statistics, the observer
+# The guarantee monitor's core (docs/monitor.md): deadline accounting, latency statistics, the observer
 # and PT-AFTSMC promises with cause attribution, the JSON report. No DDS, no logging: the
 # monitor process (components/monitor) and offline re-checks (skyarm recheck) share it.
 add_library(skyarm_monitor STATIC monitor.cpp monitor_config.cpp window_series.cpp)

@@ -66,12 +66,12 @@ struct ParticipantOptions {
   std::string participant_profile = profile::kParticipant;
   int domain_id = 0;          ///< 0..232
   std::string name;           ///< participant name = component id ("plant", "controller/a")
-  /// Latency injection (issue 4, common/netem): if set, the participant sends through the
+  /// Latency injection (common/netem): if set, the participant sends through the
   /// netem-decorated UDPv4 transport only (applied to the profile's QoS before customize_qos)
   /// and every Writer/Reader it makes has data sharing off, so that same-host samples cannot
   /// bypass the transport. nullopt = the profile's transports, untouched.
   std::optional<netem::NetemConfig> netem;
-  /// DDS Security (issue 7, common/runtime/security.h): a keystore directory; the identity is
+  /// DDS Security (common/runtime/security.h, docs/security.md): a keystore directory; the identity is
   /// chosen by `name`. The constructor checks the keystore first (SecurityError naming the
   /// file, exit 2) and that security is really active after creation (DdsError otherwise).
   /// nullopt = unsecured.
@@ -84,7 +84,7 @@ struct ParticipantOptions {
   bool shared_memory = true;
   /// Optional last word on the participant QoS loaded from the profile, before creation: the
   /// hook for things a profile cannot express, e.g. a latency-injecting transport decorator
-  /// (issue 4) replacing the user transports. Not for QoS that belongs in the profiles file.
+  /// (common/netem) replacing the user transports. Not for QoS that belongs in the profiles file.
   std::function<void(eprosima::fastdds::dds::DomainParticipantQos&)> customize_qos;
 };
 

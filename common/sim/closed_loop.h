@@ -20,7 +20,7 @@
 /// The run records k = 0..K with K = Scenario::num_periods(); the plant does not integrate
 /// after the last record, and the last record's `u` is the command that would be applied.
 ///
-/// Input delays (issue 4, LoopDelays; all zero by default = the schedule above, bit for bit):
+/// Input delays (LoopDelays, docs/algorithm.md §6; all zero by default = the schedule above, bit for bit):
 ///   - state delay d_s: at step k the controller sees the state of step s = max(0, k - d_s)
 ///     (eta_s, eta_dot_s; before step d_s the first sample, as a sensor's first reading is held)
 ///     and, with observer_delayed (the default: a sensor-to-ground delay slows every consumer of

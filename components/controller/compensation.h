@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The controller's latency compensation (issue 4, beyond the paper): off by default (the
+/// The controller's latency compensation (beyond the paper, docs/algorithm.md §8): off by default (the
 /// paper's law). The math is control::LatencyCompensator (common/control/latency_compensation.h);
 /// this file decides the horizon and keeps the controller's own command history.
 ///

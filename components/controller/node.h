@@ -31,7 +31,7 @@
 /// h * (k - k_prev). The contract re-arms (Controller::reset(t_k)) at the first state and
 /// whenever the state's epoch changes.
 ///
-/// Hot swap (issue 5). Several controllers run side by side; the plant's command reader is
+/// Hot swap (docs/failover.md). Several controllers run side by side; the plant's command reader is
 /// EXCLUSIVE and applies the strongest live writer (OWNERSHIP_STRENGTH = --strength, DEADLINE
 /// 5 ms, MANUAL_BY_TOPIC liveliness: deploy/qos/skyarm_profiles.xml command_*).
 ///   active/standby  `active` = the plant's newest state says it applied this controller's

@@ -230,7 +230,7 @@ struct LoggerNode::Impl {
     if (mcap) write_run_configuration();
   }
 
-  /// The run's configuration (issue 6): metadata "skyarm.run" and "skyarm.controller", and
+  /// The run's configuration, so a recording can be re-run or re-checked alone: metadata "skyarm.run" and "skyarm.controller", and
   /// the scenario, QoS profiles and logger configuration files as attachments.
   void write_run_configuration() {
     const std::uint64_t now = static_cast<std::uint64_t>(runtime::wall_ns());

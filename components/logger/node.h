@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The logger process, i.e. the recorder (issue 6): it subscribes to EVERY SkyArm topic
+/// The logger process, i.e. the recorder: it subscribes to EVERY SkyArm topic
 /// (runtime::kAllTopics) with pass-through readers (components/logger/raw_topic.h: the CDR
 /// bytes exactly as received), writes them to an MCAP file (--mcap PATH or logger.mcap), and at
 /// the end writes the SAME outputs as the in-process simulator (`skyarm sim`), rebuilt from the

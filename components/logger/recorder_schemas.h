@@ -2,7 +2,7 @@
 /// @file
 /// The MCAP schema record the recorder writes for each SkyArm topic: the type's ROS 2 msg
 /// definition (encoding "ros2msg", CDR messages), which Foxglove/Lichtblick and PlotJuggler
-/// decode. The definitions are the MCAP engineer's, generated from idl/skyarm.idl at build
+/// decode. The definitions are generated from idl/skyarm.idl at build
 /// time (common/mcap); this file only picks the one for a topic.
 
 #include <string>

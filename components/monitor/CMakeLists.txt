@@ -1,4 +1,4 @@
-# The guarantee monitor process (issue 4): the DDS side of common/monitor.
+# The guarantee monitor process (docs/monitor.md): the DDS side of common/monitor.
 add_library(skyarm_monitor_node STATIC node.cpp)
 target_link_libraries(skyarm_monitor_node PUBLIC skyarm_component_common skyarm_monitor)
 add_executable(monitor main.cpp)

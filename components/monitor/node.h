@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The guarantee monitor process (issue 4): watches the loop's topics with DEADLINE QoS, the
+/// The guarantee monitor process (docs/monitor.md): watches the loop's topics with DEADLINE QoS, the
 /// observer's and controllers' contracts and the plant's truth, checks every predefined-time
 /// promise with common/monitor (the DDS-free core, shared with offline re-checks), publishes
 /// alarms and writes a JSON report at exit.

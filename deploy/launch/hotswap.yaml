@@ -1,4 +1,4 @@
-# Hot swap (issue 5): the paper's scenario with THREE controllers side by side, every process
+# Hot swap (docs/failover.md): the paper's scenario with THREE controllers side by side, every process
 # on this host, realtime, over Fast DDS on loopback. The plant's command reader is EXCLUSIVE:
 # it applies the strongest live controller (FTSMC at strength 30 here); AFTSMC (20) and
 # PT-AFTSMC (10) run in shadow mode (computing and adapting on the same inputs). They run other

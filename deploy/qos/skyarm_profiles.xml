@@ -108,7 +108,7 @@
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
       </qos>
     </data_reader>
-    <!-- Realtime reference at 1 kHz: reliable keep-last 1 (never blocks), transient-local so a late controller gets the current reference, 10 ms heartbeat. DEADLINE 5 ms like the periodic topics (the reference runs its own 1 kHz timer): the guarantee monitor counts its misses (issue 4). -->
+    <!-- Realtime reference at 1 kHz: reliable keep-last 1 (never blocks), transient-local so a late controller gets the current reference, 10 ms heartbeat. DEADLINE 5 ms like the periodic topics (the reference runs its own 1 kHz timer): the guarantee monitor counts its misses. -->
     <data_writer profile_name="reference_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

@@ -1,6 +1,5 @@
 # End-to-end: components as real processes over Fast DDS. Each test uses its own domain id and
-# kills its processes even on failure (process_group.h). The tools engineer adds the realtime
-# and launcher tests here.
+# kills its processes even on failure (process_group.h).
 skyarm_add_test(lockstep_e2e_test
   SOURCES lockstep_test.cpp
   LIBS skyarm_sim skyarm_config
@@ -9,7 +8,7 @@ skyarm_add_test(lockstep_e2e_test
 # The test runs the component executables: build them first.
 add_dependencies(lockstep_e2e_test plant observer controller reference logger)
 
-# Tools engineer: the launcher (integration: real processes, no DDS), launch files (unit), and
+# The launcher (integration: real processes, no DDS), launch files (unit), and
 # the realtime distributed run (e2e). Every DDS test takes its domain from
 # tests/common/test_domain.h (an flock per id), so parallel tests never share one.
 skyarm_add_test(launch_file_test SOURCES launch_file_test.cpp LIBS skyarm_launch LABELS unit TIMEOUT 60)
@@ -40,22 +39,22 @@ skyarm_add_test(message_text_test SOURCES message_text_test.cpp LIBS skyarm_dds_
 skyarm_add_test(netem_loop_e2e_test SOURCES netem_loop_test.cpp LABELS e2e TIMEOUT 120 RUN_SERIAL)
 add_dependencies(netem_loop_e2e_test plant observer controller reference)
 
-# Several hosts on one machine (issue 7): deploy/netns/skyarm-netns.sh, network namespaces + veth.
+# Several hosts on one machine: deploy/netns/skyarm-netns.sh, network namespaces + veth.
 skyarm_add_test(multihost_e2e_test SOURCES multihost_test.cpp LIBS nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 120 RUN_SERIAL)
 add_dependencies(multihost_e2e_test plant observer controller reference logger monitor)
-# Hot swap (issue 5): switch, SIGKILL failover, SIGSTOP/SIGCONT, bumpless vs no-shadow.
+# Hot swap (docs/failover.md): switch, SIGKILL failover, SIGSTOP/SIGCONT, bumpless vs no-shadow.
 skyarm_add_test(hotswap_e2e_test SOURCES hotswap_test.cpp LIBS skyarm_runtime skyarm_config skyarm_sim
   LABELS e2e TIMEOUT 300 RUN_SERIAL)
 add_dependencies(hotswap_e2e_test skyarm plant observer controller reference)
 
-# Security engineer (issue 7): secured lockstep loop, intruders against a realtime plant, bad
+# DDS Security (docs/security.md): secured lockstep loop, intruders against a realtime plant, bad
 # credentials refuse to start. Keystores from `skyarm keystore create`; the intruder case runs
 # a realtime plant (RUN_SERIAL). About 1-2 min.
 find_package(OpenSSL REQUIRED)
 skyarm_add_test(security_e2e_test SOURCES security_test.cpp
   LIBS skyarm_runtime skyarm_sim skyarm_config OpenSSL::Crypto LABELS e2e TIMEOUT 300 RUN_SERIAL)
 add_dependencies(security_e2e_test skyarm plant observer controller reference logger)
-# Guarantee monitor (issue 4): promises held / broken by latency, SIGSTOP deadline alarms, start watchdog.
+# Guarantee monitor (docs/monitor.md): promises held / broken by latency, SIGSTOP deadline alarms, start watchdog.
 skyarm_add_test(monitor_e2e_test SOURCES monitor_test.cpp LIBS skyarm_runtime nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 180 RUN_SERIAL)
 add_dependencies(monitor_e2e_test plant observer controller reference monitor)
 # The demo launch re-checked: recording from step 0, recheck = live, partial files, Ctrl-C outputs.
@@ -66,11 +65,11 @@ add_dependencies(launch_file_test monitor)  # the shipped launch files start the
 # The compose file's networks (two bridges, the router, routes, initial peers) emulated with namespaces: the loop runs across them.
 add_test(NAME docker_compose_netns_e2e COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/docker/compose-netns.py --build ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/compose-netns --duration 4 --netem delay=2ms --domain auto)
 set_tests_properties(docker_compose_netns_e2e PROPERTIES LABELS e2e TIMEOUT 120 RUN_SERIAL TRUE SKIP_RETURN_CODE 3)
-# Latency sweep (issue 4): `skyarm sweep`, two short realtime runs on the round trip.
+# Latency sweep: `skyarm sweep`, two short realtime runs on the round trip.
 skyarm_add_test(sweep_e2e_test SOURCES sweep_test.cpp LABELS e2e TIMEOUT 150 RUN_SERIAL)
 add_dependencies(sweep_e2e_test skyarm plant observer controller reference logger monitor)
 
-# Recorder engineer: MCAP recording, play, controller replay, crash safety (lockstep runs).
+# The recorder: MCAP recording, play, controller replay, crash safety (lockstep runs).
 skyarm_add_test(recorder_e2e_test SOURCES recorder_test.cpp
   LIBS skyarm_logger_node skyarm_mcap nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 600)
 add_dependencies(recorder_e2e_test skyarm plant observer controller reference logger)

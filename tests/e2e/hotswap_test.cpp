@@ -1,5 +1,5 @@
 /// @file
-/// End to end, hot swap and failover (issue 5): plant, reference, observer and two controllers
+/// End to end, hot swap and failover (docs/failover.md): plant, reference, observer and two controllers
 /// as separate processes over Fast DDS in realtime on loopback (the plant on its 1 kHz timer),
 /// the command topic EXCLUSIVE with one strength per controller. Label e2e, RUN_SERIAL; each
 /// run takes a domain from tests/common/test_domain.h; processes are started with

@@ -1,5 +1,5 @@
 /// @file
-/// End to end, the guarantee monitor (issue 4): plant, reference, observer, PT-AFTSMC
+/// End to end, the guarantee monitor (docs/monitor.md): plant, reference, observer, PT-AFTSMC
 /// controller and monitor as separate processes over Fast DDS in realtime on loopback (the
 /// paper's scenario, shortened with the plant's --duration), started with
 /// tests/e2e/process_group.h (killed on failure), each run on its own domain from

@@ -1,5 +1,5 @@
 /// @file
-/// End to end, several hosts on one machine (issue 7): deploy/netns/skyarm-netns.sh puts the
+/// End to end, several hosts on one machine: deploy/netns/skyarm-netns.sh puts the
 /// plant, reference, observer and logger in network namespace "flight" and the PT-AFTSMC
 /// controller in namespace "ground", joined by one veth link, every process on the UDPv4-only
 /// participant profile. Label e2e, RUN_SERIAL (realtime loops); about 45 s in all.
@@ -27,7 +27,7 @@
 ///     plant's own loop-latency report (state published -> command computed from it received,
 ///     its summary line): the state crosses the link once and the command once, so p50 must
 ///     rise by about 2 x 5 ms; bounds +7 .. +25 ms (loose: the machine is shared). When
-///     <build>/bin/monitor exists (issue 4; it arrived while this was written) the monitor
+///     <build>/bin/monitor exists (optional: the link check above does not need it) the monitor
 ///     runs on flight too, and its report's per-link latency (receive - publish, one clock)
 ///     must show the command link rising by about 5 ms (+3.5 .. +12.5) and the flight-local
 ///     state link by less than 2.5 ms.

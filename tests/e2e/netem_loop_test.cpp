@@ -1,5 +1,5 @@
 /// @file
-/// End to end, latency injection (issue 4): GIVEN plant, observer, reference and a PT-AFTSMC
+/// End to end, latency injection: GIVEN plant, observer, reference and a PT-AFTSMC
 /// controller as separate processes over Fast DDS in realtime on loopback WHEN the same short
 /// run (4 s on the plant's 1 kHz timer) is made twice, once as is and once with
 /// `--netem delay=10ms` given to the controller process only, THEN the loop latency the plant

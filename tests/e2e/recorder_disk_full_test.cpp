@@ -1,5 +1,5 @@
-// The recorder PROCESS when its disk fills up mid-run (issue 6: "Disk full or an unwritable
-// path: a clear error, exit non-zero, nothing already written lost"), end to end:
+// The recorder PROCESS when its disk fills up mid-run, end to end. The promise: a full disk or
+// an unwritable path gives a clear error and a non-zero exit, and nothing already written is lost.
 //
 //   GIVEN a small tmpfs (2-3 MiB) mounted in a private mount namespace, and a 3 s lockstep run
 //         of the paper scenario (plant, reference, observer, controller) recorded by the logger

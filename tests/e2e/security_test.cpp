@@ -1,5 +1,5 @@
 /// @file
-/// End to end, DDS Security (issue 7). Every case makes its own keystore with the real
+/// End to end, DDS Security (docs/security.md). Every case makes its own keystore with the real
 /// `skyarm keystore create` in a temp dir (removed at exit) and takes its domain from
 /// tests/common/test_domain.h; processes run in a ProcessGroup (killed on failure).
 ///

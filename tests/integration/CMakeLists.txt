@@ -7,7 +7,7 @@ skyarm_add_test(dds_integration_test
   LABELS integration
   TIMEOUT 120)
 add_subdirectory(netem)
-# docker/ without a Docker engine (issue 7): docker-compose config, every service's command through --check, Dockerfile lint.
+# docker/ without a Docker engine: docker-compose config, every service's command through --check, Dockerfile lint.
 add_test(NAME docker_config_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docker_config_test.py --source ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR})
 set_tests_properties(docker_config_test PROPERTIES LABELS integration TIMEOUT 300)
 

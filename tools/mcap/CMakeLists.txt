@@ -1,4 +1,4 @@
-# MCAP tools (the MCAP engineer): `skyarm info` (skyarm_mcap_info, no DDS), `skyarm export`
+# MCAP tools: `skyarm info` (skyarm_mcap_info, no DDS), `skyarm export`
 # (skyarm_mcap_export: CDR payloads decoded by the fastddsgen types), fixture fillers for tests
 # (skyarm_mcap_fill). Decoders and fillers are generated from idl/skyarm.idl at build time by
 # idl_to_ros2msg.py, like the schemas (common/mcap/CMakeLists.txt).

@@ -1,8 +1,7 @@
 #pragma once
 /// @file
-/// `skyarm export FILE --out DIR`, second half (issue 6: "CSV per topic, and the same plots as
-/// the simulator"): from a recording of a control loop, the outputs `skyarm sim` and the
-/// recorder write, rebuilt from the recorded samples by the SAME code as the recorder
+/// `skyarm export FILE --out DIR`, second half (the first is the CSV per topic): from a
+/// recording of a control loop, the outputs `skyarm sim` and the recorder write, rebuilt from the recorded samples by the SAME code as the recorder
 /// (components/logger/loop_records.h -> sim::RecordAssembler, common/sim/record_assembly.h):
 ///   DIR/<law>.csv      the simulator's CSV (sim::write_csv; law from the controller status)
 ///   DIR/summary.json   the §7 metrics and the "distributed" section as the recorder computes

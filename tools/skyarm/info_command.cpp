@@ -1,7 +1,7 @@
 /// @file
 /// `skyarm info FILE` and `skyarm export FILE --out DIR [--topics T...] [--allow-partial]
-/// [--no-plots] [--scenario YAML] [--mode lockstep|realtime]` (the MCAP engineer; the simulator
-/// outputs of export: issue 6). The work is in tools/mcap (info.h, export.h, export_run.h);
+/// [--no-plots] [--scenario YAML] [--mode lockstep|realtime]`: what a recording holds, and the
+/// per-topic CSVs plus the simulator's outputs rebuilt from it. The work is in tools/mcap (info.h, export.h, export_run.h);
 /// this is the CLI glue.
 ///
 /// export writes one CSV per topic (export.h), then, if the file holds a control loop (plant

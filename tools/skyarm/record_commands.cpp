@@ -1,5 +1,5 @@
 /// @file
-/// Recording tools (issue 6) over the MCAP files the recorder (components/logger) writes:
+/// Recording tools over the MCAP files the recorder (components/logger) writes:
 ///
 ///   skyarm play FILE [--rate R] [--loop] [--topics T,..] [--start S] [--duration D]
 ///       Republishes the recorded CDR bytes unchanged (pass-through writers registered under

@@ -6,7 +6,7 @@
 ///     <out>/fig*.png       the paper's Figures 2-5 and tracking-error plots (tools/plot/plot_run.py)
 /// and prints a table of settling times and guarantee verdicts.
 ///
-/// Input delays (issue 4): --delay-state D, --delay-command D (durations with a unit, whole
+/// Input delays (docs/algorithm.md §6): --delay-state D, --delay-command D (durations with a unit, whole
 /// control periods), --delay-observer true|false, --compensation; see common/sim/closed_loop.h.
 /// They are flags, not scenario keys: a delay belongs to the loop, not to the aircraft, and the
 /// scenario file stays the one the distributed components read. With any of them the run also
@@ -50,7 +50,7 @@ struct SimOptions {
   std::optional<double> duration;
   bool no_plots = false;
   int csv_stride = 1;
-  // Input delays (issue 4; common/sim/closed_loop.h LoopDelays), durations with a unit.
+  // Input delays (common/sim/closed_loop.h LoopDelays), durations with a unit.
   std::string delay_state = "0ms";
   std::string delay_command = "0ms";
   bool delay_observer = true;

@@ -1,6 +1,6 @@
 /// @file
 /// `skyarm switch <controller-id>`: make a running controller the owner of the command stream
-/// (issue 5), without restarting anything.
+/// (hot swap, docs/failover.md), without restarting anything.
 ///
 ///   1. Listens to skyarm/controller/status for up to --wait s until <controller-id> has
 ///      published a status. Unknown id: exit 2, listing the ids it saw (law, strength, active).

@@ -6,7 +6,7 @@
 // latency of each leg is an exact difference. The decorator is only on the sender: its sends
 // (sender -> echo) are shaped, the echoes (echo -> sender) are the untouched control.
 //
-// Bounds (issue 4): the added one-way latency (median over N probes, minus the median of the
+// Bounds: the added one-way latency (median over N probes, minus the median of the
 // same measurement with a zero config) matches the configured delay within max(10 %, 0.5 ms);
 // zero config adds < 0.5 ms; loss is within 5 binomial sigma; a dst filter slows only its link.
 // Each measurement runs on a domain no other running test holds (tests/common/test_domain.h).

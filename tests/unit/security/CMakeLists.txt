@@ -1,4 +1,4 @@
-# Security engineer (issue 7): the keystore `skyarm keystore create` makes (two distinct CAs,
+# DDS Security (docs/security.md): the keystore `skyarm keystore create` makes (two distinct CAs,
 # files signed by the permissions CA only, per-role permissions) and the start-up checks of
 # common/runtime/security.h. Runs openssl and the skyarm binary; no DDS traffic.
 if(NOT SKYARM_WITH_DDS)

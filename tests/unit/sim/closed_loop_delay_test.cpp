@@ -1,5 +1,5 @@
-// The in-process closed loop with input delays and latency compensation (issue 4,
-// common/sim/closed_loop.h LoopDelays).
+// The in-process closed loop with input delays and latency compensation
+// (common/sim/closed_loop.h LoopDelays; docs/algorithm.md §6, §8).
 //
 // GIVEN the paper's §5 scenario
 // WHEN the controller sees the state d_s periods late and/or its command acts d_c periods late
