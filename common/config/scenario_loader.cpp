@@ -14,6 +14,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "common/config/config_file.h"
+
 namespace skyarm::config {
 
 namespace {
@@ -426,12 +428,9 @@ sim::Scenario load_scenario_from_string(const std::string& text, const std::stri
 }
 
 sim::Scenario load_scenario(const std::string& path) {
-  std::ifstream file(path);
-  if (!file) throw ConfigError(path, "<file>", std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << file.rdbuf();
-  if (file.bad()) throw ConfigError(path, "<file>", "read error");
-  return load_scenario_from_string(text.str(), path);
+  // config_file.h: a directory, an empty file or a file cut off mid-line is an error naming the
+  // file, never the paper's defaults.
+  return load_scenario_from_string(read_config_text(path, "scenario file"), path);
 }
 
 std::string emit_scenario_yaml(const sim::Scenario& s) {

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Scenario YAML <-> sim::Scenario, strict (conventions.md: validate at construction, with the
-/// value in the message).
+/// Scenario YAML <-> sim::Scenario, strict: validated as it is read, and every error names
+/// the file, the dotted key and the value (docs/algorithm.md §5).
 ///
 /// The file mirrors the struct, section for section:
 ///
@@ -35,10 +35,12 @@
 
 namespace skyarm::config {
 
-/// Reads and validates `path`. Throws ConfigError (also when the file cannot be read).
+/// Reads and validates `path`. Throws ConfigError, also when the path is missing, a directory,
+/// empty or cut off mid-line (config_file.h): a file never silently means "the defaults".
 sim::Scenario load_scenario(const std::string& path);
 
-/// Same, from text; `origin_name` stands for the file in errors.
+/// Same, from text; `origin_name` stands for the file in errors. Empty text is the paper's
+/// scenario (the file rules of config_file.h do not apply to text).
 sim::Scenario load_scenario_from_string(const std::string& text, const std::string& origin_name);
 
 /// Every key of the scenario, in the layout above, with numbers printed to round-trip exactly

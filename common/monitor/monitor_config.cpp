@@ -9,6 +9,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/config/config_error.h"
+#include "common/config/config_file.h"
 #include "common/monitor/monitor.h"
 
 namespace skyarm::monitor {
@@ -135,15 +136,8 @@ MonitorConfig parse_section(const YAML::Node& m, const std::string& where) {
 }  // namespace
 
 MonitorConfig MonitorConfig::load(const std::string& path) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw config::ConfigError(path, "<file>", "cannot read the file");
-  } catch (const YAML::Exception& e) {
-    throw config::ConfigError(path, "<document>", std::string("not valid YAML: ") + e.what());
-  }
-  if (!root || root.IsNull()) return MonitorConfig();
+  // config_file.h: missing, directory, empty, cut-off and unparsable files name the file.
+  const YAML::Node root = config::load_yaml_file(path, "monitor configuration");
   if (!root.IsMap()) throw config::ConfigError(path, "<document>", "expected a mapping");
   return parse_section(root["monitor"], path);
 }

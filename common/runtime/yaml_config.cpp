@@ -1,5 +1,7 @@
 #include "common/runtime/yaml_config.h"
 
+#include "common/config/config_file.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -19,14 +21,9 @@ std::string fmt(double v) {
 }  // namespace
 
 YamlReader::YamlReader(const std::string& path) : file_(path), consumed_(std::make_shared<std::set<std::string>>()) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError(path, "(file)", "cannot be read");
-  try {
-    node_ = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path, "(file)", std::string("not valid YAML: ") + e.what());
-  }
-  if (node_.IsNull()) node_ = YAML::Node(YAML::NodeType::Map);
+  // config_file.h: missing, directory, empty, cut-off and unparsable files are ConfigErrors
+  // naming the file.
+  node_ = config::load_yaml_file(path, "configuration file");
   if (!node_.IsMap()) throw ConfigError(path, "(file)", "the document must be a map of keys");
 }
 

@@ -29,7 +29,8 @@ class YamlReader {
   /// A rule on a number: returns an empty string if fine, else the rule it broke ("must be > 0").
   using NumberRule = std::function<std::string(double)>;
 
-  /// Loads `path`; the document must be a map (an empty file is an empty map).
+  /// Loads `path` through config::load_yaml_file (a missing, directory, empty or cut-off file is
+  /// a ConfigError naming it); the document must be a map.
   explicit YamlReader(const std::string& path);
 
   /// Optional sub-map. Absent: a reader over an empty map. Present but not a map: ConfigError.

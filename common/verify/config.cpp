@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/config/config_error.h"
+#include "common/config/config_file.h"
 #include "common/config/scenario_loader.h"
 
 namespace skyarm::verify {
@@ -452,12 +453,10 @@ VerifyConfig load_verify_config_from_string(const std::string& text, const std::
 
 VerifyConfig load_verify_config(const std::string& path, std::optional<long> runs_override,
                                 std::optional<std::uint64_t> seed_override) {
-  std::ifstream file(path);
-  if (!file) throw config::ConfigError(path, "<file>", std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << file.rdbuf();
+  // config_file.h: missing, directory, empty and cut-off files name the file.
+  const std::string text = config::read_config_text(path, "verify configuration");
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  return load_verify_config_from_string(text.str(), path, dir.empty() ? "." : dir, runs_override,
+  return load_verify_config_from_string(text, path, dir.empty() ? "." : dir, runs_override,
                                         seed_override);
 }
 

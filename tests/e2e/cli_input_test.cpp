@@ -5,8 +5,11 @@
 /// Label: integration (real processes; only the leading-slash case starts a DDS participant,
 /// on its own test domain).
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -21,6 +24,14 @@ namespace {
 int exit_code(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
 std::string bin(const std::string& name) { return std::string(SKYARM_BINARY_DIR) + "/bin/" + name; }
 std::string demo_file() { return std::string(SKYARM_SOURCE_DIR) + "/deploy/launch/demo.yaml"; }
+std::string source(const std::string& rel) { return std::string(SKYARM_SOURCE_DIR) + "/" + rel; }
+
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
 struct Result {
   int code;
@@ -96,6 +107,101 @@ TEST(CliInput, ALeadingSlashOnATopicNameIsAccepted) {
   const Result unknown = run({bin("skyarm"), "topic", "echo", "/skyarm/plant/stat", "--domain", domain});
   EXPECT_EQ(unknown.code, 2) << unknown.text;
   EXPECT_NE(unknown.text.find("unknown topic 'skyarm/plant/stat'"), std::string::npos) << unknown.text;
+}
+
+// A scenario or config path that is no usable file must stop the process with exit 2 and a
+// message naming the path and what is wrong with it, never run the paper's defaults.
+struct BadFileCase {
+  const char* name;
+  std::string path;
+  const char* problem;  // expected in the message
+};
+
+std::vector<BadFileCase> bad_files(const TempDir& tmp) {
+  const std::string dir = tmp.path() + "/a_directory.yaml";
+  EXPECT_EQ(::mkdir(dir.c_str(), 0755), 0);
+  const std::string paper = read_all(source("deploy/scenarios/paper.yaml"));
+  // Cut inside "duration: 20": YAML alone would read the rest as "duration: 2" and every later
+  // section as the defaults.
+  const auto at = paper.find("duration: 20");
+  EXPECT_NE(at, std::string::npos);
+  return {
+      {"directory", dir, "is a directory, not a file"},
+      {"empty", tmp.file("empty.yaml", ""), "is empty (0 bytes)"},
+      {"comments_only", tmp.file("comments.yaml", "# nothing here\n\n   # still nothing\n"),
+       "is empty (only blank lines and comments)"},
+      {"cut_mid_line", tmp.file("cut.yaml", paper.substr(0, at + std::string("duration: 2").size())),
+       "looks cut off"},
+      {"cut_in_a_list", tmp.file("cut_list.yaml", "duration: 20\ninitial_state:\n  eta: [0, 0,\n"),
+       "at line 4"},  // every reader gives the line of a syntax error, in its own words
+      {"missing", tmp.path() + "/no_such.yaml", "does not exist"},
+  };
+}
+
+TEST(CliInput, ABadScenarioFileIsAnErrorNamingItNotThePaperDefaults) {
+  TempDir tmp;
+  for (const BadFileCase& c : bad_files(tmp)) {
+    for (const std::vector<std::string>& argv :
+         {std::vector<std::string>{bin("plant"), "--check", "--scenario", c.path},
+          std::vector<std::string>{bin("observer"), "--check", "--scenario", c.path},
+          std::vector<std::string>{bin("skyarm"), "sim", "--scenario", c.path, "--out", tmp.path() + "/sim"}}) {
+      const Result r = run(argv);
+      EXPECT_EQ(r.code, 2) << c.name << " " << argv[0] << ": " << r.text;
+      EXPECT_TRUE(contains(r.text, c.path)) << c.name << ": the message names the file: " << r.text;
+      EXPECT_TRUE(contains(r.text, c.problem)) << c.name << ": " << r.text;
+      EXPECT_FALSE(contains(r.text, "configuration OK")) << c.name << ": " << r.text;
+    }
+  }
+}
+
+TEST(CliInput, ABadComponentConfigFileIsAnErrorNamingIt) {
+  TempDir tmp;
+  for (const BadFileCase& c : bad_files(tmp)) {
+    const Result r = run({bin("plant"), "--check", "--config", c.path});
+    EXPECT_EQ(r.code, 2) << c.name << ": " << r.text;
+    EXPECT_TRUE(contains(r.text, c.path)) << c.name << ": " << r.text;
+    EXPECT_TRUE(contains(r.text, c.problem)) << c.name << ": " << r.text;
+    EXPECT_FALSE(contains(r.text, "basic_filebuf")) << "a library's words, not ours: " << r.text;
+  }
+  // The real file still passes, so the rule is about the file, not the check.
+  const Result good = run({bin("plant"), "--check", "--config", source("deploy/config/plant.yaml")});
+  EXPECT_EQ(good.code, 0) << good.text;
+}
+
+TEST(CliInput, ALaunchFileCopiedElsewhereFailsAtPrintNamingTheMissingPath) {
+  TempDir tmp;
+  const std::string copy = tmp.file("demo.yaml", read_all(demo_file()));
+  const Result r = run({bin("skyarm"), "launch", copy, "--print"});
+  EXPECT_EQ(r.code, 2) << r.text;
+  // ${launch_dir}/../scenarios/paper.yaml from the copy's directory: the first input file the
+  // first process reads.
+  EXPECT_TRUE(contains(r.text, tmp.path() + "/../scenarios/paper.yaml: does not exist")) << r.text;
+  EXPECT_TRUE(contains(r.text, "--scenario")) << r.text;
+  EXPECT_TRUE(contains(r.text, copy)) << "the launch file is named: " << r.text;
+
+  // With the inputs pointed back at the repository the same copy prints its processes.
+  const Result fixed = run({bin("skyarm"), "launch", copy, "--print", "--set",
+                            "scenario=" + source("deploy/scenarios/paper.yaml"), "--set",
+                            "profiles=" + source("deploy/qos/skyarm_profiles.xml"), "--set",
+                            "config_dir=" + source("deploy/config")});
+  EXPECT_EQ(fixed.code, 0) << fixed.text;
+  EXPECT_TRUE(contains(fixed.text, "controller:")) << fixed.text;
+
+  // A config_dir that exists but lacks one process's file: named too.
+  const Result partial = run({bin("skyarm"), "launch", copy, "--print", "--set",
+                              "scenario=" + source("deploy/scenarios/paper.yaml"), "--set",
+                              "profiles=" + source("deploy/qos/skyarm_profiles.xml"), "--set",
+                              "config_dir=" + tmp.path()});
+  EXPECT_EQ(partial.code, 2) << partial.text;
+  EXPECT_TRUE(contains(partial.text, "--config " + tmp.path() + "/logger.yaml: does not exist")) << partial.text;
+
+  // The launch file itself: a directory or an empty file is named the same way.
+  const Result dir = run({bin("skyarm"), "launch", tmp.path(), "--print"});
+  EXPECT_EQ(dir.code, 2) << dir.text;
+  EXPECT_TRUE(contains(dir.text, tmp.path() + ": <file>: launch file is a directory, not a file")) << dir.text;
+  const Result empty = run({bin("skyarm"), "launch", tmp.file("empty_launch.yaml", ""), "--print"});
+  EXPECT_EQ(empty.code, 2) << empty.text;
+  EXPECT_TRUE(contains(empty.text, "launch file is empty")) << empty.text;
 }
 
 }  // namespace

@@ -356,7 +356,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "processes[0].stop_grace: expected a finite number of seconds >= 0"},
         BadFile{"args_not_a_list", "processes:\n  - {name: a, executable: sh, args: x}\n",
                 "processes[0].args: expected a list"},
-        BadFile{"syntax", "processes: [\n", "(syntax): line"}),
+        BadFile{"syntax", "processes: [\n", "<file>: not valid YAML at line"}),
     [](const auto& info) { return std::string(info.param.name); });
 
 TEST(Launcher, MissingFileExitsTwo) {
@@ -364,7 +364,7 @@ TEST(Launcher, MissingFileExitsTwo) {
   const auto status = launch.wait(20);
   ASSERT_TRUE(status);
   EXPECT_EQ(exit_code(*status), 2) << launch.all();
-  EXPECT_NE(launch.err().find("no such launch file"), std::string::npos) << launch.all();
+  EXPECT_NE(launch.err().find("launch file does not exist"), std::string::npos) << launch.all();
 }
 
 }  // namespace

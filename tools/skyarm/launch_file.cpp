@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/config/config_error.h"
+#include "common/config/config_file.h"
 
 namespace skyarm::tools {
 namespace {
@@ -149,19 +150,49 @@ std::string substitute_variables(const std::string& text, const LaunchVariables&
   return out;
 }
 
+namespace {
+
+/// Options of every component (common/runtime/app.cpp) whose value is a file the process reads
+/// as it starts. A launch file copied elsewhere resolves `${launch_dir}/../config` to a
+/// directory that is not there: checked here, so `skyarm launch FILE --print` and the start
+/// itself fail before any process runs, naming the path, instead of each process failing later.
+constexpr const char* kInputFileOptions[] = {"--scenario", "--profiles", "--config"};
+
+void check_input_files(const LaunchProcess& process, const std::string& file, const std::string& where,
+                       const std::string& launch_dir) {
+  for (std::size_t a = 0; a < process.args.size(); ++a) {
+    const std::string& arg = process.args[a];
+    for (const char* option : kInputFileOptions) {
+      const std::string opt(option);
+      std::string value;
+      std::size_t value_index = a;
+      if (arg == opt && a + 1 < process.args.size()) {
+        value = process.args[a + 1];
+        value_index = a + 1;
+      } else if (arg.rfind(opt + "=", 0) == 0) {
+        value = arg.substr(opt.size() + 1);
+      } else {
+        continue;
+      }
+      std::error_code ec;
+      if (fs::is_regular_file(value, ec)) continue;
+      const std::string problem = !fs::exists(value, ec)       ? "does not exist"
+                                  : fs::is_directory(value, ec) ? "is a directory, not a file"
+                                                                : "is not a regular file";
+      throw ConfigError(file, where + ".args[" + std::to_string(value_index) + "]",
+                        opt + " " + value + ": " + problem + " (${launch_dir} is " + launch_dir +
+                            "; a launch file used from another directory needs --set for the "
+                            "variables that point outside it)");
+    }
+  }
+}
+
+}  // namespace
+
 LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& command_line_vars) {
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec)) {
-    throw ConfigError(path, "(file)", "no such launch file");
-  }
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(path, "(syntax)",
-                      "line " + std::to_string(e.mark.line + 1) + ", column " +
-                          std::to_string(e.mark.column + 1) + ": " + e.msg);
-  }
+  // config_file.h: a missing, directory, empty or cut-off file, or bad YAML, names the file.
+  const std::string text = config::read_config_text(path, "launch file");
+  const YAML::Node root = config::parse_yaml_text(text, path);
   if (!root.IsMap()) {
     throw ConfigError(path, "(root)", "expected a map with a 'processes' list, got " +
                                           node_kind(root));
@@ -200,11 +231,6 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
   }
   // A value given for a variable the file neither declares nor uses would be silently unused
   // (a typo).
-  std::string text;
-  {
-    std::ifstream in(path);
-    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
   for (const auto& kv : command_line_vars) {
     const std::string& name = kv.first;
     if (name == "bin" || name == "launch_dir" || name == "domain" || name == "out") continue;
@@ -286,6 +312,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
                                  substitute_variables(scalar(kv.second, path, key), vars, path, key));
       }
     }
+    check_input_files(process, path, where, vars.at("launch_dir"));
     if (node["exit_ends_launch"]) {
       process.exit_ends_launch = boolean(node["exit_ends_launch"], path, where + ".exit_ends_launch");
     }

@@ -52,6 +52,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/config/config_error.h"
+#include "common/config/config_file.h"
 #include "common/config/scenario_loader.h"
 #include "common/sim/plots.h"
 #include "tools/skyarm/commands.h"
@@ -197,12 +198,7 @@ LaunchSpec prepare_run(const SweepOptions& opt, const LaunchVariables& base_vars
                                 "the controller has no --config (the sweep sets compensation.enabled in a copy)");
     }
     const std::string original = p.args[static_cast<std::size_t>(i)];
-    YAML::Node root;
-    try {
-      root = YAML::LoadFile(original);
-    } catch (const std::exception& e) {
-      throw config::ConfigError(original, "(file)", std::string("cannot read: ") + e.what());
-    }
+    YAML::Node root = config::load_yaml_file(original, "controller configuration");
     root["compensation"]["enabled"] = compensation;
     YAML::Emitter emitter;
     emitter << root;

@@ -1,12 +1,17 @@
 // The strict scenario loader: every error names the file, the dotted key and the problem;
 // the shipped paper.yaml is exactly the paper's scenario; emit -> load reproduces a scenario.
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
 #include "common/config/config_error.h"
+#include "common/config/config_file.h"
 #include "common/config/scenario_loader.h"
 
 namespace skyarm::config {
@@ -188,8 +193,85 @@ TEST(ScenarioConfig, SyntaxErrorAndMissingFile) {
     ADD_FAILURE() << "no error for a missing file";
   } catch (const ConfigError& err) {
     EXPECT_EQ(err.file(), "/nonexistent/dir/scenario.yaml");
-    EXPECT_NE(err.problem().find("cannot open"), std::string::npos);
+    EXPECT_NE(err.problem().find("does not exist"), std::string::npos) << err.what();
   }
+}
+
+/// A fresh directory under the system's temporary directory, removed at scope exit.
+class ScratchDir {
+ public:
+  ScratchDir()
+      : path_(std::filesystem::temp_directory_path() /
+              ("skyarm-config-file-test-" + std::to_string(::getpid()))) {
+    std::filesystem::remove_all(path_);
+    std::filesystem::create_directories(path_);
+  }
+  ~ScratchDir() { std::filesystem::remove_all(path_); }
+  std::string file(const std::string& name, const std::string& text) const {
+    const std::string p = (path_ / name).string();
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+  std::string path() const { return path_.string(); }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// read_config_text(path) must throw a ConfigError naming `path` whose problem contains `part`.
+void expect_file_error(const std::string& path, const std::string& part) {
+  try {
+    read_config_text(path, "scenario file");
+    ADD_FAILURE() << "no error for " << path;
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_NE(e.problem().find(part), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigFile, DirectoriesEmptyFilesAndCutOffFilesAreErrorsNamingTheFile) {
+  const ScratchDir dir;
+  expect_file_error(dir.path(), "is a directory, not a file");
+  expect_file_error(dir.path() + "/absent.yaml", "does not exist");
+  expect_file_error(dir.file("empty.yaml", ""), "is empty (0 bytes)");
+  expect_file_error(dir.file("blank.yaml", "\n  \n\t\n"), "is empty (only blank lines and comments)");
+  expect_file_error(dir.file("comments.yaml", "# a header\n  # and an indented comment\n"),
+                    "is empty (only blank lines and comments)");
+  // "duration: 20" cut after its first digit: valid YAML with the wrong value, caught only
+  // because the last line has no newline.
+  expect_file_error(dir.file("cut.yaml", "scenario: paper\nduration: 2"), "looks cut off");
+  try {
+    load_yaml_file(dir.file("bad.yaml", "eta: [0, 0,\n"));
+    ADD_FAILURE() << "no error for a cut flow sequence";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(e.problem().find("not valid YAML at line"), std::string::npos) << e.what();
+  }
+  // A document that is only "---" parses to null: empty too.
+  try {
+    load_yaml_file(dir.file("marker.yaml", "---\n"));
+    ADD_FAILURE() << "no error for a document marker alone";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(e.problem().find("is empty"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigFile, ACompleteFileIsReadAsIs) {
+  const ScratchDir dir;
+  const std::string text = "# comment\nduration: 2\n";
+  EXPECT_EQ(read_config_text(dir.file("ok.yaml", text)), text);
+  EXPECT_EQ(load_yaml_file(dir.file("ok2.yaml", text))["duration"].as<double>(), 2.0);
+  // Through the scenario loader: the same file gives the scenario it says.
+  EXPECT_EQ(load_scenario(dir.file("ok3.yaml", text)).duration, 2.0);
+}
+
+TEST(ConfigFile, EveryEmittedScenarioEndsWithANewline) {
+  // Files SkyArm writes (out/*/scenario.yaml, sweep scenarios) must pass its own reader.
+  const std::string text = emit_scenario_yaml(sim::paper_scenario());
+  ASSERT_FALSE(text.empty());
+  EXPECT_EQ(text.back(), '\n');
+  const ScratchDir dir;
+  expect_same(load_scenario(dir.file("emitted.yaml", text)), sim::paper_scenario());
 }
 
 }  // namespace
