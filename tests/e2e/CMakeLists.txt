@@ -85,7 +85,8 @@ add_dependencies(export_run_e2e_test skyarm plant observer controller reference 
 
 # Bad command-line and environment input, and the ROS 2 spellings accepted on purpose.
 skyarm_add_test(cli_input_test SOURCES cli_input_test.cpp LABELS integration TIMEOUT 120)
-add_dependencies(cli_input_test skyarm plant observer)
+# `skyarm launch demo.yaml --print` checks every executable the demo starts: build them first.
+add_dependencies(cli_input_test skyarm plant observer reference controller monitor logger)
 
 # The Foxglove bridge's DDS Security identity: reads every topic, may publish none.
 skyarm_add_test(bridge_security_e2e_test SOURCES bridge_security_test.cpp
