@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// The in-process closed loop: algorithm.md §6, step for step. This is the oracle the lockstep
+/// The in-process closed loop: docs/algorithm.md §6, step for step. This is the oracle the lockstep
 /// distributed run must reproduce to 1e-9, so the order of calls below is the contract, and the
 /// pieces (plant, observer, controller, reference) are exposed for the distributed components
 /// to make the same calls on the same classes.
@@ -20,7 +20,7 @@
 /// The run records k = 0..K with K = Scenario::num_periods(); the plant does not integrate
 /// after the last record, and the last record's `u` is the command that would be applied.
 ///
-/// Input delays (issue 4, LoopDelays; all zero by default = the schedule above, bit for bit):
+/// Input delays (LoopDelays, docs/algorithm.md §6; all zero by default = the schedule above, bit for bit):
 ///   - state delay d_s: at step k the controller sees the state of step s = max(0, k - d_s)
 ///     (eta_s, eta_dot_s; before step d_s the first sample, as a sensor's first reading is held)
 ///     and, with observer_delayed (the default: a sensor-to-ground delay slows every consumer of
@@ -28,7 +28,7 @@
 ///     observer itself runs on every state as it is measured: fed the delayed sequence it would
 ///     compute exactly the same numbers d_s steps later. The reference is eta_d(t_k): a
 ///     controller not told about latency compares its state with eta_d at its own time
-///     (algorithm.md §4), which is what the distributed controller does.
+///     (docs/algorithm.md §4), which is what the distributed controller does.
 ///   - command delay d_c: the command computed at step k is applied over [t_(k+d_c),
 ///     t_(k+d_c+1)]; the plant applies u = 0 over the first d_c periods (u_(-1) = 0). The
 ///     observer gets the command actually applied (Plant::last_applied_command()), as the

@@ -1,5 +1,5 @@
 /// @file
-/// End to end, hot swap and failover (issue 5): plant, reference, observer and two controllers
+/// End to end, hot swap and failover (docs/failover.md): plant, reference, observer and two controllers
 /// as separate processes over Fast DDS in realtime on loopback (the plant on its 1 kHz timer),
 /// the command topic EXCLUSIVE with one strength per controller. Label e2e, RUN_SERIAL; each
 /// run takes a domain from tests/common/test_domain.h; processes are started with
@@ -77,7 +77,7 @@ constexpr double kPeriod = 1e-3;             // s, the paper scenario's control 
 constexpr double kDeadline = 5e-3;           // s, command DEADLINE (skyarm_profiles.xml)
 constexpr double kConfirm = 20e-3;           // s, realtime.takeover_confirm (controller.yaml)
 constexpr double kSchedulingMargin = 10e-3;  // s, see the file comment
-constexpr double kTrackingBand = 1e-2;       // algorithm.md §7
+constexpr double kTrackingBand = 1e-2;       // docs/algorithm.md §7
 constexpr double kMaxReferenceSpeed = 20.0;  // m/s
 constexpr double kStalenessBudget = 5e-3;    // s
 // Bumpless bound: the jump of a shadow-mode switch is no larger than the 99th percentile of the
