@@ -18,8 +18,7 @@ What it checks (each failure names the file, service and rule; exit 1 on any fai
      `--check` appended, inside a throw-away network namespace whose interfaces (veth pairs inside it) carry the
      service's compose addresses, so SKYARM_ROUTES really get added and SKYARM_NETEM is really
      composed and parsed. Expect exit 0 and "configuration OK". Without SKYARM_NETEM, the
-     entrypoint must leave SKYARM_NETEM unset. The monitor is checked only when <build>/bin/monitor
-     exists (it is being written; the test says so when it is absent).
+     entrypoint must leave SKYARM_NETEM unset.
   3. health checks: every `skyarm topic echo` health check (the shipped file has none: each
      check would start a DDS participant), mapped the same way, run with no system up: it must get past option parsing and fail with "no writer ... discovered" (exit
      1), not with a usage error (exit 2).
@@ -177,9 +176,8 @@ def check_commands(cfg, source, build, paths, netem, use_netns):
     for name in sorted(COMPONENTS):
         svc = services[name]
         exe = paths(svc["command"][0])
-        if name == "monitor" and not os.path.exists(exe):
-            NOTES.append("monitor: NOT validated, %s does not exist yet (issue 4 in progress)" % exe)
-            print("NOTE: " + NOTES[-1], flush=True)
+        if not os.path.exists(exe):
+            fail("%s: %s is not built" % (name, exe))
             continue
         cmd = [paths(a) for a in svc["command"]] + ["--check"]
         env = {"PATH": "/usr/sbin:/usr/bin:/sbin:/bin", "HOME": "/tmp"}
