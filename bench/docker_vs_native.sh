@@ -26,6 +26,7 @@ done
 for v in $variants; do
   case "$v" in native|docker|docker-nort) ;; *) echo "unknown variant '$v'" >&2; exit 2 ;; esac
 done
+load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
 work="$(mktemp -d /tmp/skyarm-docker-bench.XXXXXX)"
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$out"
@@ -80,7 +81,7 @@ done
   echo "# Compose demo against the native demo"
   echo
   echo "\`bench/docker_vs_native.sh --rounds $rounds --variants \"$variants\"\`, $(date -u '+%Y-%m-%d %H:%M UTC'),"
-  echo "$(nproc) cores, load average before: $(cut -d' ' -f1-3 /proc/loadavg). Paper scenario, 20 s."
+  echo "$(nproc) cores, load average before: $load_before, after: $(cut -d' ' -f1-3 /proc/loadavg). Paper scenario, 20 s."
   echo "Ratios: p50 and p99 against the native run of the same round."
   echo
   echo "| round | run | loop p50 ms | loop p99 ms | loop max ms | p50 / native | p99 / native | timer lateness p99 ms | owner changes | HOLDING steps | logger lost | promises held | CPU per service (% of one core) |"

@@ -48,16 +48,11 @@ x-skyarm: &skyarm
 
 # Realtime execution (docs/realtime.md) in a container: the loop's services (plant, reference,
 # observer, both controllers) request SCHED_FIFO at the priorities of deploy/launch/demo.yaml
-# and locked memory. They get CAP_SYS_NICE and CAP_IPC_LOCK (the entrypoint keeps exactly these
-# two when it drops root) and a share of the engine's realtime budget, cpu_rt_runtime: us of
-# FIFO time per CPU in each 1 s period, plant 300, observer 150, each controller 200, reference
-# 100, i.e. all 950 ms the engine must have been given (dockerd --cpu-rt-runtime=950000, as
-# scripts/docker-lib.sh starts it). The kernel stops a container's FIFO threads for the rest of
-# the period once it has spent its share, so the shares are sized well above what each process
-# was measured to use (docker/README.md). The logger and the monitor run SCHED_OTHER: no budget
-# is left for them, and a throttled recorder would lose samples, a throttled monitor see
-# deadline misses that did not happen. Without the budget each process says so in one warning
-# and runs SCHED_OTHER.
+# and locked memory. They get CAP_SYS_NICE and CAP_IPC_LOCK, which the entrypoint keeps (and
+# nothing else) when it drops root. On a cgroup v1 host with realtime group scheduling, a
+# container also needs a share of the engine's realtime budget: docker-compose.rt.yml gives
+# them (scripts/docker-demo.sh adds it there). Where a process cannot get SCHED_FIFO it says so
+# in one warning and runs SCHED_OTHER. The logger and the monitor run SCHED_OTHER.
 # SKYARM_SCHED_POLICY=other SKYARM_LOCK_MEMORY=false turns realtime execution off.
 
 x-env: &env
@@ -110,7 +105,6 @@ services:
   reference:
     <<: *skyarm
     cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
-    cpu_rt_runtime: 100000
     environment: *ground-env
     command: [/opt/skyarm/bin/reference, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "46",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
@@ -129,7 +123,6 @@ services:
 
   observer:
     <<: *skyarm
-    cpu_rt_runtime: 150000
     cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
@@ -153,7 +146,6 @@ services:
 
   controller:
     <<: *skyarm
-    cpu_rt_runtime: 200000
     cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
@@ -178,7 +170,6 @@ services:
 
   controller-standby:
     <<: *skyarm
-    cpu_rt_runtime: 200000
     cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
@@ -251,7 +242,6 @@ services:
   plant:
     <<: *skyarm
     cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
-    cpu_rt_runtime: 300000
     environment: *ground-env
     command: [/opt/skyarm/bin/plant, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "50",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",

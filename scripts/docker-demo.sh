@@ -74,6 +74,8 @@ skyarm_docker_build_image "$root" "$prebuilt" || { skyarm_docker_log "the image 
 compose=(docker-compose -f "$root/docker/docker-compose.yml" -p "$project")
 if [ -n "$netem" ] && [ -n "$tc_netem" ]; then echo "docker-demo: --netem and --tc-netem exclude each other" >&2; exit 2; fi
 [ -n "$tc_netem" ] && compose+=(-f "$root/docker/docker-compose.tc.yml")
+# cgroup v1 with realtime group scheduling: the loop's containers need their realtime shares.
+[ -e /sys/fs/cgroup/cpu/cpu.rt_runtime_us ] && compose+=(-f "$root/docker/docker-compose.rt.yml")
 export SKYARM_NETEM="$netem" SKYARM_TC_NETEM="$tc_netem"
 # The plant's first step waits for every reader of the state (observer, reference, both
 # controllers, logger, and the monitor) and of the truth (logger, monitor).

@@ -11,14 +11,20 @@
 #   SKYARM_DOCKERD_ARGS  flags of a dockerd this script starts. Default: no iptables (works
 #                        where netfilter is missing; the compose networks need no NAT), and a
 #                        realtime budget of 950 ms per second for the containers to share
-#                        (docker/docker-compose.yml gives it to the loop's services). dockerd
+#                        where the kernel has cgroup v1 realtime group scheduling
+#                        (docker/docker-compose.rt.yml gives it to the loop's services). dockerd
 #                        picks its storage driver itself: overlay2, or vfs (much slower to
 #                        create containers) where overlayfs does not work.
 #   SKYARM_DOCKERD_LOG   its log file (default /var/log/skyarm-dockerd.log)
 #   SKYARM_IMAGE         image tag (default skyarm:latest)
 
 SKYARM_IMAGE="${SKYARM_IMAGE:-skyarm:latest}"
-SKYARM_DOCKERD_ARGS="${SKYARM_DOCKERD_ARGS:---iptables=false --ip-masq=false --cpu-rt-runtime=950000}"
+# The realtime budget exists only with cgroup v1 realtime group scheduling.
+if [ -e /sys/fs/cgroup/cpu/cpu.rt_runtime_us ]; then
+  SKYARM_DOCKERD_ARGS="${SKYARM_DOCKERD_ARGS:---iptables=false --ip-masq=false --cpu-rt-runtime=950000}"
+else
+  SKYARM_DOCKERD_ARGS="${SKYARM_DOCKERD_ARGS:---iptables=false --ip-masq=false}"
+fi
 SKYARM_DOCKERD_LOG="${SKYARM_DOCKERD_LOG:-/var/log/skyarm-dockerd.log}"
 # Set to the pid of the dockerd started here (empty when an engine was already running).
 SKYARM_DOCKERD_STARTED_PID=""

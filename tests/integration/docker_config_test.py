@@ -441,6 +441,16 @@ def main():
             check_commands(shaped, source, build, paths, "delay=10ms,jitter=1ms", use_netns)
         if tc:
             check_structure(tc, tc=True)
+        rt = compose_config(source, ["docker-compose.yml", "docker-compose.rt.yml"], None)
+        if rt:
+            check_structure(rt, tc=False)
+            budget = sum(int(svc.get("cpu_rt_runtime", 0)) for svc in rt["services"].values())
+            if budget > 950000:
+                fail("docker-compose.rt.yml: the realtime shares sum to %d us, over the engine's 950000" % budget)
+            for name, svc in rt["services"].items():
+                if svc.get("cpu_rt_runtime") and "SYS_NICE" not in svc.get("cap_add", []):
+                    fail("%s has a realtime share but no CAP_SYS_NICE" % name)
+            ok("realtime override: shares sum to %d us of 950000" % budget)
         check_dockerfile(source, build)
     for n in NOTES:
         print("NOTE: " + n)
