@@ -55,6 +55,7 @@ while [ $# -gt 0 ]; do
     *) echo "docker-demo: unknown argument '$1'" >&2; usage ;;
   esac
 done
+if [ -n "$netem" ] && [ -n "$tc_netem" ]; then echo "docker-demo: --netem and --tc-netem exclude each other" >&2; exit 2; fi
 
 missing=()
 for p in docker.io docker-compose mmdebstrap; do
@@ -72,7 +73,6 @@ skyarm_docker_build_image "$root" "$prebuilt" || { skyarm_docker_log "the image 
 [ "$build_only" = 1 ] && { skyarm_docker_log "image $SKYARM_IMAGE built"; exit 0; }
 
 compose=(docker-compose -f "$root/docker/docker-compose.yml" -p "$project")
-if [ -n "$netem" ] && [ -n "$tc_netem" ]; then echo "docker-demo: --netem and --tc-netem exclude each other" >&2; exit 2; fi
 [ -n "$tc_netem" ] && compose+=(-f "$root/docker/docker-compose.tc.yml")
 # cgroup v1 with realtime group scheduling: the loop's containers need their realtime shares.
 [ -e /sys/fs/cgroup/cpu/cpu.rt_runtime_us ] && compose+=(-f "$root/docker/docker-compose.rt.yml")

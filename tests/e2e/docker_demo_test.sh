@@ -53,6 +53,18 @@ cleanup() {
 }
 trap cleanup EXIT
 
+# Bad usage is refused before anything is installed, started or built (no engine needed).
+for bad in "--duration abc" "--domain 999" "--netem delay=1ms --tc-netem delay1ms" "--no-such-flag"; do
+  # shellcheck disable=SC2086 # a list of arguments
+  "$source_dir/scripts/docker-demo.sh" $bad > "$work/usage.log" 2>&1
+  rc=$?
+  if [ $rc -ne 2 ] || ! grep -q "^docker-demo: " "$work/usage.log"; then
+    echo "FAIL scripts/docker-demo.sh $bad: exit $rc, expected 2 with a docker-demo: message"
+    cat "$work/usage.log"; exit 1
+  fi
+done
+echo "ok   bad usage of scripts/docker-demo.sh exits 2 naming what was wrong"
+
 if ! command -v docker-compose >/dev/null 2>&1; then
   echo "SKIPPED: docker-compose is not installed (apt-get install docker-compose)"
   exit 77
