@@ -276,7 +276,12 @@ TEST(DistributedRealtime, BadLaunchFileExitsTwoAndStartsNothing) {
   text.replace(at, std::string("executable: controller").size(), "executable: controler");
   const std::string file = dir.file("demo-typo.yaml", text);
   const std::string domain = std::to_string(skyarm::testing::acquire_test_domain());
-  Subprocess launch({skyarm_binary(), "launch", file, "--domain", domain, "--out", dir.path()});
+  // The copy lives elsewhere: its ${launch_dir}-relative inputs are pointed back at the tree, so
+  // the typo is the only thing wrong with it.
+  const std::string deploy = std::string(SKYARM_SOURCE_DIR) + "/deploy";
+  Subprocess launch({skyarm_binary(), "launch", file, "--domain", domain, "--out", dir.path(), "--set",
+                     "scenario=" + deploy + "/scenarios/paper.yaml", "--set",
+                     "profiles=" + deploy + "/qos/skyarm_profiles.xml", "--set", "config_dir=" + deploy + "/config"});
   const auto status = launch.wait(30);
   ASSERT_TRUE(status) << launch.all();
   EXPECT_EQ(exit_code(*status), 2) << launch.all();
