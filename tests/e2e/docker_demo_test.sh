@@ -145,11 +145,13 @@ EOF
 # The kernel netem variant: where this kernel has no sch_netem, the router must refuse at start
 # (exit 1, saying so) and the demo stop, instead of running without the delay.
 probe_ns="skyarm-netem-probe-$$"
-has_netem=0
-if ip netns add "$probe_ns" 2>/dev/null; then
-  ip netns exec "$probe_ns" tc qdisc add dev lo root netem delay 1ms 2>/dev/null && has_netem=1
-  ip netns del "$probe_ns"
+if ! ip netns add "$probe_ns" 2>/dev/null; then
+  echo "ok   (the tc netem variant not checked: probing the kernel for sch_netem needs root)"
+  exit 0
 fi
+has_netem=0
+ip netns exec "$probe_ns" tc qdisc add dev lo root netem delay 1ms 2>/dev/null && has_netem=1
+ip netns del "$probe_ns"
 "$source_dir/scripts/docker-demo.sh" --prebuilt "$build_dir" --project "$project" --domain "$domain" \
   --duration 2 --no-monitor --tc-netem "delay 5ms" --out "$work/tc" > "$work/tc.log" 2>&1
 rc=$?
