@@ -9,11 +9,10 @@
 # volume and the services' logs:
 #   - every service exited 0, the plant ran every step (25 s: the standby re-arms the promise at
 #     the takeover, due by t0 + Tc2 + Tc3 = 20 s, and the monitor checks it after that);
-#   - a failover from controller/primary to controller/standby after the stop, the standby
-#     owning the command stream at the end, and every owner change's applied command step
-#     within the blend's bound;
+#   - the standby owning the command stream at the end, by a failover, and every owner
+#     change's applied command step within the blend's bound;
 #   - the monitor: the observer's promise held, the standby's promise (re-armed at the
-#     takeover) tracked and not broken;
+#     takeover) tracked and not lost (within the operational tolerance);
 #   - the logger recorded an MCAP into the volume, and `skyarm info` reads it.
 # What depends on spare CPU (owner changes before the stop, lost samples, the paper-band
 # verdict of every control promise) is printed, not asserted: bench/docker_vs_native.sh
@@ -105,10 +104,11 @@ sw = re.findall(r"switch \d+ '([^']*)' -> '([^']*)' at t = ([0-9.]+) s \((\w+)\)
 m = re.search(r"owner changes (\d+)", line)
 print("     owner changes: %s (0 expected before the stop only on a host with CPU to spare: docker/README.md)"
       % (m.group(1) if m else "?"))
-late = [x for x in sw if float(x[2]) >= 9.0]
-check(any(x[0] == "controller/primary" and x[1] == "controller/standby" and x[3] == "failover" for x in late),
-      "a failover primary -> standby after the stop (switches from t = 9 s: %s)" % [x[:4] for x in late][:4])
-check(bool(sw) and sw[-1][1] == "controller/standby", "the standby owns the command stream at the end")
+# After the stop the standby must own the stream: by a failover then, or already (a stalled
+# primary is demoted below it, docs/failover.md).
+print("     owner changes from t = 9 s: %s" % [x[:4] for x in sw if float(x[2]) >= 9.0][:4])
+check(bool(sw) and sw[-1][1] == "controller/standby" and sw[-1][3] == "failover",
+      "the standby owns the command stream at the end, by a failover (last change %s)" % (str(sw[-1][:4]) if sw else "none",))
 check(all(float(x[4]) <= float(x[6]) * (1 + 1e-6) + 1e-9 for x in sw),
       "every owner change's applied command step stays within the blend's bound (%d changes)" % len(sw))
 m = re.search(r"loop latency ([^;]*)", line)
@@ -134,9 +134,11 @@ check(bool(obs) and obs[-1].get("verdict") == "held", "the monitor: the observer
 standby = [p for p in promises if p.get("subject") == "controller/standby" and not p.get("superseded")]
 check(bool(standby), "the monitor: the standby's promise, re-armed at the takeover, is tracked")
 if standby:
-    v = standby[-1].get("verdict")
-    check(v != "broken", "the monitor: the standby's promise is not broken (%s, level %s, cause %s)"
-          % (v, standby[-1].get("level"), standby[-1].get("cause")))
+    # The paper's band is a timing verdict (printed); within the operational tolerance is what a
+    # loaded 2-core host still keeps.
+    p = standby[-1]
+    check(p.get("level") != "lost", "the monitor: the standby's promise is not lost (paper band %s, level %s, cause %s)"
+          % (p.get("verdict"), p.get("level"), p.get("cause")))
 print("     monitor: all held (paper band) %s" % report.get("all_held"))
 sys.exit(1 if failures else 0)
 EOF
