@@ -121,7 +121,8 @@ if [ "$(docker inspect -f '{{.State.Running}}' "$router")" != true ]; then
   docker logs "$router" 2>&1 | tail -5 >&2
   exit 1
 fi
-# CPU per service while the loop runs: every container's cgroup CPU time (cpuacct.usage, ns),
+# CPU per service while the loop runs: every container's cgroup CPU time (cgroup v1
+# cpuacct.usage or v2 cpu.stat usage_usec),
 # sampled every second into $out/cpu_samples.txt; the table at the end is each service's CPU
 # time from the loop's first command to its last sample, in % of one core.
 running() { [ "$(docker inspect -f '{{.State.Running}}' "$1" 2>/dev/null)" = true ]; }
@@ -149,8 +150,15 @@ sample_cpu() {
            --format '{{.ID}} {{.Label "com.docker.compose.service"}}')"
   while running "$plant"; do
     while read -r id name; do
-      [ -r "/sys/fs/cgroup/cpuacct/docker/$id/cpuacct.usage" ] &&
-        echo "$(date +%s.%N) $name $(cat "/sys/fs/cgroup/cpuacct/docker/$id/cpuacct.usage" 2>/dev/null)"
+      local v1="/sys/fs/cgroup/cpuacct/docker/$id/cpuacct.usage" v2 ns=""
+      if [ -r "$v1" ]; then
+        ns="$(cat "$v1" 2>/dev/null)"
+      else  # cgroup v2: cpu.stat's usage_usec, under either cgroup driver
+        for v2 in "/sys/fs/cgroup/system.slice/docker-$id.scope/cpu.stat" "/sys/fs/cgroup/docker/$id/cpu.stat"; do
+          [ -r "$v2" ] && { ns="$(awk '/^usage_usec/ {printf "%d", $2 * 1000}' "$v2" 2>/dev/null)"; break; }
+        done
+      fi
+      [ -n "$ns" ] && echo "$(date +%s.%N) $name $ns"
     done <<<"$ids"
     sleep 1
   done > "$out/cpu_samples.txt"
