@@ -33,23 +33,11 @@ using bridge::FoxgloveServer;
 
 namespace {
 
-/// Reader profiles that never slow a writer (node.h): best-effort for every periodic and
-/// lockstep topic, the topic's own reliable reader for status, alarms and requests.
-std::string bridge_profile(const runtime::TopicDescription& t) {
-  const std::string own = t.realtime_reader;
-  if (own == runtime::profile::kCommandReader) return runtime::profile::kRecorderCommandReader;
-  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kReferenceReader ||
-      own == runtime::profile::kTelemetryReader) {
-    return runtime::profile::kRecorderReader;
-  }
-  return own;
-}
-
 /// One DDS reader of a relayed topic, alive while some client needs the topic.
 class RelayReader : public dds::DataReaderListener {
  public:
   RelayReader(runtime::Participant& participant, const runtime::TopicDescription& topic)
-      : participant_(participant), profile_(bridge_profile(topic)) {
+      : participant_(participant), profile_(recorder_profile(topic, runtime::ClockMode::kRealtime)) {
     reader_ = runtime::detail::create_reader(participant_, topic.name, make_raw_type(topic), profile_, this);
   }
   ~RelayReader() override { runtime::detail::delete_reader(participant_, reader_); }

@@ -61,22 +61,6 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-/// The reader profile the recorder uses for a topic (see topics.h): realtime periodic,
-/// reference and telemetry topics through recorder_reader (deep best-effort history), the
-/// command topic through the EXCLUSIVE recorder_command_reader; lockstep topics through their
-/// own lossless lockstep profiles (lockstep_recorder_command_reader for commands); status,
-/// request and alarm topics through their own reliable transient-local/volatile readers.
-std::string recorder_profile(const runtime::TopicDescription& t, ClockMode mode) {
-  const std::string own = mode == ClockMode::kLockstep ? t.lockstep_reader : t.realtime_reader;
-  if (own == runtime::profile::kCommandReader) return runtime::profile::kRecorderCommandReader;
-  if (own == runtime::profile::kLockstepCommandReader) return runtime::profile::kLockstepRecorderCommandReader;
-  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kReferenceReader ||
-      own == runtime::profile::kTelemetryReader) {
-    return runtime::profile::kRecorderReader;
-  }
-  return own;
-}
-
 /// One topic's raw DataReader: the samples' bytes as received, per-writer sequence accounting.
 class RawChannel : public dds::DataReaderListener {
  public:

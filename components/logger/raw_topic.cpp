@@ -76,4 +76,20 @@ eprosima::fastdds::dds::TypeSupport make_raw_type(const runtime::TopicDescriptio
   return eprosima::fastdds::dds::TypeSupport(new RawPubSubType(topic.type_name, max_size(topic.name) + 4096));
 }
 
+/// The reader profile the recorder uses for a topic (see topics.h): realtime periodic,
+/// reference and telemetry topics through recorder_reader (deep best-effort history), the
+/// command topic through the EXCLUSIVE recorder_command_reader; lockstep topics through their
+/// own lossless lockstep profiles (lockstep_recorder_command_reader for commands); status,
+/// request and alarm topics through their own reliable transient-local/volatile readers.
+std::string recorder_profile(const runtime::TopicDescription& t, runtime::ClockMode mode) {
+  const std::string own = mode == runtime::ClockMode::kLockstep ? t.lockstep_reader : t.realtime_reader;
+  if (own == runtime::profile::kCommandReader) return runtime::profile::kRecorderCommandReader;
+  if (own == runtime::profile::kLockstepCommandReader) return runtime::profile::kLockstepRecorderCommandReader;
+  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kReferenceReader ||
+      own == runtime::profile::kTelemetryReader) {
+    return runtime::profile::kRecorderReader;
+  }
+  return own;
+}
+
 }  // namespace skyarm::components

@@ -48,6 +48,14 @@ class RawPubSubType : public eprosima::fastdds::dds::TopicDataType {
   bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool force_md5 = false) override;
 };
 
+/// The reader profile the recorder uses for a topic (see topics.h): realtime periodic,
+/// reference and telemetry topics through recorder_reader (deep best-effort history), the
+/// command topic through the EXCLUSIVE recorder_command_reader; lockstep topics through their
+/// own lossless lockstep profiles (lockstep_recorder_command_reader for commands); status,
+/// request and alarm topics through their own reliable transient-local/volatile readers. The
+/// bridge reads every topic through the realtime ones: they never slow a writer.
+std::string recorder_profile(const runtime::TopicDescription& t, runtime::ClockMode mode);
+
 /// The topic of that name in runtime::kAllTopics, or nullptr.
 const runtime::TopicDescription* find_topic(const std::string& name);
 /// A raw TypeSupport for one of the kAllTopics entries (max size from the generated type).
