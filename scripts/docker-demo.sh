@@ -29,6 +29,8 @@
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 root="$(cd "$here/.." && pwd)"
+# shellcheck source=scripts/setup.sh
+source "$here/setup.sh"  # skyarm_apt_install
 # shellcheck source=scripts/docker-lib.sh
 source "$here/docker-lib.sh"
 
@@ -57,16 +59,7 @@ while [ $# -gt 0 ]; do
 done
 if [ -n "$netem" ] && [ -n "$tc_netem" ]; then echo "docker-demo: --netem and --tc-netem exclude each other" >&2; exit 2; fi
 
-missing=()
-for p in docker.io docker-compose mmdebstrap; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  sudo=""; [ "$(id -u)" -ne 0 ] && sudo="sudo"
-  skyarm_docker_log "installing: ${missing[*]}"
-  $sudo apt-get update -qq
-  $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
-fi
+skyarm_apt_install docker.io docker-compose mmdebstrap
 skyarm_docker_engine || exit 2
 skyarm_docker_base_image || exit 2
 skyarm_docker_build_image "$root" "$prebuilt" || { skyarm_docker_log "the image did not build"; exit 1; }

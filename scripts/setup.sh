@@ -21,20 +21,26 @@ skyarm_packages=(
   docker.io mmdebstrap  # the docker e2e test: an engine, and a base image bootstrapped from apt
 )
 
-skyarm_install_packages() {
+# skyarm_apt_install PKG...: installs those of the packages that are missing.
+skyarm_apt_install() {
   local missing=() p
-  for p in "${skyarm_packages[@]}"; do
+  for p in "$@"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
-  # tests/interop/mcap: an independent MCAP reader from the npm registry needs Node.js >= 18;
-  # Debian's nodejs (18) and npm unless a node is already on PATH.
-  if ! command -v node >/dev/null 2>&1; then missing+=(nodejs npm); fi
   [ ${#missing[@]} -eq 0 ] && return 0
   local sudo=""
   if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
   echo "[setup] installing: ${missing[*]}"
   $sudo apt-get update -qq
   $sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+skyarm_install_packages() {
+  local extra=()
+  # tests/interop/mcap: an independent MCAP reader from the npm registry needs Node.js >= 18;
+  # Debian's nodejs (18) and npm unless a node is already on PATH.
+  if ! command -v node >/dev/null 2>&1; then extra+=(nodejs npm); fi
+  skyarm_apt_install "${skyarm_packages[@]}" "${extra[@]}"
 }
 
 skyarm_build() {
