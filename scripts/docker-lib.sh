@@ -116,8 +116,8 @@ skyarm_docker_build_image() {
     docker build --network host -q -f "$root/docker/Dockerfile" --target runtime -t "$SKYARM_IMAGE" "$root" >&2
     return
   fi
-  local t missing=()
-  for t in plant reference observer controller logger monitor bridge skyarm; do
+  local t missing=() executables=(plant reference observer controller logger monitor bridge skyarm)
+  for t in "${executables[@]}"; do
     [ -x "$build_dir/bin/$t" ] || missing+=("$t")
   done
   if [ ${#missing[@]} -gt 0 ]; then
@@ -130,9 +130,7 @@ skyarm_docker_build_image() {
   local ctx
   ctx="$(mktemp -d)"
   mkdir "$ctx/bin"
-  for t in plant reference observer controller logger monitor bridge skyarm; do
-    cp "$build_dir/bin/$t" "$ctx/bin/"
-  done
+  for t in "${executables[@]}"; do cp "$build_dir/bin/$t" "$ctx/bin/"; done
   strip "$ctx"/bin/* 2>/dev/null || true
   docker build -q -f "$root/docker/Dockerfile.prebuilt" -t "$SKYARM_IMAGE" "$ctx" >&2
   local rc=$?
