@@ -20,7 +20,7 @@
 #                              delay=10ms,jitter=1ms (the SKYARM_NETEM syntax of the README)
 #   --tc-netem SPEC            kernel netem on the router instead (docker-compose.tc.yml), e.g.
 #                              "delay 10ms"; stops with an error where the kernel lacks sch_netem
-#   --stop-controller-after S  `docker-compose stop controller` S seconds after the plant's
+#   --stop-controller-after S  `docker stop` of the controller's container S seconds after the plant's
 #                              loop starts: the standby takes over (the failover demo)
 #   --no-monitor               without the guarantee monitor service
 #   --build-only               build the image and stop
@@ -105,6 +105,7 @@ container() {
     --filter "label=com.docker.compose.service=$1" | head -1
 }
 plant="$(container plant)"
+controller="$(container controller)"
 router="$(container router)"
 mkdir -p "$out"
 # The router refuses at start what it cannot do (a tc netem without sch_netem): stop then.
@@ -163,8 +164,13 @@ if [ -n "$stop_after" ]; then
   if t0="$(loop_start)"; then
     # From the loop's first command, not from now: starting the containers takes seconds.
     sleep "$(awk -v t0="$t0" -v d="$stop_after" -v now="$(date +%s.%N)" 'BEGIN { w = t0 + d - now; print (w > 0 ? w : 0) }')"
-    skyarm_docker_log "stopping the active controller (docker-compose stop controller), $stop_after s after the loop closed"
-    "${compose[@]}" stop controller >&2
+    # `docker stop` of its container, what `docker-compose stop controller` does, with the
+    # service's stop_grace_period: on a host whose CPU the loop's SCHED_FIFO threads take,
+    # docker-compose itself (python, SCHED_OTHER) needed 15-19 s to get there, the docker CLI
+    # 0.1-1.4 s (docker/README.md).
+    skyarm_docker_log "stopping the active controller (docker stop -t 5 of its container), $stop_after s after the loop closed"
+    docker stop -t 5 "$controller" >/dev/null
+    skyarm_docker_log "the controller's container stopped"
   else
     skyarm_docker_log "the loop never closed: the controller is not stopped"
   fi

@@ -5,7 +5,7 @@
 #
 # Builds the image from runtime-base and BUILD_DIR's executables (docker/Dockerfile.prebuilt),
 # runs the compose demo with the monitor for 25 s of plant time, stops the active controller
-# 10 s after the loop closed (`docker-compose stop controller`) and checks, from the recordings
+# 10 s after the loop closed (`docker stop` of its container) and checks, from the recordings
 # volume and the services' logs:
 #   - every service exited 0, the plant ran every step (25 s: the standby re-arms the promise at
 #     the takeover, due by t0 + Tc2 + Tc3 = 20 s, and the monitor checks it after that);
