@@ -13,8 +13,22 @@ VARIANT:
            for bench/recorder_bench.sh: the recorder's readers with data-sharing AUTOMATIC, and
            the realtime periodic and command writers keep 64 samples (their data-sharing pool:
            a keep-last-1 pool loses what the writer overwrites before the recorder looks)
-Only the transport, data-sharing and (recorder_datasharing) writer depth settings change;
-every other QoS stays as shipped.
+  no_deadline
+           for bench/demo_cpu.sh: no DEADLINE on any endpoint (writers and readers). Not a
+           working configuration: the plant's command reader needs its deadline for failover
+           (EXCLUSIVE ownership passes on the owner's missed deadline), and every deadline-miss
+           count reads 0. It measures what Fast DDS 2.9.1's deadline timers cost: each write
+           and each received sample on an endpoint with a DEADLINE cancels and restarts a timer
+           on the participant's event thread (a mutex, a condition-variable signal, a wake-up).
+  command_deadline_only
+           the same, except the command topic's writers and readers keep theirs (what failover
+           needs); the other readers and writers lose their DEADLINE.
+  reader_deadlines
+           the profiles before the readers checked deadlines on arrival: periodic_reader,
+           reference_reader, monitor_periodic_reader and monitor_reference_reader request
+           DEADLINE 5 ms (Fast DDS's timer per received sample) again
+Only the transport, data-sharing, (recorder_datasharing) writer depth and (the deadline
+variants) DEADLINE settings change; every other QoS stays as shipped.
 """
 import sys
 import xml.etree.ElementTree as ET
@@ -57,6 +71,42 @@ def recorder_datasharing(profiles):
         profile("data_writer", name).find(q("topic")).find(q("historyQos")).find(q("depth")).text = "64"
 
 
+def drop_deadlines(profiles, keep=()):
+    """Removes <deadline> from every endpoint profile whose name is not in keep."""
+    removed = 0
+    for kind in ("data_writer", "data_reader"):
+        for endpoint in profiles.findall(q(kind)):
+            qos = endpoint.find(q("qos"))
+            if qos is None or endpoint.get("profile_name") in keep:
+                continue
+            for old in qos.findall(q("deadline")):
+                qos.remove(old)
+                removed += 1
+    if removed == 0:
+        sys.exit("qos_variant.py: no endpoint profile has a <deadline> to remove")
+
+
+def add_reader_deadlines(profiles, names, period_ns=5000000):
+    """Gives each named reader profile a requested DEADLINE of period_ns."""
+    found = set()
+    for endpoint in profiles.findall(q("data_reader")):
+        name = endpoint.get("profile_name")
+        if name not in names:
+            continue
+        found.add(name)
+        qos = endpoint.find(q("qos"))
+        if qos is None:
+            qos = sub(endpoint, "qos")
+        for old in qos.findall(q("deadline")):
+            qos.remove(old)
+        period = sub(sub(qos, "deadline"), "period")
+        sub(period, "sec", "0")
+        sub(period, "nanosec", str(period_ns))
+    missing = set(names) - found
+    if missing:
+        sys.exit("qos_variant.py: no data_reader profile %s" % ", ".join(sorted(missing)))
+
+
 def shm_only(profiles):
     descriptors = profiles.find(q("transport_descriptors"))
     if descriptors is None:
@@ -80,7 +130,9 @@ def shm_only(profiles):
 
 
 def main():
-    if len(sys.argv) != 4 or sys.argv[3] not in ("default", "shm", "udp", "recorder_datasharing"):
+    variants = ("default", "shm", "udp", "recorder_datasharing", "no_deadline", "command_deadline_only",
+                "reader_deadlines")
+    if len(sys.argv) != 4 or sys.argv[3] not in variants:
         sys.exit(__doc__)
     ET.register_namespace("", NS)
     tree = ET.parse(sys.argv[1])
@@ -94,6 +146,13 @@ def main():
         shm_only(profiles)
     if variant == "recorder_datasharing":
         recorder_datasharing(profiles)
+    if variant == "no_deadline":
+        drop_deadlines(profiles)
+    if variant == "command_deadline_only":
+        drop_deadlines(profiles, keep=("command_writer", "command_reader", "monitor_command_reader"))
+    if variant == "reader_deadlines":
+        add_reader_deadlines(profiles, ("periodic_reader", "reference_reader", "monitor_periodic_reader",
+                                        "monitor_reference_reader"))
     tree.write(sys.argv[2], xml_declaration=True, encoding="UTF-8")
 
 

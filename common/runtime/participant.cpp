@@ -321,6 +321,20 @@ dds::DataReader* create_reader(Participant& participant, const char* topic_name,
   return r;
 }
 
+std::int64_t arrival_deadline_ns(const Participant& participant, const dds::DataReaderQos& reader_qos,
+                                 const std::string& writer_profile) {
+  const auto infinite = eprosima::fastrtps::c_TimeInfinite;
+  if (reader_qos.deadline().period != infinite) return 0;  // DDS checks it
+  eprosima::fastrtps::Duration_t offered = infinite;
+  try {
+    offered = participant.writer_qos(writer_profile).deadline().period;
+  } catch (const ProfileError&) {
+    return 0;  // a profiles file for readers only: nothing offered to check against
+  }
+  if (offered == infinite) return 0;
+  return static_cast<std::int64_t>(offered.seconds) * 1'000'000'000 + offered.nanosec;
+}
+
 void delete_writer(Participant& participant, dds::DataWriter* w) {
   if (!w) return;
   w->set_listener(nullptr);

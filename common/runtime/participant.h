@@ -186,6 +186,18 @@ class WriterListener : public eprosima::fastdds::dds::DataWriterListener {
   Waker* waker_;
 };
 
+/// The deadline a reader checks on its own clock (ns), or 0. A reader profile that requests no
+/// DEADLINE of its own, on a topic whose writer profile offers one, counts a miss for every
+/// offered period in each gap between two arrivals (its deadline_missed()): what a requested
+/// deadline of the offered period would count, measured on the reader's CLOCK_MONOTONIC, except
+/// that a silence is counted when it ends. Fast DDS 2.9.1 cancels and restarts a timer on the
+/// participant's event thread for every sample a reader with a DEADLINE receives; the shipped
+/// profiles keep a requested DEADLINE only on the command readers, whose EXCLUSIVE ownership
+/// hands over on it (docs/architecture.md, "Deadlines"; bench/RESULTS.md, "Demo CPU").
+std::int64_t arrival_deadline_ns(const Participant& participant,
+                                 const eprosima::fastdds::dds::DataReaderQos& reader_qos,
+                                 const std::string& writer_profile);
+
 /// Creates a DataWriter from a profile, with `listener` attached for all its statuses.
 /// `strength` >= 0 overrides the profile's OWNERSHIP_STRENGTH. Throws DdsError/ProfileError.
 eprosima::fastdds::dds::DataWriter* create_writer(Participant& participant, const char* topic_name,
@@ -306,6 +318,8 @@ class Reader {
     reader_ = detail::create_reader(participant_, Topic<T>::kName,
                                     eprosima::fastdds::dds::TypeSupport(new typename Topic<T>::PubSubType()),
                                     profile_, &listener_);
+    arrival_deadline_ns_ =
+        detail::arrival_deadline_ns(participant_, reader_->get_qos(), Topic<T>::writer_profile(mode));
   }
   ~Reader() { detail::delete_reader(participant_, reader_); }
   Reader(const Reader&) = delete;
@@ -347,15 +361,28 @@ class Reader {
   const std::string& profile() const { return profile_; }
   int matched() const { return counters_.matched.load(); }
   std::uint64_t received() const { return counters_.received.load(); }
+  /// DDS requested-deadline misses, or (the reader requests none and the writers offer one,
+  /// detail::arrival_deadline_ns) the offered periods missed between arrivals.
   std::uint64_t deadline_missed() const { return counters_.deadline_missed.load(); }
+  /// The deadline this reader checks on arrival (0: none, or DDS checks it).
+  std::int64_t arrival_deadline_ns() const { return arrival_deadline_ns_; }
   const ReaderCounters& counters() const { return counters_; }
   eprosima::fastdds::dds::DataReader* native() const { return reader_; }
 
  private:
+  void note_arrival(std::int64_t now) {
+    if (arrival_deadline_ns_ <= 0) return;
+    const std::int64_t last = last_arrival_ns_.exchange(now);
+    if (last > 0 && now - last > arrival_deadline_ns_) {
+      counters_.deadline_missed += static_cast<std::uint64_t>((now - last) / arrival_deadline_ns_);
+    }
+  }
+
   class Listener : public eprosima::fastdds::dds::DataReaderListener {
    public:
     Listener(Reader* owner, Waker* waker) : owner_(owner), waker_(waker) {}
     void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+      owner_->note_arrival(monotonic_ns());
       if (owner_->mode_ == ReaderMode::kLatest) {
         eprosima::fastdds::dds::SampleInfo info;
         std::uint64_t taken = 0;
@@ -423,6 +450,8 @@ class Reader {
   Received<T> latch_;
   T scratch_listener_;  // listener thread only
   T scratch_take_;      // loop thread only (kQueue)
+  std::int64_t arrival_deadline_ns_ = 0;
+  std::atomic<std::int64_t> last_arrival_ns_{0};  // listener threads
   Listener listener_;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
 };

@@ -5,11 +5,15 @@
   controller's OWNERSHIP_STRENGTH (option strength overrides the command writers' default 10).
 
   Timing choices (1 kHz loop, period h = 1 ms):
-  - DEADLINE 5 ms = 5 h on state, truth, estimate and command, offered = requested. Timer
+  - DEADLINE 5 ms = 5 h offered on state, truth, estimate, reference and command. Timer
     wake-ups on these VMs are ~0.1 ms late at median but a few ms at p99, so 1-2 h would
     report misses the loop never noticed; 5 h stays quiet in a healthy realtime run and still
     bounds controller failover (ownership passes ~one deadline after the owner's last
     command) to about 6 ms. Measured: see the project docs / components report.
+  - Only the command readers request that DEADLINE (ownership hands over on it); the other
+    readers check the offered period on their own clock, because Fast DDS 2.9.1 restarts a
+    timer on the event thread for every sample a reader with a DEADLINE receives
+    (docs/architecture.md, "Deadlines").
   - Command liveliness MANUAL_BY_TOPIC, lease 20 ms: every write() asserts it; AUTOMATIC and
     MANUAL_BY_PARTICIPANT are unreliable across participants in 2.9.1 (upstream #4373).
   - Reliable topics use a 10 ms heartbeat (default 3 s) so a lost sample is repaired in
@@ -69,7 +73,13 @@
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
     </data_writer>
-    <!-- Its reader: the newest sample only; a miss is 5 ms without a sample. -->
+    <!-- Its reader: the newest sample only. No requested DEADLINE: the reader counts a miss for
+         each 5 ms offered period between two arrivals on its own clock
+         (common/runtime/participant.h, arrival_deadline_ns). A requested DEADLINE costs a timer
+         cancel + restart on the event thread per received sample in Fast DDS 2.9.1; without
+         them on the non-command readers the loop's processes used 10-20 % less CPU
+         (bench/RESULTS.md, "Demo CPU"). Only the command readers request one: EXCLUSIVE
+         ownership hands the stream over on the owner's missed deadline. -->
     <data_reader profile_name="periodic_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -77,7 +87,6 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
       </qos>
     </data_reader>
     <!-- Realtime command: periodic + EXCLUSIVE ownership (strength set per controller process by its strength option) + MANUAL_BY_TOPIC liveliness (every write asserts; lease 20 ms). Ownership passes about one DEADLINE after the owner stops. -->
@@ -121,7 +130,7 @@
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
     </data_writer>
-    <!-- Its reader (offered deadline = requested). -->
+    <!-- Its reader: no requested DEADLINE (it checks the offered one on arrival, as periodic_reader). -->
     <data_reader profile_name="reference_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -129,11 +138,11 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
       </qos>
     </data_reader>
-    <!-- The guarantee monitor's realtime readers (components/monitor): the same DEADLINE as the
-         writers (5 ms, so a miss is 5 ms of silence) and data-sharing OFF. The monitor's
+    <!-- The guarantee monitor's realtime readers (components/monitor): no requested DEADLINE
+         except on commands (the monitor decides misses on its own clock from arrival and
+         publish times, docs/monitor.md) and data-sharing OFF. The monitor's
          listener copies every sample out as it arrives (it measures per-sample latency), so a
          small history suffices; data-sharing would make it read from the writer's keep-last-1
          pool and lose the samples the writer overwrites first. -->
@@ -144,7 +153,6 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
@@ -156,7 +164,6 @@
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>

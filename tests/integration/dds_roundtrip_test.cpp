@@ -1,6 +1,6 @@
 // GIVEN two participants on a private domain WHEN a sample of each SkyArm type is written with
 // every field set THEN the reader receives an equal sample, with both the realtime and the
-// lockstep profiles of its topic. And: deadline-missed callbacks fire on both sides when a
+// lockstep profiles of its topic. And: deadline misses are counted on both sides when a
 // periodic publisher stops, and never before its first sample.
 
 #include <chrono>
@@ -191,42 +191,57 @@ TYPED_TEST_SUITE(RoundTrip, MessageTypes);
 TYPED_TEST(RoundTrip, RealtimeProfilesDeliverAnEqualSample) { expect_round_trip<TypeParam>(ClockMode::kRealtime); }
 TYPED_TEST(RoundTrip, LockstepProfilesDeliverAnEqualSample) { expect_round_trip<TypeParam>(ClockMode::kLockstep); }
 
-TEST(Deadline, MissesAreCountedOnBothSidesWhenThePublisherStopsAndNeverBeforeTheFirstSample) {
+// The writer offers DEADLINE 5 ms and Fast DDS counts its misses; the state reader requests
+// none and counts, on its own clock, the offered periods missed between two arrivals
+// (detail::arrival_deadline_ns); the command reader requests its own (ownership needs it).
+TEST(Deadline, TheWriterCountsMissesAndTheReaderCountsTheOfferedPeriodsMissedBetweenArrivals) {
   const int domain = testing::unique_domain();
   Participant pub(testing::test_participant(domain, "pub"));
   Participant sub(testing::test_participant(domain, "sub"));
   Waker waker;
   Reader<msg::PlantState> reader(sub, ClockMode::kRealtime, &waker, ReaderMode::kLatest);
   Writer<msg::PlantState> writer(pub, ClockMode::kRealtime);
+  EXPECT_EQ(reader.arrival_deadline_ns(), 5'000'000);
+  EXPECT_EQ(Reader<msg::ControlCommand>(sub, ClockMode::kRealtime, nullptr, ReaderMode::kLatest).arrival_deadline_ns(), 0)
+      << "the command reader requests a DDS deadline of its own";
+  EXPECT_EQ(Reader<msg::PlantState>(sub, ClockMode::kLockstep, nullptr, ReaderMode::kLatest).arrival_deadline_ns(), 0)
+      << "lockstep offers no deadline";
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while ((writer.matched() < 1 || reader.matched() < 1) && std::chrono::steady_clock::now() < deadline) {
     waker.wait_for_change(waker.generation(), std::chrono::milliseconds(10));
   }
   ASSERT_GE(reader.matched(), 1);
 
-  // GIVEN matched endpoints and no sample yet: DEADLINE does not run (Fast DDS semantics).
+  // GIVEN matched endpoints and no sample yet: no deadline runs on either side.
   std::this_thread::sleep_for(std::chrono::milliseconds(30));  // 6 deadline periods
   EXPECT_EQ(writer.deadline_missed(), 0u);
   EXPECT_EQ(reader.deadline_missed(), 0u);
 
-  // WHEN the writer publishes and then stops for 60 ms (12 deadline periods of 5 ms).
+  // WHEN the writer publishes, stops for 60 ms (12 periods of 5 ms), then publishes again.
   msg::PlantState s;
   fill(s, 0);
-  for (int i = 0; i < 5; ++i) {
-    s.header().seq(static_cast<std::uint64_t>(i));
+  const auto publish = [&](std::uint64_t seq) {
+    s.header().seq(seq);
     writer.write(s);
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (reader.received() <= seq && std::chrono::steady_clock::now() < until) {
+      waker.wait_for_change(waker.generation(), std::chrono::milliseconds(5));
+    }
+  };
+  publish(0);
   ASSERT_GE(reader.received(), 1u);
+  const std::uint64_t before = reader.deadline_missed();
   const auto quiet_until = std::chrono::steady_clock::now() + std::chrono::milliseconds(60);
-  while (std::chrono::steady_clock::now() < quiet_until &&
-         (writer.deadline_missed() == 0 || reader.deadline_missed() == 0)) {
+  while (std::chrono::steady_clock::now() < quiet_until) {
     waker.wait_for_change(waker.generation(), quiet_until);
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  // THEN both sides counted misses (the timer re-arms: several, not one).
+  // THEN the writer's timer counted misses during the silence (it re-arms: several) ...
   EXPECT_GE(writer.deadline_missed(), 1u);
-  EXPECT_GE(reader.deadline_missed(), 1u);
+  EXPECT_EQ(reader.deadline_missed(), before) << "the reader counts a silence when it ends";
+  publish(1);
+  ASSERT_GE(reader.received(), 2u);
+  // ... and the reader, at the next arrival, every whole period of the >= 60 ms gap.
+  EXPECT_GE(reader.deadline_missed() - before, 12u);
 }
 
 // GIVEN a participant without shared memory (ParticipantOptions::shared_memory = false, the

@@ -50,8 +50,11 @@ TEST_F(Profiles, PeriodicDataIsBestEffortKeepLastOneWithA5msDeadline) {
     const auto q = p_.reader_qos(name);
     EXPECT_EQ(q.history().kind, dds::KEEP_LAST_HISTORY_QOS);
     EXPECT_EQ(q.history().depth, 1);
-    EXPECT_DOUBLE_EQ(seconds(q.deadline().period), 0.005);
   }
+  // Only the command reader requests the deadline (EXCLUSIVE ownership hands over on it); the
+  // periodic reader checks the offered one on arrival (detail::arrival_deadline_ns).
+  EXPECT_DOUBLE_EQ(seconds(p_.reader_qos("command_reader").deadline().period), 0.005);
+  EXPECT_EQ(p_.reader_qos("periodic_reader").deadline().period, eprosima::fastrtps::c_TimeInfinite);
 }
 
 TEST_F(Profiles, CommandsAreExclusiveWithManualByTopicLivelinessAndAKeepLastOneReader) {
@@ -100,11 +103,12 @@ TEST_F(Profiles, RecordersDoNotUseDataSharingSoTheyKeepTheirOwnDeepHistory) {
   }
 }
 
-// The guarantee monitor (components/monitor) requests a DEADLINE on state, truth, estimate,
-// reference and command: each of its readers must match the writer profile of its topic (offered
-// deadline <= requested, equal ownership kinds, reliability and durability no stronger than
-// offered), and the reference now offers a deadline too.
-TEST_F(Profiles, MonitorReadersMatchTheirWritersAndRequestTheFiveMillisecondDeadline) {
+// The guarantee monitor (components/monitor) reads state, truth, estimate, reference and
+// command: each of its readers must match the writer profile of its topic (offered deadline <=
+// requested, equal ownership kinds, reliability and durability no stronger than offered). Every
+// writer offers 5 ms; of these readers only the monitor's command reader requests it (its
+// EXCLUSIVE ownership must follow the plant's), the others decide misses on their own clock.
+TEST_F(Profiles, MonitorReadersMatchTheirWritersThatOfferTheFiveMillisecondDeadline) {
   for (auto [w, r] : {std::pair{"periodic_writer", "monitor_periodic_reader"},
                       std::pair{"reference_writer", "monitor_reference_reader"},
                       std::pair{"command_writer", "monitor_command_reader"},
@@ -113,7 +117,11 @@ TEST_F(Profiles, MonitorReadersMatchTheirWritersAndRequestTheFiveMillisecondDead
     const dds::DataWriterQos wq = p_.writer_qos(w);
     const dds::DataReaderQos rq = p_.reader_qos(r);
     EXPECT_DOUBLE_EQ(seconds(wq.deadline().period), 0.005);
-    EXPECT_DOUBLE_EQ(seconds(rq.deadline().period), 0.005);
+    if (std::string(r) == "monitor_command_reader") {
+      EXPECT_DOUBLE_EQ(seconds(rq.deadline().period), 0.005);
+    } else {
+      EXPECT_EQ(rq.deadline().period, eprosima::fastrtps::c_TimeInfinite);
+    }
     EXPECT_GE(wq.reliability().kind, rq.reliability().kind);
     EXPECT_GE(wq.durability().kind, rq.durability().kind);
     EXPECT_EQ(wq.ownership().kind, rq.ownership().kind);
