@@ -117,18 +117,23 @@
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
       </qos>
     </data_reader>
-    <!-- Realtime reference at 1 kHz: reliable keep-last 1 (never blocks), transient-local so a late controller gets the current reference, 10 ms heartbeat. DEADLINE 5 ms like the periodic topics (the reference runs its own 1 kHz timer): the guarantee monitor counts its misses. -->
+    <!-- Realtime reference at 1 kHz: best-effort, volatile, keep-last 1, like the periodic
+         topics. The controller uses the newest reference it has (a lost one means the previous
+         millisecond's), and a late controller gets the current one within a period, so
+         repairing a sample the next one replaces is wasted work: as RELIABLE + TRANSIENT_LOCAL
+         with a 10 ms heartbeat it cost the reference generator 40 % more CPU (bench/RESULTS.md,
+         "Demo CPU"). DEADLINE 5 ms offered (the reference runs its own 1 kHz timer): the
+         guarantee monitor counts its misses. -->
     <data_writer profile_name="reference_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
-        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
-      <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
     </data_writer>
     <!-- Its reader: no requested DEADLINE (it checks the offered one on arrival, as periodic_reader). -->
     <data_reader profile_name="reference_reader">
@@ -136,8 +141,8 @@
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
-        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
     <!-- The guarantee monitor's realtime readers (components/monitor): no requested DEADLINE
@@ -156,13 +161,13 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
-    <!-- Reference: reliable (the writer repairs losses), volatile (no replay of old samples). -->
+    <!-- Reference: best-effort, as its writer. -->
     <data_reader profile_name="monitor_reference_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
       </topic>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>

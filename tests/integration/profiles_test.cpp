@@ -72,12 +72,22 @@ TEST_F(Profiles, CommandsAreExclusiveWithManualByTopicLivelinessAndAKeepLastOneR
 }
 
 TEST_F(Profiles, StatusIsReliableTransientLocalWithAShortHeartbeat) {
-  for (const char* name : {"status_writer", "reference_writer"}) {
-    SCOPED_TRACE(name);
-    const auto q = p_.writer_qos(name);
-    EXPECT_EQ(q.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
-    EXPECT_EQ(q.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);
-    EXPECT_LE(seconds(q.reliable_writer_qos().times.heartbeatPeriod), 0.010);
+  const auto q = p_.writer_qos("status_writer");
+  EXPECT_EQ(q.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+  EXPECT_EQ(q.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+  EXPECT_LE(seconds(q.reliable_writer_qos().times.heartbeatPeriod), 0.010);
+}
+
+// The 1 kHz reference travels like the periodic topics: a repaired sample would arrive after
+// the one that replaces it.
+TEST_F(Profiles, TheRealtimeReferenceIsBestEffortVolatileKeepLastOneWithA5msOfferedDeadline) {
+  const auto w = p_.writer_qos("reference_writer");
+  EXPECT_EQ(w.reliability().kind, dds::BEST_EFFORT_RELIABILITY_QOS);
+  EXPECT_EQ(w.durability().kind, dds::VOLATILE_DURABILITY_QOS);
+  EXPECT_EQ(w.history().depth, 1);
+  EXPECT_DOUBLE_EQ(seconds(w.deadline().period), 0.005);
+  for (const char* name : {"reference_reader", "monitor_reference_reader"}) {
+    EXPECT_EQ(p_.reader_qos(name).reliability().kind, dds::BEST_EFFORT_RELIABILITY_QOS) << name;
   }
 }
 
