@@ -315,11 +315,12 @@ class Reader {
         mode_(reader_mode),
         on_data_(std::move(on_data)),
         listener_(this, waker) {
+    // Before the reader exists: its listener reads it from the first sample on.
+    arrival_deadline_ns_ = detail::arrival_deadline_ns(participant_, participant_.reader_qos(profile_),
+                                                       Topic<T>::writer_profile(mode));
     reader_ = detail::create_reader(participant_, Topic<T>::kName,
                                     eprosima::fastdds::dds::TypeSupport(new typename Topic<T>::PubSubType()),
                                     profile_, &listener_);
-    arrival_deadline_ns_ =
-        detail::arrival_deadline_ns(participant_, reader_->get_qos(), Topic<T>::writer_profile(mode));
   }
   ~Reader() { detail::delete_reader(participant_, reader_); }
   Reader(const Reader&) = delete;
