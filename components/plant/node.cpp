@@ -576,8 +576,30 @@ struct PlantNode::Impl {
     wait.require_readers_of(state_writer, "observer, reference, controller", cfg.min_state_readers);
     // A recorder and a monitor read the truth: with them waited for, the recording and the
     // checks start at step 0 (docs/monitor.md, "A recording from step 0").
-    if (cfg.min_truth_readers > 0) wait.require_readers_of(truth_writer, "logger, monitor", cfg.min_truth_readers);
-    return wait.wait(common.startup_timeout, waker);
+    if (cfg.min_truth_readers > 0) {
+      wait.require_readers_of(truth_writer, "logger, monitor", cfg.min_truth_readers);
+      wait.require_readers_of(status_writer, "logger, monitor", cfg.min_truth_readers);
+    }
+    if (!wait.wait(common.startup_timeout, waker)) return false;
+    if (mode == ClockMode::kRealtime && cfg.min_truth_readers > 0) await_recorders();
+    return true;
+  }
+
+  /// Realtime: the plant's writers matching the recorder's readers is not the recorder's
+  /// readers matching the plant's writers (each side completes discovery on its own; a
+  /// best-effort sample sent before the reader has matched is dropped: the recording then
+  /// started at state 13 or 20, not 0). The plant announced its state and truth writers before
+  /// its status writer, and a participant processes another's announcements in order: once a
+  /// reader of the status has acknowledged a status sample, that participant has matched the
+  /// state and truth writers too. So: one status sample, then wait (bounded) for every
+  /// reliable status reader (logger, monitor) to acknowledge it.
+  void await_recorders() {
+    publish_status();
+    const double bound_s = 5.0;
+    if (!status_writer.native()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(bound_s))) {
+      spdlog::warn("startup: the status readers did not acknowledge within {:.0f} s; the recording may "
+                   "miss the first steps", bound_s);
+    }
   }
 
   int run_lockstep() {

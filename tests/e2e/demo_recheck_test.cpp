@@ -85,12 +85,11 @@ std::map<std::string, json> current_promises(const json& report) {
   return out;
 }
 
-// Disabled: not reliable yet, so not part of the suite (a flaky test is a failing test). In the
-// merged tree's runs it failed 2 of 6 times: once the recording's first state was seq 20, not 0
-// (the recorder's reader matched the plant's writer ~20 ms after the plant saw the match:
-// discovery completes on each side on its own), once a promise's cause was "other" live and
-// "network" re-checked. README "Known limits" says so; run it with
-// --gtest_also_run_disabled_tests.
+// Disabled: not reliable yet, so not part of the suite (a flaky test is a failing test). Under
+// load a promise's cause is sometimes "other" live and "network" re-checked (3 of 6 runs, two at
+// a time). The recording's first state was not seq 0 in 2 of 3 runs until the plant waited for
+// its status to be acknowledged (docs/monitor.md, "A recording from step 0"); 10 of 10 since.
+// README "Known limits" says so; run it with --gtest_also_run_disabled_tests.
 TEST(MonitorRecheck, DISABLED_RealtimeRunRechecksAsLive) {
   testing::TempDir tmp;
   const int domain = testing::acquire_test_domain();
