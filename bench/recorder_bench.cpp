@@ -31,16 +31,6 @@ namespace msg = skyarm::msg;
 namespace {
 class NullListener : public fdds::DataReaderListener {};
 
-std::string recorder_profile(const runtime::TopicDescription& t, runtime::ClockMode mode) {
-  const std::string own = mode == runtime::ClockMode::kLockstep ? t.lockstep_reader : t.realtime_reader;
-  if (own == runtime::profile::kCommandReader) return runtime::profile::kRecorderCommandReader;
-  if (own == runtime::profile::kLockstepCommandReader) return runtime::profile::kLockstepRecorderCommandReader;
-  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kReferenceReader ||
-      own == runtime::profile::kTelemetryReader) {
-    return runtime::profile::kRecorderReader;
-  }
-  return own;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -66,7 +56,7 @@ int main(int argc, char** argv) {
   std::vector<fdds::DataReader*> readers;
   for (const auto& t : runtime::kAllTopics) {
     readers.push_back(runtime::detail::create_reader(participant, t.name, components::make_raw_type(t),
-                                                     recorder_profile(t, mode), &listener));
+                                                     components::recorder_profile(t, mode), &listener));
   }
   std::vector<std::uint64_t> taken(readers.size(), 0);
   components::RawSample sample;
