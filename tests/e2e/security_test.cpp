@@ -6,9 +6,10 @@
 /// - SecuredLockstepLoop: plant, reference, observer, PT-AFTSMC controller and logger, all with
 ///   --security, in lockstep for 2.5 s: every process says its security is active, every exits
 ///   0, and the plant's trajectory equals the in-process simulator's to 1e-9 (which settles
-///   by 2.29 s, within Tc2 + Tc3): the secured loop converges. KNOWN FLAKY: in about half of
-///   the runs a component hangs in Fast DDS teardown after its summary (docs/security.md,
-///   "Known issue"); the test then fails naming it.
+///   by 2.29 s, within Tc2 + Tc3): the secured loop converges. Known to fail under load: in
+///   about 1 of 10 runs with two at a time and a busy host, one pair of secured participants
+///   never matches at start (docs/security.md, "Known issue: a secured start ..."); the test
+///   then fails with the components' startup timeouts, which name what was missing.
 /// - Intruders (realtime plant, RUN_SERIAL): a secured realtime plant; in this test process an
 ///   observer with the logger's identity (reads every state: epoch, seq, applied_controller),
 ///   an authorized extra controller "controller/rogue" (strength 500, the positive control: its
