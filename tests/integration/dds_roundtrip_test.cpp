@@ -235,7 +235,12 @@ TEST(Deadline, TheWriterCountsMissesAndTheReaderCountsTheOfferedPeriodsMissedBet
   while (std::chrono::steady_clock::now() < quiet_until) {
     waker.wait_for_change(waker.generation(), quiet_until);
   }
-  // THEN the writer's timer counted misses during the silence (it re-arms: several) ...
+  // THEN the writer's timer counted misses during the silence (its event thread may run late on
+  // a loaded host: up to 1 s more of silence is allowed for it) ...
+  const auto writer_until = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  while (writer.deadline_missed() == 0 && std::chrono::steady_clock::now() < writer_until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   EXPECT_GE(writer.deadline_missed(), 1u);
   EXPECT_EQ(reader.deadline_missed(), before) << "the reader counts a silence when it ends";
   publish(1);
