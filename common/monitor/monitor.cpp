@@ -86,6 +86,7 @@ const char* to_string(AlarmKind k) {
     case AlarmKind::kStartTimeout: return "start_timeout";
     case AlarmKind::kPromiseBroken: return "promise_broken";
     case AlarmKind::kCleared: return "cleared";
+    case AlarmKind::kConfigMismatch: return "config_mismatch";
   }
   return "?";
 }
@@ -540,7 +541,55 @@ Cause Monitor::attribute(double t, std::int64_t wall_ns, double persistence, std
 // ---------------------------------------------------------------------------------------------
 // Samples.
 
+void Monitor::on_config(const ConfigSample& c) {
+  ConfigAccount& a = configs_[c.meta.source_id];
+  a.sample = c;
+  a.compared_with.reset();
+  compare_configs(wall_of(c.meta));
+}
+
+void Monitor::compare_configs(std::int64_t wall_ns) {
+  const auto plant = configs_.find(plant_source_);
+  if (plant == configs_.end()) return;
+  const ConfigSample& ref = plant->second.sample;
+  for (auto& [source, a] : configs_) {
+    if (source == plant_source_ || a.compared_with == ref.fingerprint) continue;
+    a.compared_with = ref.fingerprint;
+    a.matches = a.sample.fingerprint == ref.fingerprint;
+    a.differences.clear();
+    if (a.matches) continue;
+    std::string keys = "its keys were not sent";
+    if (a.sample.entries && ref.entries) {
+      a.differences = config::differences(*ref.entries, *a.sample.entries);
+      keys = config::describe(a.differences, 4);
+    }
+    Alarm al;
+    al.kind = AlarmKind::kConfigMismatch;
+    al.cause = Cause::kOther;
+    al.subject = source;
+    al.writer = source;
+    al.value = static_cast<double>(a.differences.size());
+    al.t_check = latest_sim_time_;
+    al.wall_ns = wall_ns;
+    al.detail = "'" + source + "' runs with another configuration than the plant '" + plant_source_ + "' (" +
+                std::to_string(a.differences.size()) + " keys): " + keys;
+    raise(al);
+  }
+}
+
+bool Monitor::configuration_consistent() const {
+  for (const auto& [source, a] : configs_) {
+    if (a.compared_with && !a.matches) return false;
+  }
+  return true;
+}
+
 void Monitor::on_state(const StateSample& s) {
+  if (!s.meta.source_id.empty() && s.meta.source_id != plant_source_) {
+    plant_source_ = s.meta.source_id;  // the state's writer is the plant
+    for (auto& [source, a] : configs_) a.compared_with.reset();
+    compare_configs(wall_of(s.meta));
+  }
   sample_seen(kStateTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
   const std::int64_t wall = wall_of(s.meta);
@@ -917,6 +966,22 @@ nlohmann::json Monitor::report(std::int64_t wall_ns) const {
   }
   r["alarms"] = alarms;
   r["alarm_counts"] = alarm_counts;
+  json processes = json::object();
+  for (const auto& [source, a] : configs_) {
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(a.sample.fingerprint));
+    json p{{"fingerprint", hex}};
+    if (source != plant_source_) {
+      p["matches_plant"] = a.compared_with ? json(a.matches) : json(nullptr);
+      json diffs = json::array();
+      for (const auto& d : a.differences) diffs.push_back({{"key", d.key}, {"plant", d.ours}, {"process", d.theirs}});
+      p["differences"] = diffs;
+    }
+    processes[source] = p;
+  }
+  r["configuration"] = {{"reference", plant_source_},
+                        {"consistent", configuration_consistent()},
+                        {"processes", processes}};
   r["start_watchdog"] = {{"timeout_s", config_.start_timeout_s},
                          {"fired", !watchdog_missing_.empty()},
                          {"checked", watchdog_fired_},

@@ -52,6 +52,14 @@
 /// arrives; the report and the CLEARED alarm carry it), ALARM_CLEARED follows clear_after_s of
 /// flow without a miss.
 ///
+/// Configuration consistency (docs/architecture.md, "Configuration consistency"): every
+/// process's effective configuration (skyarm/config/effective) is compared with the plant's,
+/// the plant being the writer of the state topic (until a state arrives, with the source named
+/// "plant"). A process whose configuration differs raises ALARM_CONFIG_MISMATCH once per
+/// configuration (subject and writer: that process), naming the differing keys; the report's
+/// "configuration" section lists every process and `configuration_consistent()` says whether
+/// all agree. Promise verdicts do not depend on it.
+///
 /// Start watchdog: start_timeout_s after `start_wall_ns`, each required topic without a first
 /// sample raises ALARM_START_TIMEOUT (CAUSE_NOT_STARTED); its first sample clears it.
 ///
@@ -68,6 +76,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/config/effective_config.h"
 #include "common/monitor/window_series.h"
 #include "common/stats/latency_histogram.h"
 
@@ -92,12 +101,12 @@ enum class Cause { kNone, kLatency, kDisturbanceRate, kSaturation, kNotStarted, 
 /// The operational second level of a promise (see the file comment).
 enum class Level { kNone, kHeld, kDegraded, kLost };
 /// Same order as idl AlarmKind / AlarmCause (components/monitor converts by value).
-enum class AlarmKind { kDeadlineMiss, kStartTimeout, kPromiseBroken, kCleared };
+enum class AlarmKind { kDeadlineMiss, kStartTimeout, kPromiseBroken, kCleared, kConfigMismatch };
 
 const char* to_string(Verdict v);   ///< "held" | "broken" | "pending" | "not_checked"
 const char* to_string(Cause c);     ///< "none" | "latency" | "disturbance_rate" | "saturation" | "not_started" | "other" | "host_timing" | "network"
 const char* to_string(Level l);     ///< "none" | "held" | "degraded" | "lost"
-const char* to_string(AlarmKind k); ///< "deadline_miss" | "start_timeout" | "promise_broken" | "cleared"
+const char* to_string(AlarmKind k); ///< "deadline_miss" | "start_timeout" | "promise_broken" | "cleared" | "config_mismatch"
 
 /// The header fields the monitor uses, plus when the monitor received the sample.
 struct Meta {
@@ -142,6 +151,12 @@ struct ControllerContract {  ///< ControllerStatus
   std::string law;  ///< "ftsmc" | "aftsmc" | "pt-aftsmc"
   bool active = false;
   double tc2 = 0.0, tc3 = 0.0, t0 = 0.0;
+};
+struct ConfigSample {  ///< EffectiveConfig: a process's configuration
+  Meta meta;                  ///< meta.source_id: the process
+  std::uint64_t fingerprint = 0;
+  /// Its entries; nullopt when the process sent its fingerprint only (too long for the message).
+  std::optional<config::EffectiveConfig> entries;
 };
 struct PlantLoopReport {  ///< PlantStatus: the plant's own loop latency (s)
   Meta meta;
@@ -252,6 +267,9 @@ class Monitor {
   void on_observer_contract(const ObserverContract& c);
   void on_controller_contract(const ControllerContract& c);
   void on_plant_loop(const PlantLoopReport& r);
+  void on_config(const ConfigSample& c);
+  /// Every process's configuration heard so far equals the plant's (true while none is known).
+  bool configuration_consistent() const;
   /// DDS's requested-deadline-missed status on `topic`: `count` new events. Counted in the
   /// report (dds_deadline_events) for comparison only: misses are decided on arrival gaps.
   void record_deadline_missed(const std::string& topic, std::uint64_t count);
@@ -392,6 +410,16 @@ class Monitor {
   std::uint64_t unmatched_estimates_ = 0;
   // Reference samples of this epoch, by sim time (recent ones).
   std::deque<ReferenceSample> references_;
+
+  struct ConfigAccount {
+    ConfigSample sample;
+    std::optional<std::uint64_t> compared_with;  ///< the plant fingerprint it was last compared with
+    bool matches = true;
+    std::vector<config::KeyDifference> differences;
+  };
+  void compare_configs(std::int64_t wall_ns);
+  std::string plant_source_ = "plant";
+  std::map<std::string, ConfigAccount> configs_;
 
   std::optional<ObserverContract> observer_contract_;
   std::optional<ControllerContract> active_contract_;

@@ -2,7 +2,7 @@
 # clocks and the periodic timer, signals, logging, component CLI and YAML config.
 add_library(skyarm_runtime STATIC
   participant.cpp startup.cpp clock.cpp shutdown.cpp logging.cpp yaml_config.cpp
-  app.cpp topics.cpp scheduling.cpp
+  app.cpp topics.cpp scheduling.cpp config_consensus.cpp
   security.cpp)
 target_include_directories(skyarm_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED)  # security.cpp: keystore checks (libcrypto)

@@ -333,15 +333,15 @@ RolePermissions role_permissions(const std::string& name) {
   const std::string first = name.substr(0, name.find('/'));
   RolePermissions r;
   if (name == "plant") {
-    r = {"plant", {t::kPlantState, t::kPlantTruth, t::kPlantStatus, t::kSimControl},
-         {t::kCommand, t::kSimControl, t::kSwitch}};  // switch: hot-swap requests
+    r = {"plant", {t::kPlantState, t::kPlantTruth, t::kPlantStatus, t::kSimControl, t::kConfig},
+         {t::kCommand, t::kSimControl, t::kSwitch, t::kConfig}};  // switch: hot-swap requests
   } else if (name == "reference") {
-    r = {"reference", {t::kReference}, {t::kPlantState, t::kSimControl}};
+    r = {"reference", {t::kReference, t::kConfig}, {t::kPlantState, t::kSimControl}};
   } else if (name == "observer") {
-    r = {"observer", {t::kEstimate, t::kObserverStatus}, {t::kPlantState, t::kSimControl}};
+    r = {"observer", {t::kEstimate, t::kObserverStatus, t::kConfig}, {t::kPlantState, t::kSimControl}};
   } else if (first == "controller") {
     // Controllers read the other controllers' status (who is stronger) and switch requests.
-    r = {"controller", {t::kCommand, t::kControllerStatus},
+    r = {"controller", {t::kCommand, t::kControllerStatus, t::kConfig},
          {t::kPlantState, t::kEstimate, t::kReference, t::kControllerStatus, t::kSimControl,
           t::kSwitch}};
   } else if (first == "logger" || first == "recorder") {
@@ -350,7 +350,7 @@ RolePermissions role_permissions(const std::string& name) {
     // The Foxglove bridge relays every topic and publishes nothing (components/bridge).
     r = {"bridge", {}, kEverything};
   } else if (first == "monitor") {
-    r = {"monitor", {t::kMonitorAlarm}, kEverything};
+    r = {"monitor", {t::kMonitorAlarm, t::kConfig}, kEverything};
   } else if (name == "skyarm-switch" || name == "skyarm/switch") {
     r = {"switch tool", {t::kSwitch}, kEverything};
   } else if (first == "skyarm") {  // ToolParticipant names: skyarm/topic-echo, ...
@@ -439,6 +439,8 @@ std::vector<TopicProtection> topic_protections(GovernanceKind kind) {
       {t::kPlantStatus, kActed, "NONE", "telemetry, only recorded and monitored; not secret"},
       {t::kObserverStatus, kActed, "NONE", "telemetry, only recorded and monitored; not secret"},
       {t::kMonitorAlarm, kActed, "NONE", "alarms, only recorded and shown; not secret"},
+      {t::kConfig, kMission, "NONE",
+       "each process's scenario, the mission plan (reference) included; a forged one could stop the loop"},
       {"*", kMission, "NONE", "a topic not classified above: encrypted until it is classified"},
   };
 }

@@ -19,6 +19,7 @@
 /// | skyarm/sim/control           | SimControl          | status                  | status           |
 /// | skyarm/controller/switch     | SwitchRequest       | request                 | request          |
 /// | skyarm/monitor/alarm         | MonitorAlarm        | alarm                   | alarm            |
+/// | skyarm/config/effective      | EffectiveConfig     | config                  | config           |
 ///
 /// Profile names are `<profile>_writer` / `<profile>_reader`. A recorder (the logger, `skyarm
 /// topic echo`) that must see every sample of a periodic topic uses `recorder_reader`
@@ -54,6 +55,7 @@ inline constexpr const char* kControllerStatus = "skyarm/controller/status";
 inline constexpr const char* kSimControl = "skyarm/sim/control";
 inline constexpr const char* kSwitch = "skyarm/controller/switch";
 inline constexpr const char* kMonitorAlarm = "skyarm/monitor/alarm";
+inline constexpr const char* kConfig = "skyarm/config/effective";
 }  // namespace topic
 
 namespace profile {
@@ -88,6 +90,10 @@ inline constexpr const char* kRequestReader = "request_reader";
 /// still gets the recent ones).
 inline constexpr const char* kAlarmWriter = "alarm_writer";
 inline constexpr const char* kAlarmReader = "alarm_reader";
+/// Reliable, TRANSIENT_LOCAL; writer keep-last 16 (play multiplexes), reader 64: each process's
+/// effective configuration, written once (common/runtime/config_consensus.h).
+inline constexpr const char* kConfigWriter = "config_writer";
+inline constexpr const char* kConfigReader = "config_reader";
 /// Best-effort, keep-last 1000, no deadline: sees every sample of a periodic topic.
 inline constexpr const char* kRecorderReader = "recorder_reader";
 /// recorder_reader + EXCLUSIVE ownership (ownership kinds must match): the owner's commands.
@@ -142,6 +148,7 @@ SKYARM_TOPIC(ControllerStatus, "skyarm/controller/status", "telemetry", "lockste
 SKYARM_TOPIC(SimControl, "skyarm/sim/control", "status", "status");
 SKYARM_TOPIC(SwitchRequest, "skyarm/controller/switch", "request", "request");
 SKYARM_TOPIC(MonitorAlarm, "skyarm/monitor/alarm", "alarm", "alarm");
+SKYARM_TOPIC(EffectiveConfig, "skyarm/config/effective", "config", "config");
 
 #undef SKYARM_TOPIC
 
@@ -168,7 +175,7 @@ inline constexpr TopicDescription kAllTopics[] = {
     describe<msg::DisturbanceEstimate>(), describe<msg::ObserverStatus>(),
     describe<msg::ControlCommand>(),      describe<msg::ControllerStatus>(),
     describe<msg::SimControl>(),          describe<msg::SwitchRequest>(),
-    describe<msg::MonitorAlarm>(),
+    describe<msg::MonitorAlarm>(),        describe<msg::EffectiveConfig>(),
 };
 
 }  // namespace skyarm::runtime

@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/convert/convert.h"
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
@@ -76,6 +77,7 @@ struct ControllerNode::Impl {
   std::mutex step_mutex;
   bool live = false;
   runtime::Participant participant;
+  runtime::ConfigAnnouncement config_announcement;  // first: see config_consensus.h
   Reader<msg::PlantState> state_reader;
   Reader<msg::DisturbanceEstimate> estimate_reader;
   Reader<msg::Reference> reference_reader;
@@ -129,6 +131,7 @@ struct ControllerNode::Impl {
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), h(s.control_period), nominal(s.model),
         controller(control::make_controller(c.law, nominal, s.controller)),
         participant(o.participant(cfg.id)),
+        config_announcement(participant, mode, cfg.id, config::EffectiveConfig::of(s, runtime::to_string(mode))),
         state_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         estimate_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         reference_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),

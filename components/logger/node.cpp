@@ -19,6 +19,7 @@
 #include "common/config/scenario_loader.h"
 #include "common/mcap/mcap.h"
 #include "common/runtime/clock.h"
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
@@ -179,6 +180,9 @@ struct LoggerNode::Impl {
   std::int64_t first_ns = 0, last_ns = 0;
   bool shutdown = false;
   std::map<std::string, std::map<std::string, std::string>> controllers;  // id -> law, strength
+  config::EffectiveConfig own_config;
+  std::string plant_source = "plant";  ///< the source_id whose configuration the logger compares with its own
+  bool config_checked = false;
 
   static std::unique_ptr<mcap::Writer> open_mcap(const LoggerConfig& c) {
     if (c.mcap.empty()) return nullptr;
@@ -198,7 +202,8 @@ struct LoggerNode::Impl {
 
   Impl(const LoggerConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), mcap(open_mcap(c)),
-        participant(o.participant(cfg.source_id)), assembler(scenario, mode == ClockMode::kLockstep) {
+        participant(o.participant(cfg.source_id)), assembler(scenario, mode == ClockMode::kLockstep),
+        own_config(config::EffectiveConfig::of(s, runtime::to_string(mode))) {
     for (const auto& t : runtime::kAllTopics) {
       const std::string profile = recorder_profile(t, mode);
       std::uint16_t channel_id = 0;
@@ -328,6 +333,22 @@ struct LoggerNode::Impl {
     }
     file(s);
   }
+  /// The recorder reads only (it publishes nothing, not even its configuration: a typed writer
+  /// would register the topic's type over the raw one it records with). It compares its own
+  /// configuration with the plant's: its outputs (CSV, verdicts) are computed with its scenario.
+  void on_sample(const msg::EffectiveConfig& s) {
+    if (s.header().source_id() != plant_source || config_checked) return;
+    config_checked = true;
+    if (s.fingerprint() == own_config.fingerprint()) return;
+    std::string keys = "its keys were not sent";
+    try {
+      if (s.entries().size() != 0) keys = config::describe(config::differences(own_config, runtime::from_msg(s)));
+    } catch (const std::invalid_argument& e) {
+      keys = e.what();
+    }
+    spdlog::error("configuration mismatch: the plant '{}' runs with another configuration than the logger's "
+                  "(its outputs use the logger's scenario): {}", plant_source, keys);
+  }
   void on_sample(const msg::SimControl& s) {
     if (s.command() == msg::SIM_SHUTDOWN && !shutdown) {
       spdlog::info("shutdown requested by '{}'", s.header().source_id().to_string());
@@ -356,6 +377,7 @@ struct LoggerNode::Impl {
         else if (name == Topic<msg::ControllerStatus>::kName) use<msg::ControllerStatus>(s);
         else if (name == Topic<msg::ControlCommand>::kName) use<msg::ControlCommand>(s);
         else if (name == Topic<msg::SimControl>::kName) use<msg::SimControl>(s);
+        else if (name == Topic<msg::EffectiveConfig>::kName) use<msg::EffectiveConfig>(s);
       });
     }
     if (mcap && !mcap_failed) {

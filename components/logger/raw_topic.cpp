@@ -60,6 +60,7 @@ std::uint32_t max_size(const std::string& topic) {
   if (topic == Topic<msg::SimControl>::kName) return max_size_of<msg::SimControl>();
   if (topic == Topic<msg::SwitchRequest>::kName) return max_size_of<msg::SwitchRequest>();
   if (topic == Topic<msg::MonitorAlarm>::kName) return max_size_of<msg::MonitorAlarm>();
+  if (topic == Topic<msg::EffectiveConfig>::kName) return max_size_of<msg::EffectiveConfig>();
   return 64 * 1024;
 }
 }  // namespace

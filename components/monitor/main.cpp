@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
             spdlog::info("configuration OK ({}, {})", common.config, common.scenario);
             return 0;
           }
-          components::MonitorNode node(cfg, common);
+          components::MonitorNode node(cfg, scenario, common);
           const int rc = node.run();
           spdlog::info("summary: {}; {}", node.summary(), runtime::applied_scheduling());
           runtime::arm_teardown_watchdog(rc);

@@ -7,6 +7,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/yaml_config.h"
@@ -25,6 +26,7 @@ static_assert(std::string_view(monitor::kReferenceTopic) == Topic<msg::Reference
 static_assert(std::string_view(monitor::kCommandTopic) == Topic<msg::ControlCommand>::kName);
 static_assert(monitor::kNoInput == msg::kNoInput);
 static_assert(static_cast<int>(monitor::AlarmKind::kCleared) == msg::ALARM_CLEARED);
+static_assert(static_cast<int>(monitor::AlarmKind::kConfigMismatch) == msg::ALARM_CONFIG_MISMATCH);
 static_assert(static_cast<int>(monitor::Cause::kOther) == msg::CAUSE_OTHER);
 static_assert(static_cast<int>(monitor::Cause::kNotStarted) == msg::CAUSE_NOT_STARTED);
 
@@ -179,6 +181,8 @@ struct MonitorNode::Impl {
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
   runtime::Participant participant;
+  runtime::ConfigAnnouncement config_announcement;  // first: see config_consensus.h
+  QueueReader<msg::EffectiveConfig> config_reader;
   QueueReader<msg::PlantState> state_reader;
   QueueReader<msg::PlantTruth> truth_reader;
   QueueReader<msg::DisturbanceEstimate> estimate_reader;
@@ -204,9 +208,12 @@ struct MonitorNode::Impl {
     return m == ClockMode::kLockstep ? "lockstep_reader" : "monitor_periodic_reader";
   }
 
-  Impl(const MonitorNodeConfig& c, const runtime::CommonOptions& o)
+  Impl(const MonitorNodeConfig& c, const sim::Scenario& scenario, const runtime::CommonOptions& o)
       : cfg(c), common(o), mode(o.clock_mode()), lockstep(mode == ClockMode::kLockstep),
         mon(checks_for(c.checks, lockstep), runtime::wall_ns()), participant(o.participant(cfg.source_id)),
+        config_announcement(participant, mode, cfg.source_id,
+                            config::EffectiveConfig::of(scenario, runtime::to_string(mode))),
+        config_reader(participant, Topic<msg::EffectiveConfig>::reader_profile(mode), &waker),
         state_reader(participant, periodic_profile(mode), &waker),
         truth_reader(participant, periodic_profile(mode), &waker),
         estimate_reader(participant, periodic_profile(mode), &waker),
@@ -228,6 +235,7 @@ struct MonitorNode::Impl {
   }
 
   // Per-topic scratch vectors (reused: no allocation once warm).
+  std::vector<QueueReader<msg::EffectiveConfig>::Item> config_buf;
   std::vector<QueueReader<msg::PlantState>::Item> state_buf;
   std::vector<QueueReader<msg::PlantTruth>::Item> truth_buf;
   std::vector<QueueReader<msg::DisturbanceEstimate>::Item> estimate_buf;
@@ -240,6 +248,18 @@ struct MonitorNode::Impl {
 
   /// Feeds everything queued, contracts first, then in the loop's data-flow order.
   void pump() {
+    drain(config_reader, config_buf, [&](const msg::EffectiveConfig& m, std::int64_t rx) {
+      monitor::ConfigSample c;
+      c.meta = meta_of(m.header(), rx);
+      c.fingerprint = m.fingerprint();
+      try {
+        if (m.entries().size() != 0) c.entries = runtime::from_msg(m);
+      } catch (const std::invalid_argument& e) {
+        spdlog::error("configuration from '{}' rejected: {}", c.meta.source_id, e.what());
+        return;
+      }
+      mon.on_config(c);
+    });
     drain(controller_status_reader, controller_status_buf, [&](const msg::ControllerStatus& m, std::int64_t rx) {
       monitor::ControllerContract c;
       c.meta = meta_of(m.header(), rx);
@@ -348,7 +368,10 @@ struct MonitorNode::Impl {
   void publish_alarms() {
     const std::int64_t now = runtime::wall_ns();
     for (const monitor::Alarm& a : mon.take_new_alarms()) {
-      if (a.kind == monitor::AlarmKind::kPromiseBroken) {
+      if (a.kind == monitor::AlarmKind::kConfigMismatch) {
+        // The loop runs on contracts that do not agree: always on the console, at once.
+        spdlog::error("CONFIGURATION MISMATCH #{}: {}", a.alarm_id, a.detail);
+      } else if (a.kind == monitor::AlarmKind::kPromiseBroken) {
         // A verdict: always on the console, at once.
         spdlog::warn("PROMISE BROKEN {} #{} cause={} value={:.6g} bound={:.6g} t={:.3f} s: {}", a.subject, a.alarm_id,
                      monitor::to_string(a.cause), a.value, a.bound, a.t_check, a.detail);
@@ -421,8 +444,10 @@ struct MonitorNode::Impl {
                   monitor::to_string(p.level), p.tolerance, monitor::to_string(p.cause), p.detail);
     }
     spdlog::log(quiet ? spdlog::level::warn : spdlog::level::info,
-                "all promises held (paper band): {}; none lost (operational tolerance): {}",
-                mon.all_held() ? "yes" : "no", mon.none_lost() ? "yes" : "no");
+                "all promises held (paper band): {}; none lost (operational tolerance): {}; configuration "
+                "consistent: {}",
+                mon.all_held() ? "yes" : "no", mon.none_lost() ? "yes" : "no",
+                mon.configuration_consistent() ? "yes" : "no");
     if (!cfg.report_path.empty()) {
       try {
         const std::filesystem::path path(cfg.report_path);
@@ -440,8 +465,9 @@ struct MonitorNode::Impl {
   }
 };
 
-MonitorNode::MonitorNode(const MonitorNodeConfig& config, const runtime::CommonOptions& common)
-    : impl_(std::make_unique<Impl>(config, common)) {}
+MonitorNode::MonitorNode(const MonitorNodeConfig& config, const sim::Scenario& scenario,
+                         const runtime::CommonOptions& common)
+    : impl_(std::make_unique<Impl>(config, scenario, common)) {}
 MonitorNode::~MonitorNode() = default;
 int MonitorNode::run() { return impl_->run(); }
 

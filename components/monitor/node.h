@@ -17,7 +17,9 @@
 ///                                           (Tc2, Tc3, t0, active, controller_id)
 ///              skyarm/plant/status          PlantStatus         status_reader   (the plant's loop latency)
 ///              skyarm/sim/control           SimControl          status_reader   (SIM_SHUTDOWN ends it)
+///              skyarm/config/effective      EffectiveConfig     config_reader   (every process's configuration)
 ///   publishes  skyarm/monitor/alarm         MonitorAlarm        alarm_writer (reliable, transient-local)
+///              skyarm/config/effective      EffectiveConfig     config_writer (its own, once)
 ///
 /// Every reader's listener (Fast DDS's thread, entity locks held) only copies each sample with
 /// its arrival time into a queue; the loop wakes every millisecond, feeds common/monitor's
@@ -26,7 +28,8 @@
 /// one line per topic per second; promise verdicts at once): ALARM_DEADLINE_MISS (per silence
 /// of a writer, decided on arrival gaps: docs/monitor.md), ALARM_START_TIMEOUT,
 /// ALARM_PROMISE_BROKEN (the paper's band, then the operational tolerance, with the cause)
-/// and ALARM_CLEARED (repeats the id it clears). The alarm topic's cause enum has no host /
+/// ALARM_CLEARED (repeats the id it clears) and ALARM_CONFIG_MISMATCH (a process whose
+/// configuration differs from the plant's, naming the keys: logged at once, error level). The alarm topic's cause enum has no host /
 /// network split: both travel as CAUSE_LATENCY with the detail naming which. In lockstep
 /// mode there is no deadline accounting (a step has no wall-clock period).
 ///
@@ -45,6 +48,7 @@
 
 #include "common/monitor/monitor.h"
 #include "common/runtime/app.h"
+#include "common/sim/scenario.h"
 
 namespace skyarm::components {
 
@@ -59,7 +63,8 @@ struct MonitorNodeConfig {
 
 class MonitorNode {
  public:
-  MonitorNode(const MonitorNodeConfig& config, const runtime::CommonOptions& common);
+  /// `scenario`: what this process publishes as its configuration (the plant compares it).
+  MonitorNode(const MonitorNodeConfig& config, const sim::Scenario& scenario, const runtime::CommonOptions& common);
   ~MonitorNode();
   /// Until a stop or SIM_SHUTDOWN; then writes the report. Returns the exit code (0; 1 if the
   /// report cannot be written).

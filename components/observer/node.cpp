@@ -6,6 +6,7 @@
 
 #include "common/control/observer.h"
 #include "common/convert/convert.h"
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
@@ -48,6 +49,7 @@ struct ObserverNode::Impl {
   std::mutex step_mutex;
   bool live = false;
   runtime::Participant participant;
+  runtime::ConfigAnnouncement config_announcement;  // first: see config_consensus.h
   Reader<msg::PlantState> state_reader;
   Reader<msg::SimControl> control_reader;
   Writer<msg::DisturbanceEstimate> estimate_writer;
@@ -70,6 +72,7 @@ struct ObserverNode::Impl {
   Impl(const ObserverConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), h(s.control_period), nominal(s.model),
         observer(nominal, s.observer), participant(o.participant(cfg.source_id)),
+        config_announcement(participant, mode, cfg.source_id, config::EffectiveConfig::of(s, runtime::to_string(mode))),
         state_reader(participant, mode, &waker, ReaderMode::kLatest, {}, hook([this] { on_state_sample(); })),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         estimate_writer(participant, mode, {}, -1, &waker),

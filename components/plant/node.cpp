@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <set>
 #include <vector>
 
 #include <spdlog/spdlog.h>
 
 #include "common/control/safe_action.h"
 #include "common/runtime/clock.h"
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/runtime/yaml_config.h"
@@ -34,6 +36,7 @@ PlantConfig PlantConfig::load(const std::string& path) {
   plant.integer("min_state_readers", &c.min_state_readers, 0, 64);
   plant.integer("min_truth_readers", &c.min_truth_readers, 0, 64);
   plant.string("source_id", &c.source_id);
+  plant.string("config_mismatch", &c.config_mismatch, {"refuse", "warn"});
   plant.finish();
   auto stale = r.section("stale");
   stale.number("hold_after", &c.hold_after, runtime::YamlReader::positive());
@@ -95,6 +98,9 @@ struct PlantNode::Impl {
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
   runtime::Participant participant;
+  runtime::ConfigAnnouncement config_announcement;  // first: see config_consensus.h
+  runtime::ConfigCheck config_check;
+  std::set<std::string> fenced;  ///< controllers whose configuration differs (refuse: commands rejected)
   Writer<msg::PlantState> state_writer;
   Writer<msg::PlantTruth> truth_writer;
   Writer<msg::PlantStatus> status_writer;
@@ -133,7 +139,7 @@ struct PlantNode::Impl {
   std::uint64_t steps = 0;
   std::uint64_t applied = 0;
   std::uint64_t rejected = 0;
-  std::uint64_t rejected_size = 0, rejected_epoch = 0, rejected_order = 0, rejected_stale = 0;
+  std::uint64_t rejected_size = 0, rejected_epoch = 0, rejected_order = 0, rejected_stale = 0, rejected_config = 0;
   std::uint64_t safe_steps = 0, holding_steps = 0;
   stats::LatencyHistogram loop_latency;
   stats::LatencyHistogram command_age;
@@ -211,6 +217,8 @@ struct PlantNode::Impl {
               scenario.model_error.external_force == sim::Signal() ? nullptr
                                                                     : &scenario.model_error.external_force),
         participant(o.participant(cfg.source_id)),
+        config_announcement(participant, mode, cfg.source_id, config::EffectiveConfig::of(s, runtime::to_string(mode))),
+        config_check(participant, mode, cfg.source_id, config::EffectiveConfig::of(s, runtime::to_string(mode)), &waker),
         state_writer(participant, mode, {}, -1, &waker),
         truth_writer(participant, mode, {}, -1, &waker),
         status_writer(participant, mode),
@@ -313,11 +321,34 @@ struct PlantNode::Impl {
     }
   }
 
+  /// Takes the configurations that arrived (node.h "Configuration consistency"): a process
+  /// whose configuration differs is logged at error level; under `refuse` a controller's is
+  /// fenced (its commands rejected). Returns the mismatches heard of for the first time.
+  std::vector<runtime::ConfigVerdict> poll_config() {
+    std::vector<runtime::ConfigVerdict> mismatched;
+    for (runtime::ConfigVerdict& v : config_check.poll()) {
+      if (v.matches) {
+        if (fenced.erase(v.source)) spdlog::info("configuration of '{}' now equals the plant's", v.source);
+        continue;
+      }
+      spdlog::error("configuration mismatch: {}", v.describe(cfg.source_id));
+      if (cfg.config_mismatch == "refuse") fenced.insert(v.source);
+      mismatched.push_back(std::move(v));
+    }
+    return mismatched;
+  }
+
   /// Checks the newest received command; takes it as the good command if it passes.
   /// Returns true if a new good command was taken.
   bool take_command() {
     if (!command_reader.take_newer(&cmd_rx, &cmd_seen)) return false;
     const auto& hdr = cmd_rx.sample.header();
+    // A controller not seen before (a new owner): its configuration is checked first.
+    if (cmd_rx.sample.controller_id() != u_good_controller || !have_command) poll_config();
+    if (!fenced.empty() && fenced.count(cmd_rx.sample.controller_id().to_string())) {
+      reject("configuration mismatch", "its configuration differs from the plant's (logged above)", &rejected_config);
+      return false;
+    }
     // Loop latency: state published -> command from that state received (plant clock).
     const std::int64_t pub = published_at(hdr.state_seq());
     if (pub >= 0 && cmd_rx.receive_ns >= pub) loop_latency.add((cmd_rx.receive_ns - pub) * 1e-9);
@@ -524,6 +555,7 @@ struct PlantNode::Impl {
 
   void maybe_status() {
     if (runtime::monotonic_ns() - last_status_ns >= static_cast<std::int64_t>(cfg.status_period * 1e9)) {
+      poll_config();  // a process started later
       publish_status();
     }
   }
@@ -580,7 +612,25 @@ struct PlantNode::Impl {
       wait.require_readers_of(truth_writer, "logger, monitor", cfg.min_truth_readers);
       wait.require_readers_of(status_writer, "logger, monitor", cfg.min_truth_readers);
     }
+    // Every process it waited for announced its configuration before those endpoints.
+    wait.require(
+        "the configuration of every process with a writer of " + std::string(runtime::topic::kConfig),
+        [this] {
+          poll_config();
+          return config_check.complete() ? 1 : 0;
+        });
     if (!wait.wait(common.startup_timeout, waker)) return false;
+    std::vector<std::string> refused;
+    for (const auto& [source, v] : config_check.verdicts()) {
+      if (!v.matches) refused.push_back(v.describe(cfg.source_id));
+    }
+    if (!refused.empty() && cfg.config_mismatch == "refuse") {
+      std::string what;
+      for (const auto& r : refused) what += (what.empty() ? "" : "; ") + r;
+      throw std::invalid_argument("configuration mismatch, the loop is not closed: " + what +
+                                  ". Every process must load the same scenario and run in the same mode "
+                                  "(plant.config_mismatch: warn flies anyway)");
+    }
     if (mode == ClockMode::kRealtime && cfg.min_truth_readers > 0) await_recorders();
     return true;
   }
@@ -772,7 +822,7 @@ std::string PlantNode::summary() const {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "steps %llu (t = %.3f s) in %.3f s wall (%.0f steps/s); commands applied %llu, "
-                "rejected %llu (invalid %llu, epoch %llu, order %llu, stale %llu); holding %llu "
+                "rejected %llu (invalid %llu, epoch %llu, order %llu, stale %llu, config %llu); holding %llu "
                 "steps, safe %llu steps; deadline misses: command (reader) %llu, state (writer) %llu",
                 static_cast<unsigned long long>(m.steps), m.t_of(m.k), wall,
                 wall > 0 ? static_cast<double>(m.steps) / wall : 0.0,
@@ -781,6 +831,7 @@ std::string PlantNode::summary() const {
                 static_cast<unsigned long long>(m.rejected_epoch),
                 static_cast<unsigned long long>(m.rejected_order),
                 static_cast<unsigned long long>(m.rejected_stale),
+                static_cast<unsigned long long>(m.rejected_config),
                 static_cast<unsigned long long>(m.holding_steps),
                 static_cast<unsigned long long>(m.safe_steps),
                 static_cast<unsigned long long>(m.command_misses_in_run),

@@ -87,6 +87,16 @@
 /// (counted: commands_rejected_stale); the controller itself also stays silent after a stall
 /// (components/controller/node.h).
 ///
+/// Configuration consistency (docs/architecture.md): the plant publishes its effective
+/// configuration (skyarm/config/effective) and reads every other process's. Its start waits,
+/// after the readers and writers above, until it has the configuration of every process with a
+/// configuration writer; any that differs from its own (a controller tuned for another h, an
+/// observer with another Tc1, another clock mode) is named with the differing keys and, under
+/// plant.config_mismatch = refuse, the plant exits 2 without closing the loop. A process that
+/// joins later with another configuration is logged; a controller's commands are then rejected
+/// (counted as "config" in the summary's rejections): a mismatched owner brings the plant to
+/// HOLDING and SAFE, as a silent one does.
+///
 /// Parameters: deploy/config/plant.yaml (see PlantConfig), scenario YAML, common flags.
 
 #include <array>
@@ -117,6 +127,10 @@ struct PlantConfig {
   std::string source_id = "plant";
   double request_window = 5.0;    ///< hotswap.request_window, s: a SwitchRequest explains an owner change this long
   double blend_time = 0.02;       ///< hotswap.blend_time, s (>= 0; 0: off): bumpless transfer at owner changes
+  /// plant.config_mismatch: "refuse" (default): a process whose configuration differs from the
+  /// plant's stops the start (exit 2) and a controller's commands are rejected if it appears
+  /// later; "warn": logged at error level only (the monitor alarms either way).
+  std::string config_mismatch = "refuse";
 
   /// Reads deploy/config/plant.yaml. Throws config::ConfigError naming file and key.
   static PlantConfig load(const std::string& path);

@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/convert/convert.h"
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
@@ -46,6 +47,7 @@ struct ReferenceNode::Impl {
   std::mutex step_mutex;
   bool live = false;
   runtime::Participant participant;
+  runtime::ConfigAnnouncement config_announcement;  // first: see config_consensus.h
   Reader<msg::PlantState> state_reader;
   Reader<msg::SimControl> control_reader;
   Writer<msg::Reference> writer;
@@ -65,6 +67,7 @@ struct ReferenceNode::Impl {
   Impl(const ReferenceConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c), scenario(s), common(o), mode(o.clock_mode()), h(s.control_period),
         participant(o.participant(cfg.source_id)),
+        config_announcement(participant, mode, cfg.source_id, config::EffectiveConfig::of(s, runtime::to_string(mode))),
         state_reader(participant, mode, &waker, ReaderMode::kLatest, {},
                      mode == ClockMode::kRealtime ? Reader<msg::PlantState>::DataHook([this] { on_state_sample(); })
                                                   : Reader<msg::PlantState>::DataHook{}),

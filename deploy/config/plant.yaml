@@ -6,6 +6,7 @@ plant:
   min_state_readers: 1       # startup: state readers to wait for (observer, reference, controller: 3)
   min_truth_readers: 0       # startup: truth readers to wait for (logger, monitor: 2); --min-truth-readers
   source_id: plant
+  config_mismatch: refuse    # a process with another configuration (scenario, mode): refuse = exit 2 before the loop closes, a controller joining later is fenced; warn = log only
 stale:                       # realtime command-stream watchdog
   hold_after: 0.05           # s without a fresh good command -> PLANT_HOLDING (last good command held)
   safe_after: 0.25           # s -> PLANT_SAFE: gravity compensation with damping (common/control/safe_action.h)

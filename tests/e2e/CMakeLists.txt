@@ -111,3 +111,8 @@ add_test(NAME docker_demo_e2e
          COMMAND ${PROJECT_SOURCE_DIR}/tests/e2e/docker_demo_test.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} auto)
 set_tests_properties(docker_demo_e2e PROPERTIES LABELS docker TIMEOUT 900 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)
+# Configuration consistency: a controller on another h or Tc2 is refused by the plant (exit 2,
+# the keys named) or, under `warn`, flown and reported by the monitor.
+skyarm_add_test(config_consistency_e2e_test SOURCES config_consistency_test.cpp
+  LIBS nlohmann_json::nlohmann_json LABELS e2e TIMEOUT 400)
+add_dependencies(config_consistency_e2e_test plant observer controller reference monitor)

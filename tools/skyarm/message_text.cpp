@@ -255,6 +255,7 @@ const char* alarm_kind(msg::AlarmKind k) {
     case msg::ALARM_START_TIMEOUT: return "START_TIMEOUT";
     case msg::ALARM_PROMISE_BROKEN: return "PROMISE_BROKEN";
     case msg::ALARM_CLEARED: return "CLEARED";
+    case msg::ALARM_CONFIG_MISMATCH: return "CONFIG_MISMATCH";
   }
   return "UNKNOWN";
 }
@@ -283,6 +284,17 @@ std::string to_text(const msg::MonitorAlarm& m) {
       .num("bound", m.bound())
       .num("t_check", m.t_check())
       .str("detail", m.detail().to_string())
+      .done();
+}
+
+std::string to_text(const msg::EffectiveConfig& m) {
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(m.fingerprint()));
+  return Text()
+      .header(m.header())
+      .raw("fingerprint", hex)
+      .uint("entry_count", m.entry_count())
+      .str("entries", m.entries().to_string())
       .done();
 }
 

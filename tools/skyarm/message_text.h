@@ -25,6 +25,7 @@ std::string to_text(const msg::ControllerStatus& m);
 std::string to_text(const msg::SimControl& m);
 std::string to_text(const msg::SwitchRequest& m);
 std::string to_text(const msg::MonitorAlarm& m);
+std::string to_text(const msg::EffectiveConfig& m);
 
 /// `2026-12-14T05:32:33.123456789Z`.
 std::string format_utc_ns(long long ns_since_epoch);

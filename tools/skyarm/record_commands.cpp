@@ -60,6 +60,7 @@
 #include "common/mcap/mcap.h"
 #include "common/monitor/monitor.h"
 #include "common/runtime/app.h"
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "components/logger/raw_topic.h"
@@ -600,6 +601,19 @@ int recheck(const RecheckOptions& o) {
       if ((ok = decode(m->data, &s))) {
         mon->on_plant_loop({meta_of(s.header(), m->log_time), s.loop_latency_p50(), s.loop_latency_p99(), s.loop_latency_max()});
       }
+    } else if (topic == runtime::topic::kConfig) {
+      msg::EffectiveConfig s;
+      if ((ok = decode(m->data, &s))) {
+        monitor::ConfigSample c;
+        c.meta = meta_of(s.header(), m->log_time);
+        c.fingerprint = s.fingerprint();
+        try {
+          if (s.entries().size() != 0) c.entries = runtime::from_msg(s);
+          mon->on_config(c);
+        } catch (const std::invalid_argument&) {
+          ok = false;  // counted as undecodable
+        }
+      }
     } else if (topic == runtime::topic::kSimControl) {
       // The live monitor stops at the plant's SIM_SHUTDOWN: so does the re-check.
       msg::SimControl s;
@@ -669,7 +683,8 @@ int recheck(const RecheckOptions& o) {
   report["config_source"] = config_from;
   std::cout << "verdict: " << (mon->all_held() ? "all promises held" : "NOT all promises held")
             << " (paper band); " << (mon->none_lost() ? "none lost" : "a promise LOST") << " (operational tolerance)"
-            << (partial ? "; PARTIAL recording" : "") << "\n";
+            << (partial ? "; PARTIAL recording" : "") << "; configuration "
+            << (mon->configuration_consistent() ? "consistent" : "MISMATCHED (see the config_mismatch alarms)") << "\n";
   if (!o.json.empty()) {
     std::ofstream out(o.json);
     out << report.dump(2) << "\n";

@@ -462,6 +462,7 @@ int with_topic_type(const std::string& topic, F&& f) {
   if (n == runtime::Topic<SimControl>::kName) return f(SimControl{});
   if (n == runtime::Topic<SwitchRequest>::kName) return f(SwitchRequest{});
   if (n == runtime::Topic<MonitorAlarm>::kName) return f(MonitorAlarm{});
+  if (n == runtime::Topic<EffectiveConfig>::kName) return f(EffectiveConfig{});
   throw std::invalid_argument("unknown topic '" + topic + "' (SkyArm topics: " + known_topics() + ")");
 }
 

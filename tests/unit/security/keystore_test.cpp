@@ -55,6 +55,9 @@ TEST(SecurityRoles, EachTopicHasExactlyTheWritersOfTheIoContracts) {
       {topic::kReference, {"reference"}},
       {topic::kMonitorAlarm, {"monitor"}},
       {topic::kSwitch, {"skyarm-switch"}},
+      // Every process whose configuration the plant and the monitor check (not the recorders
+      // and the tools: they read only).
+      {topic::kConfig, {"plant", "reference", "observer", "controller/ftsmc", "controller/pt-aftsmc", "monitor"}},
   };
   ASSERT_EQ(writers.size(), std::size(runtime::kAllTopics));
   for (const auto& [t, allowed] : writers) {
@@ -201,7 +204,7 @@ TEST(SecurityGovernance, PerTopicProtectsEveryTopicAsItsThreatModelNeeds) {
     EXPECT_EQ(protection_of(t), "SIGN/NONE") << t;
   }
   // Mission data (where the vehicle is and goes): encrypted submessages.
-  for (const char* t : {topic::kPlantState, topic::kEstimate, topic::kReference, topic::kPlantTruth}) {
+  for (const char* t : {topic::kPlantState, topic::kEstimate, topic::kReference, topic::kPlantTruth, topic::kConfig}) {
     EXPECT_EQ(protection_of(t), "ENCRYPT/NONE") << t;
   }
   // Every topic has its own rule (none falls through to "*" by accident); "*" comes last

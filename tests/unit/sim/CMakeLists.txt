@@ -13,3 +13,5 @@ skyarm_add_test(sim_closed_loop_delay_test SOURCES closed_loop_delay_test.cpp LI
 skyarm_add_test(sim_sweep_test SOURCES sweep_test.cpp ${PROJECT_SOURCE_DIR}/tools/skyarm/sweep.cpp LIBS nlohmann_json::nlohmann_json LABELS unit TIMEOUT 60)
 # Rebuilding a distributed run's records from synthetic samples (no DDS): common/sim/record_assembly.h.
 skyarm_add_test(sim_record_assembly_test SOURCES record_assembly_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 60)
+# The flat configuration every process publishes and the plant and monitor compare.
+skyarm_add_test(sim_effective_config_test SOURCES effective_config_test.cpp LIBS skyarm_config LABELS unit TIMEOUT 60)
