@@ -1,7 +1,7 @@
 # Layer 3, the runtime: participants and QoS from the XML profiles, typed readers/writers,
-# clocks and the periodic timer, signals, logging, component CLI and YAML config.
+# clocks and the periodic timer, signals, logging, the component CLI (YAML configs: common/config).
 add_library(skyarm_runtime STATIC
-  participant.cpp startup.cpp clock.cpp shutdown.cpp logging.cpp yaml_config.cpp
+  participant.cpp startup.cpp clock.cpp shutdown.cpp logging.cpp
   app.cpp topics.cpp scheduling.cpp
   security.cpp)
 target_include_directories(skyarm_runtime PUBLIC ${PROJECT_SOURCE_DIR})

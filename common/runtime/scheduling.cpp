@@ -104,7 +104,7 @@ void SchedulingOptions::validate() const {
 
 SchedulingOptions SchedulingOptions::from_config(const std::string& path) {
   SchedulingOptions o;
-  YamlReader root(path);
+  config::YamlReader root(path);
   auto s = root.section("scheduling");
   std::string policy = to_string(o.policy);
   s.string("policy", &policy, {"other", "fifo", "rr"});

@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "common/runtime/yaml_config.h"
+#include "common/config/yaml_reader.h"
 
 namespace skyarm::runtime {
 

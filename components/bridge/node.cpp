@@ -14,11 +14,11 @@
 #include <spdlog/spdlog.h>
 
 #include "common/config/config_error.h"
+#include "common/config/yaml_reader.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/waker.h"
-#include "common/runtime/yaml_config.h"
 #include "components/bridge/foxglove_server.h"
 #include "components/bridge/views.h"
 #include "components/common/node_util.h"
@@ -108,14 +108,14 @@ std::unique_ptr<FoxgloveServer> open_server(const BridgeConfig& c) {
 
 BridgeConfig BridgeConfig::load(const std::string& path) {
   BridgeConfig c;
-  runtime::YamlReader r(path);
+  config::YamlReader r(path);
   auto s = r.section("bridge");
   s.string("address", &c.address);
   s.integer("port", &c.port, 0, 65535);
-  s.number("scene_rate", &c.scene_rate, runtime::YamlReader::in_range(0.1, 1000.0));
-  s.number("series_rate", &c.series_rate, runtime::YamlReader::in_range(0.1, 1000.0));
+  s.number("scene_rate", &c.scene_rate, config::YamlReader::in_range(0.1, 1000.0));
+  s.number("series_rate", &c.series_rate, config::YamlReader::in_range(0.1, 1000.0));
   s.integer("max_client_buffer", &c.max_client_buffer, 4096, 1ll << 32);
-  s.number("poll_period", &c.poll_period, runtime::YamlReader::in_range(0.0001, 0.1));
+  s.number("poll_period", &c.poll_period, config::YamlReader::in_range(0.0001, 0.1));
   s.string("source_id", &c.source_id);
   s.finish();
   r.finish();

@@ -6,11 +6,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/yaml_reader.h"
 #include "common/convert/convert.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
-#include "common/runtime/yaml_config.h"
 #include "common/supervision/failover_policy.h"
 #include "components/common/node_util.h"
 
@@ -24,7 +24,7 @@ using runtime::Writer;
 
 ControllerConfig ControllerConfig::load(const std::string& path) {
   ControllerConfig c;
-  runtime::YamlReader r(path);
+  config::YamlReader r(path);
   auto ctl = r.section("controller");
   std::string law = control::to_string(c.law);
   ctl.string("law", &law, {"ftsmc", "aftsmc", "pt-aftsmc"});
@@ -34,12 +34,12 @@ ControllerConfig ControllerConfig::load(const std::string& path) {
   ctl.boolean("shadow", &c.shadow);
   ctl.finish();
   auto rt = r.section("realtime");
-  rt.number("estimate_wait", &c.estimate_wait, runtime::YamlReader::non_negative());
-  rt.number("max_input_age", &c.max_input_age, runtime::YamlReader::positive());
-  rt.number("peer_timeout", &c.peer_timeout, runtime::YamlReader::positive());
-  rt.number("stall_recovery", &c.stall_recovery, runtime::YamlReader::non_negative());
-  rt.number("stall_after", &c.stall_after, runtime::YamlReader::positive());
-  rt.number("takeover_confirm", &c.takeover_confirm, runtime::YamlReader::positive());
+  rt.number("estimate_wait", &c.estimate_wait, config::YamlReader::non_negative());
+  rt.number("max_input_age", &c.max_input_age, config::YamlReader::positive());
+  rt.number("peer_timeout", &c.peer_timeout, config::YamlReader::positive());
+  rt.number("stall_recovery", &c.stall_recovery, config::YamlReader::non_negative());
+  rt.number("stall_after", &c.stall_after, config::YamlReader::positive());
+  rt.number("takeover_confirm", &c.takeover_confirm, config::YamlReader::positive());
   rt.finish();
   if (c.takeover_confirm >= c.peer_timeout) {
     throw config::ConfigError(path, "realtime.takeover_confirm",

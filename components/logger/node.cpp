@@ -17,13 +17,13 @@
 
 #include "common/config/config_error.h"
 #include "common/config/scenario_loader.h"
+#include "common/config/yaml_reader.h"
 #include "common/mcap/mcap.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/stats/latency_histogram.h"
-#include "common/runtime/yaml_config.h"
 #include "components/logger/loop_records.h"
 #include "components/logger/raw_topic.h"
 #include "components/logger/recorder_schemas.h"
@@ -35,17 +35,17 @@ using runtime::ClockMode;
 
 LoggerConfig LoggerConfig::load(const std::string& path) {
   LoggerConfig c;
-  runtime::YamlReader r(path);
+  config::YamlReader r(path);
   auto s = r.section("logger");
   s.string("out", &c.out_dir);
   s.boolean("plots", &c.plots);
   s.integer("csv_stride", &c.csv_stride, 1, 1000000);
-  s.number("drain_quiet", &c.drain_quiet, runtime::YamlReader::positive());
+  s.number("drain_quiet", &c.drain_quiet, config::YamlReader::positive());
   s.string("source_id", &c.source_id);
   s.string("mcap", &c.mcap);
   s.string("mcap_compression", &c.mcap_compression, {"none", "zstd"});
-  s.number("flush_period", &c.flush_period, runtime::YamlReader::in_range(0.001, 1.0));
-  s.number("poll_period", &c.poll_period, runtime::YamlReader::positive());
+  s.number("flush_period", &c.flush_period, config::YamlReader::in_range(0.001, 1.0));
+  s.number("poll_period", &c.poll_period, config::YamlReader::positive());
   s.finish();
   r.finish();
   return c;

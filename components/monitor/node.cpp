@@ -7,9 +7,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/yaml_reader.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
-#include "common/runtime/yaml_config.h"
 
 namespace skyarm::components {
 
@@ -31,7 +31,7 @@ static_assert(static_cast<int>(monitor::Cause::kNotStarted) == msg::CAUSE_NOT_ST
 MonitorNodeConfig MonitorNodeConfig::load(const std::string& path) {
   MonitorNodeConfig c;
   c.checks = monitor::MonitorConfig::load(path);  // section `monitor`, strictly
-  runtime::YamlReader r(path);
+  config::YamlReader r(path);
   (void)r.section("monitor");  // read above
   auto n = r.section("node");
   n.string("source_id", &c.source_id);

@@ -4,12 +4,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/yaml_reader.h"
 #include "common/control/observer.h"
 #include "common/convert/convert.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
-#include "common/runtime/yaml_config.h"
 #include "components/common/node_util.h"
 
 namespace skyarm::components {
@@ -22,9 +22,9 @@ using runtime::Writer;
 
 ObserverConfig ObserverConfig::load(const std::string& path) {
   ObserverConfig c;
-  runtime::YamlReader r(path);
+  config::YamlReader r(path);
   auto o = r.section("observer");
-  o.number("status_period", &c.status_period, runtime::YamlReader::positive());
+  o.number("status_period", &c.status_period, config::YamlReader::positive());
   o.string("source_id", &c.source_id);
   o.finish();
   r.finish();

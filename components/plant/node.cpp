@@ -7,11 +7,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/yaml_reader.h"
 #include "common/control/safe_action.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
-#include "common/runtime/yaml_config.h"
 #include "common/supervision/command_blend.h"
 #include "components/common/node_util.h"
 
@@ -26,18 +26,18 @@ using runtime::Writer;
 
 PlantConfig PlantConfig::load(const std::string& path) {
   PlantConfig c;
-  runtime::YamlReader r(path);
+  config::YamlReader r(path);
   auto plant = r.section("plant");
   plant.number("duration", &c.duration);
-  plant.number("status_period", &c.status_period, runtime::YamlReader::positive());
+  plant.number("status_period", &c.status_period, config::YamlReader::positive());
   plant.boolean("publish_acceleration", &c.publish_acceleration);
   plant.integer("min_state_readers", &c.min_state_readers, 0, 64);
   plant.integer("min_truth_readers", &c.min_truth_readers, 0, 64);
   plant.string("source_id", &c.source_id);
   plant.finish();
   auto stale = r.section("stale");
-  stale.number("hold_after", &c.hold_after, runtime::YamlReader::positive());
-  stale.number("safe_after", &c.safe_after, runtime::YamlReader::positive());
+  stale.number("hold_after", &c.hold_after, config::YamlReader::positive());
+  stale.number("safe_after", &c.safe_after, config::YamlReader::positive());
   stale.finish();
   if (c.safe_after <= c.hold_after) {
     throw config::ConfigError(path, "stale.safe_after",
@@ -46,12 +46,12 @@ PlantConfig PlantConfig::load(const std::string& path) {
   }
   auto safe = r.section("safe");
   std::vector<double> damping(c.damping.data(), c.damping.data() + dynamics::kDof);
-  safe.vector("damping", &damping, dynamics::kDof, runtime::YamlReader::non_negative());
+  safe.vector("damping", &damping, dynamics::kDof, config::YamlReader::non_negative());
   for (int i = 0; i < dynamics::kDof; ++i) c.damping[i] = damping[static_cast<std::size_t>(i)];
   safe.finish();
   auto lockstep = r.section("lockstep");
-  lockstep.number("command_timeout", &c.command_timeout, runtime::YamlReader::positive());
-  lockstep.number("republish_after", &c.republish_after, runtime::YamlReader::positive());
+  lockstep.number("command_timeout", &c.command_timeout, config::YamlReader::positive());
+  lockstep.number("republish_after", &c.republish_after, config::YamlReader::positive());
   lockstep.finish();
   if (c.republish_after >= c.command_timeout) {
     throw config::ConfigError(path, "lockstep.republish_after",
@@ -59,8 +59,8 @@ PlantConfig PlantConfig::load(const std::string& path) {
                                   std::to_string(c.command_timeout) + ")");
   }
   auto hotswap = r.section("hotswap");
-  hotswap.number("request_window", &c.request_window, runtime::YamlReader::positive());
-  hotswap.number("blend_time", &c.blend_time, runtime::YamlReader::non_negative());
+  hotswap.number("request_window", &c.request_window, config::YamlReader::positive());
+  hotswap.number("blend_time", &c.blend_time, config::YamlReader::non_negative());
   hotswap.finish();
   r.finish();
   return c;

@@ -7,12 +7,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/yaml_reader.h"
 #include "common/convert/convert.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
-#include "common/runtime/yaml_config.h"
 
 namespace skyarm::components {
 
@@ -24,7 +24,7 @@ using runtime::Writer;
 
 ReferenceConfig ReferenceConfig::load(const std::string& path) {
   ReferenceConfig c;
-  runtime::YamlReader r(path);
+  config::YamlReader r(path);
   auto s = r.section("reference");
   s.string("source_id", &c.source_id);
   s.finish();

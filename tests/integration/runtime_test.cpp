@@ -1,9 +1,7 @@
-// Runtime pieces without the network: histogram percentiles, the timer's bookkeeping, strict
-// YAML errors, the waker, the startup wait's timeout message, message conversion checks.
+// Runtime pieces without the network: histogram percentiles, the timer's bookkeeping, the waker,
+// the startup wait's timeout message, message conversion checks.
 
 #include <cmath>
-#include <cstdio>
-#include <fstream>
 #include <limits>
 #include <thread>
 
@@ -12,7 +10,6 @@
 #include "common/convert/convert.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/startup.h"
-#include "common/runtime/yaml_config.h"
 #include "tests/integration/test_domain.h"
 
 namespace skyarm {
@@ -33,51 +30,6 @@ TEST(PeriodicTimer, AStallLongerThanTheCatchUpLimitSkipsTicksAndCountsThem) {
   const auto first = timer.wait_next();
   EXPECT_GE(first, 45);
   EXPECT_GE(timer.skipped_ticks(), 45u);
-}
-
-std::string write_temp(const std::string& text) {
-  char name[] = "/tmp/skyarm_yaml_XXXXXX";
-  const int fd = mkstemp(name);
-  close(fd);
-  std::ofstream(name) << text;
-  return name;
-}
-
-TEST(YamlReader, UnknownKeysWrongTypesAndBrokenRulesNameTheFileAndTheKey) {
-  const std::string path = write_temp("plant:\n  period: -1\n  extra: 3\nname: [1]\n");
-  runtime::YamlReader r(path);
-  auto plant = r.section("plant");
-  double period = 0.001;
-  try {
-    plant.number("period", &period, runtime::YamlReader::positive());
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.file(), path);
-    EXPECT_EQ(e.key(), "plant.period");
-    EXPECT_NE(e.problem().find("must be > 0"), std::string::npos);
-  }
-  try {
-    plant.finish();
-    FAIL();
-  } catch (const config::ConfigError& e) {
-    EXPECT_EQ(e.key(), "plant.extra");
-  }
-  std::string name;
-  EXPECT_THROW(r.string("name", &name), config::ConfigError);
-  std::remove(path.c_str());
-  EXPECT_THROW(runtime::YamlReader("/nonexistent.yaml"), config::ConfigError);
-}
-
-TEST(YamlReader, AbsentKeysKeepDefaultsAndVectorsAreSizeChecked) {
-  const std::string path = write_temp("v: [1, 2]\nn: .nan\n");
-  runtime::YamlReader r(path);
-  double x = 3.0;
-  r.number("absent", &x);
-  EXPECT_EQ(x, 3.0);
-  std::vector<double> v;
-  EXPECT_THROW(r.vector("v", &v, 3), config::ConfigError);
-  EXPECT_THROW(r.number("n", &x), config::ConfigError);
-  std::remove(path.c_str());
 }
 
 TEST(StartupWait, TimeoutNamesWhatIsMissing) {

@@ -11,8 +11,8 @@
 #include <gtest/gtest.h>
 
 #include "common/config/config_error.h"
+#include "common/config/yaml_reader.h"
 #include "common/runtime/scheduling.h"
-#include "common/runtime/yaml_config.h"
 
 namespace skyarm::runtime {
 namespace {
@@ -71,14 +71,14 @@ TEST(Scheduling, ConfigSectionIsStrictAndOptional) {
 
 TEST(Scheduling, EveryComponentConfigAcceptsTheCommonSection) {
   const std::string path = write_config("component", "scheduling:\n  policy: other\nplant:\n  duration: 1\n");
-  YamlReader r(path);
+  config::YamlReader r(path);
   auto p = r.section("plant");
   double d = 0;
   p.number("duration", &d);
   p.finish();
   EXPECT_NO_THROW(r.finish());
   // Only at the root: a nested 'scheduling' is still an unknown key.
-  YamlReader nested(write_config("nested", "plant:\n  scheduling: 1\n"));
+  config::YamlReader nested(write_config("nested", "plant:\n  scheduling: 1\n"));
   auto q = nested.section("plant");
   EXPECT_THROW(q.finish(), config::ConfigError);
 }

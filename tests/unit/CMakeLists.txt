@@ -1,6 +1,7 @@
 add_subdirectory(dynamics)
 add_subdirectory(control)
 add_subdirectory(sim)
+add_subdirectory(config)
 add_subdirectory(verify)
 add_subdirectory(mcap)
 add_subdirectory(monitor)

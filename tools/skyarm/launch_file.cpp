@@ -5,7 +5,6 @@
 
 #include <unistd.h>
 
-#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -17,11 +16,14 @@
 
 #include "common/config/config_error.h"
 #include "common/config/config_file.h"
+#include "common/config/yaml_reader.h"
 
 namespace skyarm::tools {
 namespace {
 
 using config::ConfigError;
+using config::node_kind;
+using config::YamlReader;
 namespace fs = std::filesystem;
 
 bool is_executable_file(const fs::path& path) {
@@ -47,29 +49,6 @@ std::string resolve_executable(const std::string& exe, const std::string& bin_di
   return {};
 }
 
-std::string node_kind(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Null: return "null";
-    case YAML::NodeType::Scalar: return "a scalar";
-    case YAML::NodeType::Sequence: return "a list";
-    case YAML::NodeType::Map: return "a map";
-    default: return "undefined";
-  }
-}
-
-void check_keys(const YAML::Node& map, const std::set<std::string>& allowed,
-                const std::string& file, const std::string& where) {
-  for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
-    if (allowed.count(key) == 0) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw ConfigError(file, where.empty() ? key : where + "." + key,
-                        "unknown key (allowed: " + list + ")");
-    }
-  }
-}
-
 std::string scalar(const YAML::Node& node, const std::string& file, const std::string& key) {
   if (!node.IsScalar()) {
     throw ConfigError(file, key, "expected a string or number, got " + node_kind(node));
@@ -77,26 +56,9 @@ std::string scalar(const YAML::Node& node, const std::string& file, const std::s
   return node.Scalar();
 }
 
-bool boolean(const YAML::Node& node, const std::string& file, const std::string& key) {
-  const std::string text = scalar(node, file, key);
-  if (text == "true" || text == "True" || text == "yes") return true;
-  if (text == "false" || text == "False" || text == "no") return false;
-  throw ConfigError(file, key, "expected true or false, got '" + text + "'");
-}
-
-double seconds(const YAML::Node& node, const std::string& file, const std::string& key) {
-  const std::string text = scalar(node, file, key);
-  std::size_t used = 0;
-  double value = 0.0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != text.size() || !std::isfinite(value) || value < 0.0) {
-    throw ConfigError(file, key, "expected a finite number of seconds >= 0, got '" + text + "'");
-  }
-  return value;
+/// grace_period, start_delay, stop_grace: seconds >= 0.
+YamlReader::NumberRule seconds() {
+  return [](double v) { return v >= 0.0 ? std::string() : std::string("must be >= 0 s"); };
 }
 
 bool valid_name(const std::string& name) {
@@ -197,23 +159,24 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     throw ConfigError(path, "(root)", "expected a map with a 'processes' list, got " +
                                           node_kind(root));
   }
-  check_keys(root, {"name", "description", "grace_period", "vars", "processes"}, path, "");
+  YamlReader r(path, "", root);
+  r.allow_only({"name", "description", "grace_period", "vars", "processes"});
 
   LaunchSpec spec;
   spec.file = path;
-  spec.name = root["name"] ? scalar(root["name"], path, "name")
-                           : fs::path(path).stem().string();
-  if (root["description"]) scalar(root["description"], path, "description");
-  if (root["grace_period"]) {
-    spec.grace_period_s = seconds(root["grace_period"], path, "grace_period");
-  }
+  spec.name = fs::path(path).stem().string();
+  r.string("name", &spec.name);
+  std::string description;
+  r.string("description", &description);
+  r.number("grace_period", &spec.grace_period_s, seconds());
 
   // Variables: built-ins, then command-line values, then the file's defaults in order.
   LaunchVariables vars;
   vars["domain"] = "0";
   vars["launch_dir"] = fs::absolute(path).parent_path().lexically_normal().string();
   for (const auto& kv : command_line_vars) vars[kv.first] = kv.second;
-  if (const YAML::Node file_vars = root["vars"]) {
+  const YAML::Node file_vars = r.raw("vars");
+  if (file_vars) {
     if (!file_vars.IsMap()) {
       throw ConfigError(path, "vars", "expected a map of name: value, got " + node_kind(file_vars));
     }
@@ -234,7 +197,6 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
   for (const auto& kv : command_line_vars) {
     const std::string& name = kv.first;
     if (name == "bin" || name == "launch_dir" || name == "domain" || name == "out") continue;
-    const YAML::Node file_vars = root["vars"];
     if ((file_vars && file_vars[name]) || text.find("${" + name + "}") != std::string::npos) continue;
     std::string declared;
     if (file_vars) {
@@ -245,7 +207,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
                           (declared.empty() ? "none" : declared) + ")");
   }
 
-  const YAML::Node processes = root["processes"];
+  const YAML::Node processes = r.raw("processes");
   if (!processes) throw ConfigError(path, "processes", "missing (a list of processes to start)");
   if (!processes.IsSequence() || processes.size() == 0) {
     throw ConfigError(path, "processes", "expected a non-empty list, got " + node_kind(processes));
@@ -256,11 +218,11 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     const YAML::Node node = processes[i];
     const std::string where = "processes[" + std::to_string(i) + "]";
     if (!node.IsMap()) throw ConfigError(path, where, "expected a map, got " + node_kind(node));
-    check_keys(node, {"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "enabled", "stop_grace"},
-               path, where);
+    YamlReader p(path, where, node);
+    p.allow_only({"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "enabled", "stop_grace"});
     LaunchProcess process;
-    if (!node["name"]) throw ConfigError(path, where + ".name", "missing");
-    process.name = scalar(node["name"], path, where + ".name");
+    if (!p.has("name")) throw ConfigError(path, where + ".name", "missing");
+    p.string("name", &process.name);
     if (!valid_name(process.name)) {
       throw ConfigError(path, where + ".name",
                         "'" + process.name + "' must be 1-64 characters of [A-Za-z0-9_.-]");
@@ -268,18 +230,21 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     if (!names.insert(process.name).second) {
       throw ConfigError(path, where + ".name", "duplicate process name '" + process.name + "'");
     }
-    if (node["enabled"]) {
+    if (p.has("enabled")) {
       // An optional process: `enabled: "${bridge}"` with `--set bridge=1` starts it.
       const std::string key = where + ".enabled";
-      const std::string text = substitute_variables(scalar(node["enabled"], path, key), vars, path, key);
+      std::string enabled;
+      p.string("enabled", &enabled);
+      const std::string text = substitute_variables(enabled, vars, path, key);
       if (text == "0" || text == "false" || text == "False" || text == "no") continue;
       if (text != "1" && text != "true" && text != "True" && text != "yes") {
         throw ConfigError(path, key, "expected true or false (or 1 or 0), got '" + text + "'");
       }
     }
-    if (!node["executable"]) throw ConfigError(path, where + ".executable", "missing");
-    const std::string exe = substitute_variables(
-        scalar(node["executable"], path, where + ".executable"), vars, path, where + ".executable");
+    if (!p.has("executable")) throw ConfigError(path, where + ".executable", "missing");
+    std::string executable;
+    p.string("executable", &executable);
+    const std::string exe = substitute_variables(executable, vars, path, where + ".executable");
     process.executable = resolve_executable(exe, bin_dir);
     if (process.executable.empty()) {
       throw ConfigError(path, where + ".executable",
@@ -289,7 +254,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
                                        " or PATH"
                                  : std::string{}));
     }
-    if (const YAML::Node args = node["args"]) {
+    if (const YAML::Node args = p.raw("args")) {
       if (!args.IsSequence()) {
         throw ConfigError(path, where + ".args", "expected a list, got " + node_kind(args));
       }
@@ -298,7 +263,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
         process.args.push_back(substitute_variables(scalar(args[a], path, key), vars, path, key));
       }
     }
-    if (const YAML::Node env = node["env"]) {
+    if (const YAML::Node env = p.raw("env")) {
       if (!env.IsMap()) {
         throw ConfigError(path, where + ".env", "expected a map NAME: value, got " + node_kind(env));
       }
@@ -313,15 +278,9 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
       }
     }
     check_input_files(process, path, where, vars.at("launch_dir"));
-    if (node["exit_ends_launch"]) {
-      process.exit_ends_launch = boolean(node["exit_ends_launch"], path, where + ".exit_ends_launch");
-    }
-    if (node["start_delay"]) {
-      process.start_delay_s = seconds(node["start_delay"], path, where + ".start_delay");
-    }
-    if (node["stop_grace"]) {
-      process.stop_grace_s = seconds(node["stop_grace"], path, where + ".stop_grace");
-    }
+    p.boolean("exit_ends_launch", &process.exit_ends_launch);
+    p.number("start_delay", &process.start_delay_s, seconds());
+    p.number("stop_grace", &process.stop_grace_s, seconds());
     spec.processes.push_back(std::move(process));
   }
   return spec;

@@ -1,0 +1,118 @@
+#pragma once
+/// @file
+/// Strict YAML reading for every configuration file SkyArm reads by key (component configs, the
+/// monitor's config, launch files): every key must be known, every value typed and checked, and
+/// every problem throws config::ConfigError(file, key, problem) (exit code 2).
+///
+///     YamlReader r(path);                 // throws ConfigError if unreadable / not a map
+///     auto plant = r.section("plant");    // optional section (absent = defaults)
+///     plant.number("period", &cfg.period, YamlReader::positive());
+///     plant.finish();                     // unknown keys in "plant" -> ConfigError
+///     r.finish();
+///
+/// Keys are reported with their full dotted path ("plant.stale.hold_after"). A quoted value is a
+/// string: `period: "0.001"` is not a number.
+///
+/// The value rules are also free functions (parse_number, ...), for readers whose values are not
+/// YAML scalars as written (a launch file substitutes `${var}` into its strings first).
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+#include "common/config/config_error.h"
+
+namespace skyarm::config {
+
+class YamlReader {
+ public:
+  /// A rule on a number: returns an empty string if fine, else the rule it broke ("must be > 0").
+  using NumberRule = std::function<std::string(double)>;
+
+  /// Loads `path` through config::load_yaml_file (a missing, directory, empty or cut-off file is
+  /// a ConfigError naming it, `what` the kind of file); the document must be a map.
+  explicit YamlReader(const std::string& path, const std::string& what = "configuration file");
+
+  /// A reader over an already parsed map (text that is not a file of its own, or a file its
+  /// caller had to read itself): `origin` names it in errors, `prefix` is the dotted key of `map`
+  /// ("" for a document's root). `map` not a map: ConfigError(origin, prefix, ...).
+  YamlReader(std::string origin, std::string prefix, YAML::Node map);
+
+  /// Optional sub-map. Absent or empty (`plant:` alone): a reader over an empty map. Present but
+  /// not a map: ConfigError.
+  YamlReader section(const std::string& key);
+
+  /// Each reads `key` if present (leaving `*out` at its default otherwise), checks type and rule.
+  void number(const std::string& key, double* out, const NumberRule& rule = {});
+  void integer(const std::string& key, long long* out, long long min, long long max);
+  void integer(const std::string& key, int* out, int min, int max);
+  void boolean(const std::string& key, bool* out);
+  /// Any scalar, as written (a number is taken as its text).
+  void string(const std::string& key, std::string* out,
+              const std::vector<std::string>& choices = {});
+  /// A list of numbers of exactly `size` entries.
+  void vector(const std::string& key, std::vector<double>* out, std::size_t size,
+              const NumberRule& rule = {});
+
+  /// A list of whole numbers in [min, max], of any length.
+  void integers(const std::string& key, std::vector<int>* out, int min, int max);
+
+  /// The node of `key` as it is (undefined when absent), for structures the accessors above do
+  /// not cover (a map of free names, a list of maps); `key` counts as consumed.
+  YAML::Node raw(const std::string& key);
+
+  bool has(const std::string& key) const;
+
+  /// Throws ConfigError for the first key of this map not in `keys`, before anything is read:
+  /// for a reader whose later errors would otherwise hide a misspelt key.
+  void allow_only(const std::vector<std::string>& keys) const;
+
+  /// Throws ConfigError for the first key of this map that no accessor consumed. At the root,
+  /// the sections in common_sections() count as consumed: the common code reads them.
+  void finish() const;
+
+  /// Root-level sections every component config may have, read by runtime::run_component
+  /// (common/runtime/scheduling.h: "scheduling"), not by the component's own reader.
+  static const std::vector<std::string>& common_sections();
+
+  const std::string& file() const { return file_; }
+  std::string path_of(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+
+  /// Rules.
+  static NumberRule positive();
+  static NumberRule non_negative();
+  static NumberRule at_least(double min);
+  static NumberRule in_range(double min, double max);  ///< inclusive
+
+ private:
+  [[noreturn]] void fail(const std::string& key, const std::string& problem) const;
+  YAML::Node get(const std::string& key);
+  /// The scalar text of `n` for a number or boolean; fails if `n` is not a plain scalar.
+  std::string unquoted(const std::string& key, const YAML::Node& n, const std::string& expected) const;
+
+  std::string file_;
+  std::string prefix_;
+  YAML::Node node_;
+  std::shared_ptr<std::set<std::string>> consumed_;
+};
+
+/// The value rules, shared by every reader.
+
+/// A decimal number, the whole text ("0.5", "-3", "1e-3"; YAML's ".inf", ".nan" and their
+/// spellings, which the readers then reject as not finite). No hexadecimal, no C "inf"/"nan",
+/// no surrounding space. nullopt otherwise.
+std::optional<double> parse_number(const std::string& text);
+
+/// A decimal whole number in the range of long long, the whole text ("42", "-1", "+7"); no
+/// leading-zero octal or hexadecimal. nullopt otherwise.
+std::optional<long long> parse_integer(const std::string& text);
+
+/// "null", "a scalar", "a list", "a map": what a node is, for messages.
+std::string node_kind(const YAML::Node& node);
+
+}  // namespace skyarm::config
