@@ -67,6 +67,16 @@ std::optional<long long> parse_integer(const std::string& text) {
   return v;
 }
 
+std::optional<bool> parse_boolean(const std::string& text) {
+  if (text == "true" || text == "True" || text == "TRUE") return true;
+  if (text == "false" || text == "False" || text == "FALSE") return false;
+  return std::nullopt;
+}
+
+std::string boolean_problem(const std::string& text) {
+  return "expected true or false, got '" + text + "' (a boolean is true, True, TRUE, false, False or FALSE)";
+}
+
 std::string node_kind(const YAML::Node& node) {
   switch (node.Type()) {
     case YAML::NodeType::Null: return "null";
@@ -158,11 +168,9 @@ void YamlReader::boolean(const std::string& key, bool* out) {
   YAML::Node n = get(key);
   if (!n) return;
   const std::string text = unquoted(key, n, "true or false");
-  try {
-    *out = n.as<bool>();
-  } catch (const YAML::Exception&) {
-    fail(key, "expected true or false, got '" + text + "'");
-  }
+  const std::optional<bool> v = parse_boolean(text);
+  if (!v) fail(key, boolean_problem(text));
+  *out = *v;
 }
 
 void YamlReader::string(const std::string& key, std::string* out,

@@ -112,6 +112,17 @@ std::optional<double> parse_number(const std::string& text);
 /// leading-zero octal or hexadecimal. nullopt otherwise.
 std::optional<long long> parse_integer(const std::string& text);
 
+/// The one boolean rule of every configuration file, launch file and latency-injection spec
+/// (docs/architecture.md, "Configuration and deployment"): YAML 1.2's core schema, `true`,
+/// `True`, `TRUE` and `false`, `False`, `FALSE`, the whole text. Nothing else: not YAML 1.1's
+/// yes/no, on/off, y/n (a country code `NO` or an answer `n` that turns into false), not 1/0.
+/// nullopt otherwise.
+std::optional<bool> parse_boolean(const std::string& text);
+
+/// The problem text for `text` refused by parse_boolean: "expected true or false, got 'yes'
+/// (...)", naming the accepted spellings.
+std::string boolean_problem(const std::string& text);
+
 /// "null", "a scalar", "a list", "a map": what a node is, for messages.
 std::string node_kind(const YAML::Node& node);
 

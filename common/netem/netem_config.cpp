@@ -3,8 +3,11 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 #include <set>
 #include <sstream>
+
+#include "common/config/yaml_reader.h"
 
 namespace skyarm::netem {
 namespace {
@@ -73,12 +76,6 @@ double parse_loss(const std::string& source, const std::string& value) {
   loss *= scale;
   if (loss < 0.0 || loss > 1.0) fail(source, "loss", "value " + quoted(value) + " " + rule);
   return loss;
-}
-
-bool parse_bool(const std::string& value, bool& out) {
-  if (value == "true" || value == "1" || value == "yes") { out = true; return true; }
-  if (value == "false" || value == "0" || value == "no") { out = false; return true; }
-  return false;
 }
 
 /// dotted quad, each octet 0..255, no leading '+', at most 3 digits.
@@ -227,9 +224,10 @@ NetemConfig parse_netem_spec(const std::string& spec, const std::string& source)
       }
       config.seed = seed;
     } else if (key == "reorder") {
-      if (!parse_bool(value, config.reorder)) {
-        fail(source, key, "value " + quoted(value) + " must be true or false");
-      }
+      // The booleans of every configuration file (config::parse_boolean).
+      const std::optional<bool> reorder = skyarm::config::parse_boolean(value);
+      if (!reorder) fail(source, key, "value " + quoted(value) + " must be true or false (or True, TRUE, False, FALSE)");
+      config.reorder = *reorder;
     } else if (key == "limit") {
       config.limit_datagrams = parse_count(source, key, value);
     } else if (key == "limit_bytes") {

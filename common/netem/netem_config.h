@@ -27,6 +27,8 @@
 /// Durations are a non-negative decimal number with a unit: ns, us, ms or s (e.g. 5ms, 0.5ms,
 /// 250us). A bare number is rejected (the unit is the most common typo). delay + jitter must
 /// not exceed 60 s (larger values are typos: the participant lease is 20 s).
+/// `reorder` is a boolean as in every configuration file (config::parse_boolean: true, True,
+/// TRUE, false, False, FALSE; not 1/0 or yes/no).
 ///
 /// Example: `delay=5ms,jitter=1ms,dist=normal,loss=0.02,dst=127.0.0.1:7412,seed=1`.
 

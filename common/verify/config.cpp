@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -18,6 +19,7 @@
 #include "common/config/config_error.h"
 #include "common/config/config_file.h"
 #include "common/config/scenario_loader.h"
+#include "common/config/yaml_reader.h"
 
 namespace skyarm::verify {
 
@@ -100,10 +102,10 @@ class Reader {
     return node.Scalar();
   }
   bool boolean(const YAML::Node& node, const std::string& key) const {
-    const std::string s = node.IsScalar() ? node.Scalar() : "";
-    if (s == "true") return true;
-    if (s == "false") return false;
-    fail(key, "expected true or false");
+    if (!node.IsScalar() || node.Tag() == "!") fail(key, "expected true or false");
+    const std::optional<bool> v = config::parse_boolean(node.Scalar());
+    if (!v) fail(key, config::boolean_problem(node.Scalar()));
+    return *v;
   }
   const std::string& file() const { return file_; }
 

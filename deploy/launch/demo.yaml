@@ -5,7 +5,7 @@
 #
 #   build/bin/skyarm launch deploy/launch/demo.yaml --out out/distributed [--domain N]
 #       [--set law=aftsmc] [--set participant_profile=skyarm_participant_udp]
-#       [--set bridge=1 [--set bridge_port=8765]]   # live Foxglove view (docs/bridge.md)
+#       [--set bridge=true [--set bridge_port=8765]]   # live Foxglove view (docs/bridge.md)
 #
 # The plant runs the scenario's duration, publishes SIM_SHUTDOWN and exits; the logger then
 # writes its outputs (and the MCAP recording of every topic, <out>/run.mcap) and its exit ends
@@ -38,8 +38,8 @@ vars:
   mode: realtime
   startup_timeout: "30"
   log_level: info
-  # The Foxglove WebSocket bridge (components/bridge/node.h): off unless --set bridge=1.
-  bridge: "0"
+  # The Foxglove WebSocket bridge (components/bridge/node.h): off unless --set bridge=true.
+  bridge: "false"
   bridge_port: "8765"
   bridge_address: 127.0.0.1
   # The plant's first step waits for every reader of the state (observer, reference,

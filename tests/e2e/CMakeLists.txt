@@ -99,7 +99,7 @@ add_dependencies(bridge_demand_e2e_test bridge)
 skyarm_add_test(bridge_security_e2e_test SOURCES bridge_security_test.cpp
   LIBS skyarm_runtime skyarm_recording OpenSSL::Crypto LABELS e2e TIMEOUT 120)
 add_dependencies(bridge_security_e2e_test skyarm bridge)
-add_dependencies(launch_file_test bridge)  # demo.yaml with --set bridge=1
+add_dependencies(launch_file_test bridge)  # demo.yaml with --set bridge=true
 
 # The compose demo on a real Docker engine (docker/README.md): the image from this build's
 # executables, the run, the failover after `docker-compose stop controller`, the promise and the

@@ -93,7 +93,7 @@ TEST(LoadLaunchFile, EnabledLeavesAnOptionalProcessOutAndRejectsANonBoolean) {
   test::TempDir dir;
   const std::string file = dir.file("l.yaml", R"(
 vars:
-  extra: "0"
+  extra: "false"
 processes:
   - {name: a, executable: sh}
   - {name: b, executable: /nonexistent/not-checked-when-disabled, enabled: "${extra}"}
@@ -101,7 +101,7 @@ processes:
   EXPECT_EQ(load_launch_file(file, {}).processes.size(), 1u);
   const std::string on = dir.file("on.yaml", "processes:\n  - {name: a, executable: sh}\n"
                                              "  - {name: b, executable: sh, enabled: \"${extra}\"}\n");
-  EXPECT_EQ(load_launch_file(on, {{"extra", "1"}}).processes.size(), 2u);
+  EXPECT_EQ(load_launch_file(on, {{"extra", "true"}}).processes.size(), 2u);
   try {
     load_launch_file(on, {{"extra", "maybe"}});
     FAIL() << "no error";
@@ -109,14 +109,55 @@ processes:
     EXPECT_EQ(e.key(), "processes[1].enabled");
     EXPECT_NE(e.problem().find("'maybe'"), std::string::npos) << e.problem();
   }
-  // demo.yaml: the bridge only with --set bridge=1.
+  // demo.yaml: the bridge only with --set bridge=true.
   const std::string demo = std::string(SKYARM_SOURCE_DIR) + "/deploy/launch/demo.yaml";
-  const LaunchVariables vars{{"bin", std::string(SKYARM_BINARY_DIR) + "/bin"}, {"out", "/tmp/x"}, {"bridge", "1"}};
+  const LaunchVariables vars{{"bin", std::string(SKYARM_BINARY_DIR) + "/bin"}, {"out", "/tmp/x"}, {"bridge", "true"}};
   const LaunchSpec with = load_launch_file(demo, vars);
   ASSERT_EQ(with.processes.size(), 7u);
   bool has_bridge = false;
   for (const auto& p : with.processes) has_bridge = has_bridge || p.name == "bridge";
   EXPECT_TRUE(has_bridge);
+}
+
+// The booleans of every configuration file (config::parse_boolean), in the file and through
+// --set: YAML 1.2's true/false in three cases, nothing else (1/0 included).
+TEST(LoadLaunchFile, BooleansTakeTheOneRuleInTheFileAndThroughSet) {
+  test::TempDir dir;
+  const std::string on = dir.file("on.yaml", "processes:\n  - {name: a, executable: sh}\n"
+                                             "  - {name: b, executable: sh, enabled: \"${extra}\"}\n");
+  for (const char* yes : {"true", "True", "TRUE"}) {
+    EXPECT_EQ(load_launch_file(on, {{"extra", yes}}).processes.size(), 2u) << yes;
+  }
+  for (const char* no : {"false", "False", "FALSE"}) {
+    EXPECT_EQ(load_launch_file(on, {{"extra", no}}).processes.size(), 1u) << no;
+  }
+  for (const char* bad : {"1", "0", "yes", "no", "on", "off", "y", "n", "tRUE", ""}) {
+    try {
+      load_launch_file(on, {{"extra", bad}});
+      ADD_FAILURE() << "accepted --set extra=" << bad;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), "processes[1].enabled");
+      EXPECT_NE(e.problem().find("expected true or false, got '" + std::string(bad) + "'"), std::string::npos)
+          << e.problem();
+    }
+  }
+  int n = 0;
+  for (const char* yes : {"true", "True", "TRUE"}) {
+    const std::string f = dir.file("ends" + std::to_string(n++) + ".yaml",
+                                   "processes:\n  - {name: a, executable: sh, exit_ends_launch: " + std::string(yes) + "}\n");
+    EXPECT_TRUE(load_launch_file(f, {}).processes[0].exit_ends_launch) << yes;
+  }
+  for (const char* bad : {"yes", "on", "1", "\"true\""}) {
+    const std::string f = dir.file("ends" + std::to_string(n++) + ".yaml",
+                                   "processes:\n  - {name: a, executable: sh, exit_ends_launch: " + std::string(bad) + "}\n");
+    try {
+      load_launch_file(f, {});
+      ADD_FAILURE() << "accepted exit_ends_launch: " << bad;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), "processes[0].exit_ends_launch");
+      EXPECT_NE(e.problem().find("expected true or false"), std::string::npos) << e.problem();
+    }
+  }
 }
 
 }  // namespace

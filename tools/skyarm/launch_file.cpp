@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -231,15 +232,16 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
       throw ConfigError(path, where + ".name", "duplicate process name '" + process.name + "'");
     }
     if (p.has("enabled")) {
-      // An optional process: `enabled: "${bridge}"` with `--set bridge=1` starts it.
+      // An optional process: `enabled: "${bridge}"` with `--set bridge=true` starts it. The value
+      // is text after substitution, so it takes config::parse_boolean's spellings whether it was
+      // written in the file or came from the command line.
       const std::string key = where + ".enabled";
       std::string enabled;
       p.string("enabled", &enabled);
       const std::string text = substitute_variables(enabled, vars, path, key);
-      if (text == "0" || text == "false" || text == "False" || text == "no") continue;
-      if (text != "1" && text != "true" && text != "True" && text != "yes") {
-        throw ConfigError(path, key, "expected true or false (or 1 or 0), got '" + text + "'");
-      }
+      const std::optional<bool> on = config::parse_boolean(text);
+      if (!on) throw ConfigError(path, key, config::boolean_problem(text));
+      if (!*on) continue;
     }
     if (!p.has("executable")) throw ConfigError(path, where + ".executable", "missing");
     std::string executable;

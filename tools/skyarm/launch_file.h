@@ -17,8 +17,8 @@
 ///         exit_ends_launch: false      # optional; true: its exit with status 0 ends the launch
 ///                                      #   (the others are stopped, exit 0)
 ///         start_delay: 0.5             # optional, s after the launch starts (default 0)
-///         enabled: "${bridge}"         # optional, substituted: true|1 (default) starts it,
-///                                      #   false|0 leaves it out (its executable is not checked)
+///         enabled: "${bridge}"         # optional, substituted: true (default) starts it, false
+///                                      #   leaves it out (its executable is not checked)
 ///         stop_grace: 30               # optional, s between SIGTERM and SIGKILL for this process
 ///                                      #   (default: grace_period; for a process that writes
 ///                                      #   outputs at exit, e.g. the logger's plots)
@@ -29,6 +29,9 @@
 /// (only when given by `--out` or `vars`). `vars` entries are evaluated in file order and may
 /// use built-ins, command-line values and earlier entries. A command-line value always wins.
 /// An undefined variable is an error naming the key where it was used.
+///
+/// Booleans (`exit_ends_launch`, `enabled` after substitution) are those of every configuration
+/// file, config::parse_boolean: true, True, TRUE, false, False, FALSE; not 1/0, not yes/no.
 ///
 /// Executable resolution: a name without '/' is looked up first in `bin` (the project's own
 /// executables, so a launch never picks up a stale installed copy), then in PATH; a name with

@@ -109,6 +109,12 @@ TEST(NetemSpec, BadFieldsAreRejectedNamingTheFieldAndTheRule) {
   expect_rejected("dst=*", "dst", "selects nothing");
   expect_rejected("seed=-1", "seed", "unsigned 64-bit");
   expect_rejected("reorder=maybe", "reorder", "true or false");
+  // The booleans of every configuration file (config::parse_boolean): no 1/0, no yes/no.
+  for (const char* bad : {"reorder=1", "reorder=0", "reorder=yes", "reorder=no", "reorder=on"}) {
+    expect_rejected(bad, "reorder", "true or false");
+  }
+  EXPECT_FALSE(parse_netem_spec("reorder=FALSE").reorder);
+  EXPECT_TRUE(parse_netem_spec("reorder=True").reorder);
   expect_rejected("limit=0", "limit", "positive integer");
   expect_rejected("limit_bytes=1k", "limit_bytes", "positive integer");
   expect_rejected("delay=1ms,delay=2ms", "delay", "more than once");

@@ -1,5 +1,5 @@
 // config::YamlReader: strict reading by key, the errors naming the file and the dotted key, and
-// the value rules every reader shares (parse_number, parse_integer).
+// the value rules every reader shares (parse_number, parse_integer, parse_boolean).
 
 #include <unistd.h>
 
@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -155,6 +156,38 @@ TEST(YamlReader, AParsedMapIsReadUnderItsPrefix) {
     EXPECT_EQ(e.key(), "monitor.window_s");
   }
   EXPECT_THROW(YamlReader("x", "monitor", YAML::Load("[1, 2]")), ConfigError);
+}
+
+// A component config's booleans (config::parse_boolean): YAML 1.2's core schema, nothing of
+// YAML 1.1's yes/no/on/off/y/n (yaml-cpp's own as<bool> takes those), no 1/0, no quoted text.
+TEST(YamlReader, BooleansAreTrueOrFalseInThreeCasesAndNothingElse) {
+  for (const auto& [text, want] : std::vector<std::pair<std::string, bool>>{
+           {"true", true}, {"True", true}, {"TRUE", true}, {"false", false}, {"False", false}, {"FALSE", false}}) {
+    const std::string path = write_temp("plant:\n  publish_acceleration: " + text + "\n");
+    YamlReader r(path);
+    bool b = !want;
+    r.section("plant").boolean("publish_acceleration", &b);
+    EXPECT_EQ(b, want) << text;
+    std::remove(path.c_str());
+  }
+  for (const std::string bad : {"yes", "no", "on", "off", "y", "n", "Yes", "NO", "1", "0", "tRUE", "\"true\"", "[true]"}) {
+    const ConfigError e = error_of("plant:\n  publish_acceleration: " + bad + "\n", [](YamlReader& r) {
+      bool b = false;
+      r.section("plant").boolean("publish_acceleration", &b);
+    });
+    EXPECT_EQ(e.key(), "plant.publish_acceleration") << bad;
+    EXPECT_NE(e.problem().find("expected true or false"), std::string::npos) << bad << ": " << e.problem();
+  }
+}
+
+TEST(ValueRules, BooleansAndTheirMessage) {
+  EXPECT_EQ(parse_boolean("TRUE"), true);
+  EXPECT_EQ(parse_boolean("False"), false);
+  for (const char* bad : {"", "yes", "No", "ON", "off", "y", "N", "1", "0", " true", "true ", "tRue"}) {
+    EXPECT_FALSE(parse_boolean(bad).has_value()) << "'" << bad << "'";
+  }
+  EXPECT_EQ(boolean_problem("yes"),
+            "expected true or false, got 'yes' (a boolean is true, True, TRUE, false, False or FALSE)");
 }
 
 TEST(ValueRules, NumbersAreDecimalTextAsAWhole) {

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <unistd.h>
 
@@ -766,6 +768,25 @@ TEST_F(MonitorConfigFile, ValuesAndShortTopicNamesAreRead) {
   const MonitorConfig c = MonitorConfig::load(path_);
   EXPECT_DOUBLE_EQ(c.tracking_operational_tolerance, 0.2);
   EXPECT_EQ(c.required_topics, (std::vector<std::string>{kStateTopic, kCommandTopic}));
+}
+
+// The booleans of every configuration file (config::parse_boolean).
+TEST_F(MonitorConfigFile, CheckDeadlinesTakesTheOneBooleanRule) {
+  for (const auto& [text, want] : std::vector<std::pair<std::string, bool>>{
+           {"true", true}, {"True", true}, {"TRUE", true}, {"false", false}, {"False", false}, {"FALSE", false}}) {
+    write("monitor:\n  check_deadlines: " + text + "\n");
+    EXPECT_EQ(MonitorConfig::load(path_).check_deadlines, want) << text;
+  }
+  for (const std::string bad : {"yes", "no", "on", "off", "y", "n", "1", "0", "\"false\""}) {
+    write("monitor:\n  check_deadlines: " + bad + "\n");
+    try {
+      MonitorConfig::load(path_);
+      ADD_FAILURE() << "accepted check_deadlines: " << bad;
+    } catch (const config::ConfigError& e) {
+      EXPECT_EQ(e.key(), "monitor.check_deadlines") << bad;
+      EXPECT_NE(e.problem().find("expected true or false"), std::string::npos) << e.problem();
+    }
+  }
 }
 
 TEST_F(MonitorConfigFile, BadInputIsAConfigErrorNamingTheKey) {

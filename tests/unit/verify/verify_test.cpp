@@ -207,6 +207,16 @@ TEST(VerifyShard, ParseShardRejectsOutOfRangeAndMalformed) {
   EXPECT_EQ(covered, 100);
 }
 
+// The booleans of every configuration file (config::parse_boolean).
+TEST_F(VerifyTest, BooleansTakeTheOneRule) {
+  EXPECT_TRUE(config("runs: 4\ncompensation: TRUE\n").compensation);
+  EXPECT_FALSE(config("runs: 4\nobserver_delayed: False\n").observer_delayed);
+  for (const char* bad : {"yes", "on", "1", "\"true\""}) {
+    const std::string e = error_of("runs: 4\ncompensation: " + std::string(bad) + "\n");
+    EXPECT_NE(e.find("compensation: expected true or false"), std::string::npos) << bad << " -> " << e;
+  }
+}
+
 TEST_F(VerifyTest, CsvRowsRoundTripExactly) {
   const VerifyConfig c = config(kBatch);
   const RunRow row = evaluate_run(c, 1);
