@@ -15,6 +15,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/config/config_file.h"
+#include "common/dynamics/validation_error.h"
 
 namespace skyarm::config {
 
@@ -183,17 +184,6 @@ class Reader {
   std::string file_;
 };
 
-/// "observer.Tc1 = -1: must be > 0" -> key "observer.Tc1"; falls back to `fallback`.
-std::string key_of_message(const std::string& message, const std::string& fallback) {
-  const std::size_t eq = message.find(" = ");
-  if (eq == std::string::npos) return fallback;
-  std::string key = message.substr(0, eq);
-  const std::size_t paren = key.find(" (");
-  if (paren != std::string::npos) key = key.substr(0, paren);
-  if (key.empty() || key.find(' ') != std::string::npos) return fallback;
-  return key;
-}
-
 void read_model(const Reader& r, const YAML::Node& node, dynamics::ModelParams* m) {
   const std::string sec = "model";
   r.expect_map(node, sec, {"gravity", "airframe_mass", "airframe_inertia", "link_mass",
@@ -349,13 +339,11 @@ sim::Scenario read_scenario(const Reader& r, const YAML::Node& root) {
 
   try {
     s.validate();
+  } catch (const dynamics::ValidationError& e) {
+    // The key a rule names is the file's key: "observer.Tc1", problem "value -1: must be > 0".
+    r.fail(e.key(), e.value().empty() ? e.rule() : "value " + e.value() + ": " + e.rule());
   } catch (const std::invalid_argument& e) {
-    // "observer.Tc1 = -1: must be > 0" -> key "observer.Tc1", problem "value -1: must be > 0".
-    const std::string message = e.what();
-    const std::string key = key_of_message(message, "scenario");
-    const std::size_t eq = message.find(" = ");
-    const bool keyed = eq != std::string::npos && message.compare(0, key.size(), key) == 0;
-    r.fail(key, keyed ? "value " + message.substr(eq + 3) : message);
+    r.fail("scenario", e.what());  // a rule that names no key
   }
   return s;
 }

@@ -1,7 +1,7 @@
 /// @file
 /// Validation of the observer and controller parameters (docs/algorithm.md §5).
 ///
-/// Every rule throws std::invalid_argument with the message
+/// Every rule throws dynamics::ValidationError (a std::invalid_argument) with the message
 /// `<prefix>.<key> = <value>: must be <rule>`; exponent ratios are reported under the pair of
 /// keys that forms them (`observer.p1/q1 = 1.5: l must be in (0, 1)`). Each key is first
 /// checked to be finite, then against its rule, in declaration order, so the first violated
@@ -11,7 +11,8 @@
 
 #include <charconv>
 #include <cmath>
-#include <stdexcept>
+
+#include "common/dynamics/validation_error.h"
 
 namespace skyarm::control {
 namespace {
@@ -24,7 +25,7 @@ std::string format_value(double value) {
 
 [[noreturn]] void fail(const std::string& prefix, const std::string& key, double value,
                        const std::string& rule) {
-  throw std::invalid_argument(prefix + "." + key + " = " + format_value(value) + ": " + rule);
+  throw dynamics::ValidationError(prefix + "." + key, format_value(value), rule);
 }
 
 void require_finite(const std::string& prefix, const std::string& key, double value) {

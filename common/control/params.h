@@ -1,8 +1,9 @@
 #pragma once
 /// @file
 /// Parameters of the observer and the controllers, validated at construction against
-/// docs/algorithm.md §5. A violated rule throws std::invalid_argument whose message names the key,
-/// the value and the rule, e.g. `controller.Tc2 = -1: must be > 0`. The paper's parity
+/// docs/algorithm.md §5. A violated rule throws dynamics::ValidationError
+/// (common/dynamics/validation_error.h, a std::invalid_argument) carrying the key, the value and
+/// the rule; its message is `controller.Tc2 = -1: must be > 0`. The paper's parity
 /// conditions on exponents are not needed with sig^a; they are returned as warnings.
 
 #include <string>
@@ -27,7 +28,7 @@ struct ObserverParams {
   ObserverMode mode = ObserverMode::kMeasuredAcceleration;
 
   double l() const { return p1 / q1; }
-  /// Throws std::invalid_argument (prefix names the YAML section, e.g. "observer").
+  /// Throws dynamics::ValidationError (prefix names the YAML section, e.g. "observer").
   void validate(const std::string& prefix = "observer") const;
   /// Parity warnings (p1 even, q1 odd) and, when `delta_dot_bound` >= 0 is known,
   /// `sigma` below it.

@@ -7,6 +7,7 @@
 #include <type_traits>
 
 #include "common/dynamics/inertia_blocks.h"
+#include "common/dynamics/validation_error.h"
 
 namespace skyarm::dynamics {
 
@@ -28,7 +29,7 @@ std::string format_number(double value) {
 }
 
 [[noreturn]] void fail(const std::string& key, double value, const std::string& rule) {
-  throw std::invalid_argument(key + " = " + format_number(value) + ": " + rule);
+  throw ValidationError(key, format_number(value), rule);
 }
 
 void require_finite(const std::string& key, double value) {

@@ -42,8 +42,9 @@ struct ModelParams {
   std::array<Eigen::Vector3d, kNumJoints> link_inertia{Eigen::Vector3d(0.0, 0.001, 0.001),
                                                        Eigen::Vector3d(0.0, 0.001, 0.001)};
 
-  /// Throws std::invalid_argument naming the key, the value and the rule (docs/algorithm.md §5):
-  /// masses and lengths > 0, inertias >= 0 (airframe inertias > 0), gravity >= 0, all finite.
+  /// Throws ValidationError (validation_error.h) naming the key, the value and the rule
+  /// (docs/algorithm.md §5): masses and lengths > 0, inertias >= 0 (airframe inertias > 0),
+  /// gravity >= 0, all finite.
   void validate() const;
 
   /// A copy with every mass scaled by `mass_scale` and every inertia by `inertia_scale`

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/dynamics/validation_error.h"
+
 namespace skyarm::dynamics {
 
 namespace {
@@ -21,15 +23,14 @@ std::string format_number(double value) {
 
 void PlantOptions::validate() const {
   if (substeps < 1) {
-    throw std::invalid_argument("plant.substeps = " + std::to_string(substeps) + ": must be >= 1");
+    throw ValidationError("plant.substeps", std::to_string(substeps), "must be >= 1");
   }
   for (int i = 0; i < kDof; ++i) {
     const double limit = actuator_limit(i);
     // +infinity is allowed and means "no limit"; NaN compares false and is rejected here.
     if (!(limit > 0.0)) {
-      throw std::invalid_argument("plant.actuator_limit[" + std::to_string(i) + "] (" +
-                                  kCoordinateNames[i] + ") = " + format_number(limit) +
-                                  ": must be > 0 (inf = no limit)");
+      throw ValidationError("plant.actuator_limit[" + std::to_string(i) + "]", format_number(limit),
+                            "must be > 0 (inf = no limit)", kCoordinateNames[i]);
     }
   }
 }

@@ -21,7 +21,7 @@ struct PlantOptions {
   int substeps = 4;  ///< RK4 steps per control period, >= 1
   /// Per-coordinate bound on |u| (generalized force). Infinity = no limit (the paper).
   VectorN actuator_limit = VectorN::Constant(std::numeric_limits<double>::infinity());
-  void validate() const;  ///< throws std::invalid_argument naming the key and the value
+  void validate() const;  ///< throws ValidationError (validation_error.h): key, value, rule
 };
 
 struct PlantState {

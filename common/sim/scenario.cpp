@@ -4,22 +4,24 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/dynamics/validation_error.h"
+
 namespace skyarm::sim {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& key, double value, const std::string& rule) {
-  std::ostringstream msg;
-  msg.precision(17);
-  msg << key << " = " << value << ": " << rule;
-  throw std::invalid_argument(msg.str());
+[[noreturn]] void fail(const std::string& key, double value, const std::string& rule,
+                       const std::string& label = "") {
+  std::ostringstream text;
+  text.precision(17);
+  text << value;
+  throw dynamics::ValidationError(key, text.str(), rule, label);
 }
 
 void require_finite(const std::string& key, const VectorN& v) {
   for (int i = 0; i < kDof; ++i) {
     if (!std::isfinite(v[i])) {
-      fail(key + "[" + std::to_string(i) + "] (" + dynamics::kCoordinateNames[i] + ")", v[i],
-           "must be finite");
+      fail(key + "[" + std::to_string(i) + "]", v[i], "must be finite", dynamics::kCoordinateNames[i]);
     }
   }
 }

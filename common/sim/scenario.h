@@ -58,7 +58,7 @@ struct Scenario {
   /// The true plant's parameters: the nominal ones scaled by model_error.
   dynamics::ModelParams true_model_params() const;
 
-  /// Throws std::invalid_argument naming the dotted key, the value and the rule: duration and
+  /// Throws dynamics::ValidationError naming the dotted key, the value and the rule: duration and
   /// control period finite and > 0 with duration >= control period and duration / h within
   /// 1e-9 of an integer; every part's own validate() (model, scaled model, plant options,
   /// signals, observer, controller); initial state finite; tolerance bands finite and > 0.

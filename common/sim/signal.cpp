@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "common/dynamics/validation_error.h"
 
 namespace skyarm::sim {
 
@@ -152,10 +153,10 @@ double Signal::derivative_norm_bound() const {
 
 void Signal::validate(const std::string& prefix) const {
   auto fail = [&](const std::string& key, double value, const char* rule) {
-    std::ostringstream msg;
-    msg.precision(17);
-    msg << key << " = " << value << ": " << rule;
-    throw std::invalid_argument(msg.str());
+    std::ostringstream text;
+    text.precision(17);
+    text << value;
+    throw dynamics::ValidationError(key, text.str(), rule);
   };
   for (int i = 0; i < kDof; ++i) {
     const std::string coord = prefix + "[" + std::to_string(i) + "]";

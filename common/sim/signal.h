@@ -61,7 +61,7 @@ class Signal : public dynamics::TimeFunction {
   /// `Delta` that docs/algorithm.md §3 asks the observer's sigma to dominate.
   double derivative_norm_bound() const;
 
-  /// Throws std::invalid_argument naming `prefix[i].terms[j].field`, the value and the rule:
+  /// Throws dynamics::ValidationError naming `prefix[i].terms[j].field`, the value and the rule:
   /// every number finite, decay >= 0.
   void validate(const std::string& prefix) const;
 

@@ -20,8 +20,11 @@
 #include "common/config/config_file.h"
 #include "common/config/scenario_loader.h"
 #include "common/config/yaml_reader.h"
+#include "common/dynamics/validation_error.h"
 
 namespace skyarm::verify {
+
+using dynamics::ValidationError;
 
 namespace {
 
@@ -260,20 +263,20 @@ const Dimension* VerifyConfig::find(int id) const {
 }
 
 void VerifyConfig::validate() const {
-  if (runs < 1) throw std::invalid_argument("runs = " + std::to_string(runs) + ": must be >= 1");
-  if (runs > 1000000000L) throw std::invalid_argument("runs = " + std::to_string(runs) + ": must be <= 1e9");
-  if (worst < 0 || worst > 1000) throw std::invalid_argument("worst = " + std::to_string(worst) + ": must be in [0, 1000]");
+  if (runs < 1) throw ValidationError("runs", std::to_string(runs), "must be >= 1");
+  if (runs > 1000000000L) throw ValidationError("runs", std::to_string(runs), "must be <= 1e9");
+  if (worst < 0 || worst > 1000) throw ValidationError("worst", std::to_string(worst), "must be in [0, 1000]");
   if (histogram_bins < 1 || histogram_bins > 100000) {
-    throw std::invalid_argument("histogram_bins = " + std::to_string(histogram_bins) + ": must be in [1, 100000]");
+    throw ValidationError("histogram_bins", std::to_string(histogram_bins), "must be in [1, 100000]");
   }
   if (search.restarts < 0 || search.restarts > 100000) {
-    throw std::invalid_argument("search.restarts = " + std::to_string(search.restarts) + ": must be in [0, 100000]");
+    throw ValidationError("search.restarts", std::to_string(search.restarts), "must be in [0, 100000]");
   }
   if (search.iterations < 0 || search.iterations > 100000) {
-    throw std::invalid_argument("search.iterations = " + std::to_string(search.iterations) + ": must be in [0, 100000]");
+    throw ValidationError("search.iterations", std::to_string(search.iterations), "must be in [0, 100000]");
   }
   if (!(search.initial_step > 0.0 && search.initial_step <= 1.0)) {
-    throw std::invalid_argument("search.initial_step = " + shortest(search.initial_step) + ": must be in (0, 1]");
+    throw ValidationError("search.initial_step", shortest(search.initial_step), "must be in (0, 1]");
   }
   int grid_cells_log = 0;
   for (const Dimension& d : dimensions) {
@@ -281,38 +284,38 @@ void VerifyConfig::validate() const {
     auto num = [](double v) { return shortest(v); };
     if ((d.distribution == Distribution::kUniform || d.distribution == Distribution::kGrid ||
          (d.distribution == Distribution::kNormal && d.has_bounds)) && d.min > d.max) {
-      throw std::invalid_argument(key + " = [" + num(d.min) + ", " + num(d.max) + "]: min > max");
+      throw ValidationError(key, "[" + num(d.min) + ", " + num(d.max) + "]", "min > max");
     }
     if (d.distribution == Distribution::kNormal && !(d.stddev >= 0.0)) {
-      throw std::invalid_argument(key + ".stddev = " + num(d.stddev) + ": must be >= 0");
+      throw ValidationError(key + ".stddev", num(d.stddev), "must be >= 0");
     }
     if (d.distribution == Distribution::kGrid) grid_cells_log += static_cast<int>(std::ceil(std::log2(d.points)));
     if (d.id == kLaw) continue;
     const double lo = d.distribution == Distribution::kNormal && !d.has_bounds ? -INFINITY : d.range_lo();
     if (d.id >= kAmplitudeScale && d.id <= kInertiaScale) {
       if (d.id != kAmplitudeScale && !(lo > 0.0)) {
-        throw std::invalid_argument(key + " = " + num(d.range_lo()) + " (lowest value): a scale must be > 0 (a normal one needs min, max)");
+        throw ValidationError(key, num(d.range_lo()) + " (lowest value)", "a scale must be > 0 (a normal one needs min, max)");
       }
       if (d.id == kAmplitudeScale && !(lo >= 0.0)) {
-        throw std::invalid_argument(key + " = " + num(d.range_lo()) + " (lowest value): must be >= 0 (a normal one needs min, max)");
+        throw ValidationError(key, num(d.range_lo()) + " (lowest value)", "must be >= 0 (a normal one needs min, max)");
       }
     }
     if ((d.id == kStateDelay || d.id == kCommandDelay) && !(lo >= 0.0)) {
-      throw std::invalid_argument(key + " = " + num(d.range_lo()) + " (lowest value): a delay must be >= 0 s (a normal one needs min, max)");
+      throw ValidationError(key, num(d.range_lo()) + " (lowest value)", "a delay must be >= 0 s (a normal one needs min, max)");
     }
     if ((d.id == kStateDelay || d.id == kCommandDelay) &&
         d.range_hi() > sim::LoopDelays::kMaxSteps * base.control_period) {
-      throw std::invalid_argument(key + " = " + num(d.range_hi()) + " s: above the loop's largest delay");
+      throw ValidationError(key, num(d.range_hi()) + " s", "above the loop's largest delay");
     }
     if (d.id == kActuatorLimitScale) {
-      if (!(lo > 0.0)) throw std::invalid_argument(key + " = " + num(d.range_lo()) + " (lowest value): must be > 0 (a normal one needs min, max)");
+      if (!(lo > 0.0)) throw ValidationError(key, num(d.range_lo()) + " (lowest value)", "must be > 0 (a normal one needs min, max)");
       if (!actuator_limit_base.allFinite() || !(actuator_limit_base.array() > 0.0).all()) {
-        throw std::invalid_argument(
-            "actuator_limit_base: required (8 finite numbers > 0) when actuator.limit_scale is declared");
+        throw ValidationError("actuator_limit_base", "",
+                              "required (8 finite numbers > 0) when actuator.limit_scale is declared");
       }
     }
   }
-  if (grid_cells_log > 62) throw std::invalid_argument("dimensions: the grid has more than 2^62 cells");
+  if (grid_cells_log > 62) throw ValidationError("dimensions", "", "the grid has more than 2^62 cells");
 }
 
 VerifyConfig load_verify_config_from_string(const std::string& text, const std::string& origin,
@@ -441,14 +444,8 @@ VerifyConfig load_verify_config_from_string(const std::string& text, const std::
   if (seed_override) c.seed = *seed_override;
   try {
     c.validate();
-  } catch (const std::invalid_argument& e) {
-    const std::string m = e.what();
-    const std::size_t sep = m.find(" = ");
-    const std::size_t colon = m.find(':');
-    std::string key = sep != std::string::npos ? m.substr(0, sep) : (colon != std::string::npos ? m.substr(0, colon) : "<document>");
-    if (key.find(' ') != std::string::npos) key = key.substr(0, key.find(' '));
-    if (key == "runs" && runs_override) key = "--runs";
-    r.fail(key, m);
+  } catch (const ValidationError& e) {
+    r.fail(e.key() == "runs" && runs_override ? "--runs" : e.key(), e.what());
   }
   return c;
 }

@@ -103,7 +103,7 @@ struct VerifyConfig {
   int histogram_bins = 400;        ///< settling-time histogram over [0, duration]
 
   const Dimension* find(int id) const;
-  /// Throws std::invalid_argument naming the key: runs >= 1, ranges, scales > 0, delays >= 0,
+  /// Throws dynamics::ValidationError naming the key: runs >= 1, ranges, scales > 0, delays >= 0,
   /// actuator_limit_base finite and > 0 when actuator.limit_scale is declared, ...
   void validate() const;
 };

@@ -1,5 +1,6 @@
 // Validation of the observer and controller parameters (docs/algorithm.md §5): every rule throws
-// std::invalid_argument naming the key, the value and the rule; parity conditions only warn.
+// dynamics::ValidationError (a std::invalid_argument) naming the key, the value and the rule;
+// parity conditions only warn.
 
 #include <cmath>
 #include <functional>
@@ -10,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "common/control/params.h"
+#include "common/dynamics/validation_error.h"
 
 namespace skyarm::control {
 namespace {
@@ -165,6 +167,32 @@ TEST(Validation, PrefixNamesTheYamlSection) {
     FAIL() << "expected a throw";
   } catch (const std::invalid_argument& e) {
     EXPECT_STREQ(e.what(), "scenario.observer.Tc1 = -3: must be > 0");
+  }
+}
+
+// The key, the value and the rule are fields (a reader reports the key without parsing the text).
+TEST(Validation, TheErrorCarriesKeyValueAndRule) {
+  ControllerParams c;
+  c.adaptive.rho0 = 100.0;
+  try {
+    c.validate();
+    FAIL() << "expected a throw";
+  } catch (const dynamics::ValidationError& e) {
+    EXPECT_EQ(e.key(), "controller.adaptive.rho0");
+    EXPECT_EQ(e.value(), "100");
+    EXPECT_EQ(e.rule(), "must satisfy rho_a <= rho0 <= rho_b (rho_a = 0.5, rho_b = 5)");
+    EXPECT_EQ(e.label(), "");
+    EXPECT_STREQ(e.what(), "controller.adaptive.rho0 = 100: must satisfy rho_a <= rho0 <= rho_b (rho_a = 0.5, rho_b = 5)");
+  }
+  ObserverParams o;
+  o.q1 = 0.0;
+  try {
+    o.validate();
+    FAIL() << "expected a throw";
+  } catch (const dynamics::ValidationError& e) {
+    EXPECT_EQ(e.key(), "observer.p1/q1");  // a ratio: under the pair of keys
+    EXPECT_EQ(e.value(), "inf");
+    EXPECT_EQ(e.rule(), "l must be in (0, 1)");
   }
 }
 

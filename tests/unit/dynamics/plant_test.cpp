@@ -14,6 +14,7 @@
 #include <string>
 
 #include "common/dynamics/plant.h"
+#include "common/dynamics/validation_error.h"
 #include "tests/unit/dynamics/test_states.h"
 
 /// Counts heap allocations in this test binary, so the "no allocation in the periodic step"
@@ -396,6 +397,22 @@ TEST(PlantOptionsValidation, GivenInvalidOptionsThenThePlantConstructorThrows) {
   PlantOptions o;
   o.substeps = -3;
   EXPECT_THROW(Plant(model, o, nullptr, nullptr), std::invalid_argument);
+}
+
+// The coordinate's name is in the message, not in the key a reader reports.
+TEST(PlantOptionsValidation, TheErrorCarriesTheKeyWithoutTheCoordinatesName) {
+  PlantOptions o;
+  o.actuator_limit(3) = 0.0;
+  try {
+    o.validate();
+    FAIL() << "no error";
+  } catch (const ValidationError& e) {
+    EXPECT_EQ(e.key(), "plant.actuator_limit[3]");
+    EXPECT_EQ(e.label(), "phi");
+    EXPECT_EQ(e.value(), "0");
+    EXPECT_EQ(e.rule(), "must be > 0 (inf = no limit)");
+    EXPECT_STREQ(e.what(), "plant.actuator_limit[3] (phi) = 0: must be > 0 (inf = no limit)");
+  }
 }
 
 }  // namespace

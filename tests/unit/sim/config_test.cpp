@@ -171,6 +171,25 @@ TEST(ScenarioConfig, OutOfRangeValueIsRethrownWithTheFile) {
   EXPECT_NE(r.key().find("controller."), std::string::npos) << r.what();
 }
 
+// The loader reports the key a rule names (dynamics::ValidationError's fields) and the value and
+// rule as the problem; an indexed entry's name stays out of the key.
+TEST(ScenarioConfig, ARuleBrokenAfterReadingNamesItsKeyValueAndRule) {
+  const ConfigError limit = expect_error("plant:\n  actuator_limit: [1, 1, 1, 0, 1, 1, 1, 1]\n");
+  EXPECT_EQ(limit.key(), "plant.actuator_limit[3]");
+  EXPECT_EQ(limit.problem(), "value 0: must be > 0 (inf = no limit)");
+  const ConfigError rho = expect_error("controller:\n  adaptive:\n    rho0: 100\n");
+  EXPECT_EQ(rho.key(), "controller.adaptive.rho0");
+  EXPECT_EQ(rho.problem(), "value 100: must satisfy rho_a <= rho0 <= rho_b (rho_a = 0.5, rho_b = 5)");
+  const ConfigError ratio = expect_error("controller:\n  m: 7\n");
+  EXPECT_EQ(ratio.key(), "controller.m/n");
+  EXPECT_EQ(ratio.problem(), "value 2.3333333333333335: r1 must be in (1, 2)");
+  const ConfigError decay = expect_error("reference: [0, {terms: [{amplitude: 1, omega: 1, decay: -0.25}]}, 0, 0, 0, 0, 0, 0]\n");
+  EXPECT_EQ(decay.key(), "reference[1].terms[0].decay");
+  EXPECT_EQ(decay.problem(), "value -0.25: must be finite and >= 0 (bounded on t >= 0)");
+  EXPECT_STREQ(expect_error("duration: 0.0015\n").what(),
+               (kOrigin + ": duration: value 0.0015: must be an integer multiple of control_period").c_str());
+}
+
 TEST(ScenarioConfig, NonFiniteNumbersAreRejected) {
   for (const char* text : {"observer:\n  k: .nan\n", "observer:\n  k: .inf\n",
                            "observer:\n  k: -.inf\n", "observer:\n  k: nan\n",
