@@ -35,7 +35,7 @@ processes:
   # plant's SIM_SHUTDOWN and writes its report.
   - name: monitor
     executable: monitor
-    args: [--mode, "${mode}", --domain, "${domain}",
+    args: [--mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
            --report, "${out}/monitor_report.json"]
