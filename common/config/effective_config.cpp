@@ -98,11 +98,13 @@ std::uint64_t EffectiveConfig::fingerprint() const {
   return h;
 }
 
-std::string EffectiveConfig::fingerprint_hex() const {
+std::string fingerprint_hex(std::uint64_t fingerprint) {
   char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fingerprint()));
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(fingerprint));
   return buf;
 }
+
+std::string EffectiveConfig::fingerprint_hex() const { return config::fingerprint_hex(fingerprint()); }
 
 std::vector<KeyDifference> differences(const EffectiveConfig& ours, const EffectiveConfig& theirs) {
   const std::map<std::string, std::string> their_map(theirs.entries().begin(), theirs.entries().end());

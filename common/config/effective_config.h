@@ -65,6 +65,9 @@ struct KeyDifference {
   std::string theirs;
 };
 
+/// A fingerprint as 16 lower-case hex digits (logs, reports, `skyarm topic echo`).
+std::string fingerprint_hex(std::uint64_t fingerprint);
+
 /// Every difference, in `ours`'s key order, then keys only `theirs` has.
 std::vector<KeyDifference> differences(const EffectiveConfig& ours, const EffectiveConfig& theirs);
 

@@ -968,9 +968,7 @@ nlohmann::json Monitor::report(std::int64_t wall_ns) const {
   r["alarm_counts"] = alarm_counts;
   json processes = json::object();
   for (const auto& [source, a] : configs_) {
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(a.sample.fingerprint));
-    json p{{"fingerprint", hex}};
+    json p{{"fingerprint", config::fingerprint_hex(a.sample.fingerprint)}};
     if (source != plant_source_) {
       p["matches_plant"] = a.compared_with ? json(a.matches) : json(nullptr);
       json diffs = json::array();

@@ -1,6 +1,5 @@
 #include "common/runtime/config_consensus.h"
 
-#include <cstdio>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -52,11 +51,7 @@ ConfigAnnouncement::ConfigAnnouncement(Participant& participant, ClockMode mode,
 
 std::string ConfigVerdict::describe(const std::string& own_source) const {
   std::string s = "'" + source + "' runs with another configuration than '" + own_source + "'";
-  if (!keys_known) {
-    char hex[17];
-    std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(fingerprint));
-    return s + " (fingerprint " + hex + "; its keys were not sent)";
-  }
+  if (!keys_known) return s + " (fingerprint " + config::fingerprint_hex(fingerprint) + "; its keys were not sent)";
   return s + ": " + config::describe(differences);
 }
 

@@ -89,6 +89,7 @@ struct PlantNode::Impl {
   ClockMode mode;
   double h;
   long last_k;  // K: last step index (-1: unbounded)
+  config::EffectiveConfig own_config;  ///< what it publishes and compares the others with
 
   dynamics::Model nominal;
   dynamics::Model true_model;
@@ -211,14 +212,15 @@ struct PlantNode::Impl {
         last_k(cfg.duration == 0.0 ? -1
                                    : (cfg.duration < 0 ? s.num_periods()
                                                        : static_cast<long>(std::llround(cfg.duration / h)))),
+        own_config(config::EffectiveConfig::of(s, runtime::to_string(mode))),
         nominal(s.model),
         true_model(s.true_model_params()),
         plant(true_model, s.plant, &scenario.disturbance,
               scenario.model_error.external_force == sim::Signal() ? nullptr
                                                                     : &scenario.model_error.external_force),
         participant(o.participant(cfg.source_id)),
-        config_announcement(participant, mode, cfg.source_id, config::EffectiveConfig::of(s, runtime::to_string(mode))),
-        config_check(participant, mode, cfg.source_id, config::EffectiveConfig::of(s, runtime::to_string(mode)), &waker),
+        config_announcement(participant, mode, cfg.source_id, own_config),
+        config_check(participant, mode, cfg.source_id, own_config, &waker),
         state_writer(participant, mode, {}, -1, &waker),
         truth_writer(participant, mode, {}, -1, &waker),
         status_writer(participant, mode),

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "common/config/effective_config.h"
+
 namespace skyarm::tools {
 namespace {
 
@@ -288,11 +290,9 @@ std::string to_text(const msg::MonitorAlarm& m) {
 }
 
 std::string to_text(const msg::EffectiveConfig& m) {
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(m.fingerprint()));
   return Text()
       .header(m.header())
-      .raw("fingerprint", hex)
+      .raw("fingerprint", config::fingerprint_hex(m.fingerprint()))
       .uint("entry_count", m.entry_count())
       .str("entries", m.entries().to_string())
       .done();
