@@ -9,8 +9,10 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -170,8 +172,17 @@ struct LoggerNode::Impl {
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
   runtime::Participant participant;
-  std::vector<std::unique_ptr<RawChannel>> channels;  // kAllTopics order
-  RawChannel* state_channel = nullptr;
+  std::vector<std::unique_ptr<RawChannel>> channels;  // kAllTopics order (plant/status last)
+  /// The plant's status reader, created only once the startup wait holds (run()): the plant
+  /// waits for its recorders' status readers (plant.min_truth_readers) and for them to
+  /// acknowledge a status sample, so it cannot close the loop before this recorder has matched
+  /// every writer of the loop (docs/monitor.md, "A recording from step 0").
+  struct Deferred {
+    const runtime::TopicDescription* topic;
+    std::string profile;
+    std::uint16_t channel_id;
+  };
+  std::optional<Deferred> status_channel;
   mcap::Message message;  // reused: its data keeps its capacity
 
   /// The records' slots, epoch rule and build(): shared with `skyarm export` (loop_records.h).
@@ -213,10 +224,20 @@ struct LoggerNode::Impl {
         channel_id = mcap->add_channel(schema_id, t.name, "cdr",
                                        {{"dds_type", t.type_name}, {"qos_profile", profile}, {"mode", runtime::to_string(mode)}});
       }
-      channels.push_back(std::make_unique<RawChannel>(participant, t, profile, channel_id));
-      if (std::string(t.name) == runtime::topic::kPlantState) state_channel = channels.back().get();
+      if (std::string(t.name) == runtime::topic::kPlantStatus) {
+        status_channel = Deferred{&t, profile, channel_id};
+      } else {
+        channels.push_back(std::make_unique<RawChannel>(participant, t, profile, channel_id));
+      }
     }
     if (mcap) write_run_configuration();
+  }
+
+  const RawChannel* channel(const char* topic) const {
+    for (const auto& ch : channels) {
+      if (std::string(ch->topic().name) == topic) return ch.get();
+    }
+    throw std::logic_error(std::string("the logger has no channel for ") + topic);
   }
 
   /// The run's configuration, so a recording can be re-run or re-checked alone: metadata "skyarm.run" and "skyarm.controller", and
@@ -467,9 +488,20 @@ struct LoggerNode::Impl {
   }
 
   int run() {
+    // Every writer of the loop, so that a recorder that never matched one of them (a secured
+    // pair whose handshake stalled, docs/security.md) is caught at start, not at the end
+    // as "no controller status recorded".
     runtime::StartupWait wait(participant);
-    wait.require("a writer of skyarm/plant/state (the plant)", [this] { return state_channel->matched(); });
+    namespace tn = runtime::topic;
+    for (const auto& [topic, who] : {std::pair{tn::kPlantState, "the plant"}, {tn::kEstimate, "the observer"},
+                                     {tn::kReference, "the reference"}, {tn::kCommand, "a controller"},
+                                     {tn::kControllerStatus, "a controller"}}) {
+      const RawChannel* ch = channel(topic);
+      wait.require(std::string("a writer of ") + topic + " (" + who + ")", [ch] { return ch->matched(); });
+    }
     if (!wait.wait(common.startup_timeout, waker)) return finish();
+    channels.push_back(std::make_unique<RawChannel>(participant, *status_channel->topic, status_channel->profile,
+                                                    status_channel->channel_id));
     const auto poll = std::chrono::nanoseconds(static_cast<std::int64_t>(cfg.poll_period * 1e9));
     // Polled, not woken per sample: a 1 kHz loop publishes ~6 samples per ms, and one wake-up
     // per poll period takes them all (the readers' histories are deep enough for many periods).
