@@ -2,7 +2,7 @@
 # Loop latency of the real distributed loop vs a bare Fast DDS ping-pong, one command.
 #
 #   bench/loop_latency.sh [--seconds S] [--variants "default shm udp"] [--rt "off on"] [--hops N]
-#       [--build DIR] [--domain-base D]
+#       [--build DIR] [--domain-base D] [--report NAME]
 #
 # For each transport variant (bench/qos_variant.py):
 #   default  the shipped profiles: builtin transports (shared memory + UDPv4), data-sharing AUTO
@@ -11,6 +11,9 @@
 #   secure   the shipped profiles, every process secured (DDS Security) with a fresh keystore
 #            of the default governance (per-topic, docs/security.md)
 #   secure_all  the same with `--governance encrypt-all` (every protection kind ENCRYPT)
+#   secure_shm  secured (per-topic) with every process on shared memory only (as `shm`)
+#            (a secured participant on the builtin transports runs on UDPv4 only, so `secure`
+#            is UDPv4: docs/security.md, "What protection costs")
 # it runs, one after the other, on loopback at 1 kHz for S seconds (default 60):
 #   real      bench/launch/loop.yaml: plant, reference, observer, PT-AFTSMC controller; the
 #             plant's own measurement (state k published -> command with state_seq = k
@@ -28,7 +31,8 @@
 # cannot be sampled).
 # The secured variants run the real loop only (no probe and no ping-pong: the bench tool has
 # no identity) and are compared with the `default` real loop of the same run (goal p50 <= 1.5x).
-# It writes bench/results/loop_latency.md (ratios real/baseline in the same run; goals p50 <=
+# It writes bench/results/NAME.md (default NAME loop_latency; the secured comparison is kept as
+# loop_latency_secure) (ratios real/baseline in the same run; goals p50 <=
 # 1.1x, p99 <= 1.2x; CPU per process) plus the raw JSON next to it. Needs a build with the
 # components and bench_loop_pingpong (default build dir: $SKYARM_BUILD_DIR or build/).
 set -euo pipefail
@@ -37,6 +41,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${SKYARM_BUILD_DIR:-$root/build}"
 seconds=60
 variants="default shm udp"
+report=loop_latency
 rt_modes="off on"
 hops=3
 domain_base=80  # 80-91; the tests take their domains from a lock file per id (tests/common/test_domain.h)
@@ -50,6 +55,7 @@ while [ $# -gt 0 ]; do
     --hops) hops="$2"; shift 2 ;;
     --build) build="$2"; shift 2 ;;
     --domain-base) domain_base="$2"; shift 2 ;;
+    --report) report="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "loop_latency.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -63,7 +69,7 @@ case "$domain_base" in ''|*[!0-9]*) echo "loop_latency.sh: --domain-base must be
 [ "$domain_base" -le 212 ] || { echo "loop_latency.sh: --domain-base must be <= 212 (a run uses up to 20 domains from it)" >&2; exit 2; }
 case "$hops" in 2|3) ;; *) echo "loop_latency.sh: --hops must be 2 or 3, got '$hops'" >&2; exit 2 ;; esac
 for v in $variants; do
-  case "$v" in default|shm|udp|secure|secure_all) ;; *) echo "loop_latency.sh: unknown variant '$v' (default, shm, udp, secure, secure_all)" >&2; exit 2 ;; esac
+  case "$v" in default|shm|udp|secure|secure_all|secure_shm) ;; *) echo "loop_latency.sh: unknown variant '$v' (default, shm, udp, secure, secure_all, secure_shm)" >&2; exit 2 ;; esac
 done
 skyarm="$build/bin/skyarm"
 for exe in skyarm bench_loop_pingpong plant observer controller reference; do
@@ -74,7 +80,7 @@ results_dir="$root/bench/results"
 mkdir -p "$results_dir"
 work="$(mktemp -d /tmp/skyarm-loop-latency-XXXXXX)"
 trap 'rm -rf "$work"' EXIT
-rm -f "$results_dir"/loop_latency_*.json "$results_dir"/loop_latency_*_plant_summary.txt
+for v in default shm udp secure secure_all secure_shm; do rm -f "$results_dir/${report}_${v}_rt"*; done
 py=/usr/bin/python3
 
 # The secured real loop: bench/launch/loop.yaml without the probe (the bench tool has no
@@ -106,7 +112,7 @@ for v in $variants; do
   [ "$v" = udp ] && participant=skyarm_participant_udp
   profiles="$work/$v.xml"
   qos=$v
-  case "$v" in secure|secure_all) qos=default ;; esac
+  case "$v" in secure|secure_all) qos=default ;; secure_shm) qos=shm ;; esac
   "$py" "$root/bench/qos_variant.py" "$root/deploy/qos/skyarm_profiles.xml" "$profiles" "$qos"
   for r in $rt_modes; do
     policy=other; lock=false
@@ -115,7 +121,7 @@ for v in $variants; do
     mkdir -p "$work/$tag" "$work/${tag}_baseline" "$work/${tag}_handoff"
     common=(--set profiles="$profiles" --set participant_profile="$participant" --set sched_policy="$policy" --set lock_memory="$lock")
     case "$v" in
-      secure|secure_all)
+      secure*)
         governance=per-topic
         [ "$v" = secure_all ] && governance=encrypt-all
         keystore="$work/keystore_$v"
@@ -131,9 +137,9 @@ for v in $variants; do
         ;;
     esac
     grep -h "summary:" "$work/$tag/real.log" | grep "^\[plant\]" > "$work/$tag/plant_summary.txt" || true
-    cp "$work/$tag/plant_summary.txt" "$results_dir/loop_latency_${tag}_plant_summary.txt"
-    cp "$work/$tag.cpu.json" "$results_dir/loop_latency_${tag}_cpu.json"
-    case "$v" in secure|secure_all) i=$((i + 2)); continue ;; esac
+    cp "$work/$tag/plant_summary.txt" "$results_dir/${report}_${tag}_plant_summary.txt"
+    cp "$work/$tag.cpu.json" "$results_dir/${report}_${tag}_cpu.json"
+    case "$v" in secure*) i=$((i + 2)); continue ;; esac
     echo "[loop_latency] $v, realtime execution $r: baseline ping-pong ($hops hops), ${seconds} s"
     run "${tag}_baseline" "$root/bench/launch/pingpong.yaml" $((domain_base + i + 1)) "$work/$tag/baseline.log" \
       "${common[@]}" --set hops="$hops"
@@ -141,22 +147,22 @@ for v in $variants; do
       echo "[loop_latency] $v, realtime execution $r: baseline ping-pong with thread hand-off ($hops hops), ${seconds} s"
       run "${tag}_handoff" "$root/bench/launch/pingpong.yaml" $((domain_base + i + 1)) "$work/$tag/handoff.log" \
         "${common[@]}" --set hops="$hops" --set handoff=true
-      cp "$work/${tag}_handoff/baseline.json" "$results_dir/loop_latency_${tag}_handoff.json"
+      cp "$work/${tag}_handoff/baseline.json" "$results_dir/${report}_${tag}_handoff.json"
     fi
-    cp "$work/$tag/loop.json" "$results_dir/loop_latency_${tag}_real.json"
-    cp "$work/${tag}_baseline/baseline.json" "$results_dir/loop_latency_${tag}_baseline.json"
-    cp "$work/${tag}_baseline.cpu.json" "$results_dir/loop_latency_${tag}_baseline_cpu.json"
+    cp "$work/$tag/loop.json" "$results_dir/${report}_${tag}_real.json"
+    cp "$work/${tag}_baseline/baseline.json" "$results_dir/${report}_${tag}_baseline.json"
+    cp "$work/${tag}_baseline.cpu.json" "$results_dir/${report}_${tag}_baseline_cpu.json"
     i=$((i + 2))
   done
 done
 
-"$py" - "$results_dir" "$seconds" "$hops" "$variants" "$rt_modes" <<'EOF'
+"$py" - "$results_dir" "$seconds" "$hops" "$variants" "$rt_modes" "$report" <<'EOF'
 import json, os, platform, re, sys, time
-results, seconds, hops, variants, rt_modes = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4].split(), sys.argv[5].split()
+results, seconds, hops, variants, rt_modes, report = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4].split(), sys.argv[5].split(), sys.argv[6]
 LOOP = ("plant", "reference", "observer", "controller")
 
 def load(name):
-    path = os.path.join(results, "loop_latency_%s.json" % name)
+    path = os.path.join(results, "%s_%s.json" % (report, name))
     return json.load(open(path)) if os.path.exists(path) else None
 
 def cpu(name):
@@ -188,8 +194,9 @@ ms = lambda s: "%.3f" % (s * 1e3)
 lines = [
     "# Loop latency and CPU: distributed SkyArm loop vs bare Fast DDS ping-pong",
     "",
-    "Generated by `bench/loop_latency.sh --seconds %s --hops %s --variants \"%s\" --rt \"%s\"` on %s (%s, %d cores)."
-    % (seconds, hops, " ".join(variants), " ".join(rt_modes), time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    "Generated by `bench/loop_latency.sh --seconds %s --hops %s --variants \"%s\" --rt \"%s\"%s` on %s (%s, %d cores)."
+    % (seconds, hops, " ".join(variants), " ".join(rt_modes),
+       "" if report == "loop_latency" else " --report " + report, time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
        platform.platform(), os.cpu_count()),
     "Load average at the end: %s." % " ".join(open("/proc/loadavg").read().split()[:3]),
     "",
@@ -201,7 +208,8 @@ lines = [
     "the listener and publish from a loop thread). *rt on*: every process SCHED_FIFO (plant 50, observer "
     "and controller 48, reference 46) with memory locked; *rt off*: SCHED_OTHER. Histogram bins: 1.2 %% "
     "(runtime::LatencyHistogram, both sides). *secure*, *secure_all*: the real loop with every process "
-    "secured (governance per-topic, resp. encrypt-all; docs/security.md), compared with the *default* real "
+    "secured (governance per-topic, resp. encrypt-all; docs/security.md; UDPv4 only); *secure_shm*: per-topic "
+    "with every process on shared memory only; each compared with the *default* real "
     "loop of the same run and rt mode. CPU: percent of one core from 3 s after start to 2 s before the end of "
     "the run, from /proc/PID/stat (bench/proc_cpu.py)." % (seconds, hops),
     "",
@@ -213,8 +221,8 @@ for v in variants:
     for r in rt_modes:
         tag = "%s_rt%s" % (v, r)
         real, base, handoff = load(tag + "_real"), load(tag + "_baseline"), load(tag + "_handoff")
-        secured = v in ("secure", "secure_all")
-        summary = open(os.path.join(results, "loop_latency_%s_plant_summary.txt" % tag)).read().strip()
+        secured = v.startswith("secure")
+        summary = open(os.path.join(results, "%s_%s_plant_summary.txt" % (report, tag))).read().strip()
         summaries.append("- %s, rt %s: `%s`" % (v, r, summary or "(no summary line found)"))
         f = summary_figures(summary)
         real = f.get("real", real)  # the plant's whole-run summary; the probe's last status as fallback
@@ -256,7 +264,7 @@ for v in variants:
                      % (v, r, f.get("lateness", "?"), f.get("command_misses", "?"), f.get("scheduling", "?")))
 lines += ["", "Plant timer and scheduling (its end-of-run summary):", ""] + notes
 lines += ["", "Plant end-of-run summaries (whole run):", ""] + summaries + [""]
-open(os.path.join(results, "loop_latency.md"), "w").write("\n".join(lines))
+open(os.path.join(results, report + ".md"), "w").write("\n".join(lines))
 print("\n".join(lines))
 EOF
-echo "[loop_latency] wrote $results_dir/loop_latency.md"
+echo "[loop_latency] wrote $results_dir/$report.md"

@@ -11,16 +11,18 @@
 # plant, six secured participants started together) with the paper scenario shortened to S
 # seconds (default 4; the scenario file is copied with only `duration` changed) and the
 # logger's PNG plots off (a copy of deploy/config with `plots: false`). The domain id
-# cycles through FIRST..LAST (default 160-169). A run STARTED when the launch exited 0, no
-# component hit its startup timeout, the plant applied commands (its summary line
-# "commands applied N", N > 0) and its loop did not diverge (no "DIVERGED" in that line: the
-# loop closed and stayed closed). Per run it prints the launch's exit code, the slowest
-# component's "startup: all peers present after X s", commands applied, and (for S >= 10, when
-# the monitor judges them) whether both promises held.
+# cycles through FIRST..LAST (default 160-169). A run STARTED when no component hit its
+# startup timeout, the plant applied commands (its summary line "commands applied N", N > 0)
+# and its loop did not diverge (no "DIVERGED" in that line: the loop closed and stayed
+# closed). Per run it prints the launch's exit code (a started run can still exit non-zero,
+# e.g. a logger that recorded too little: its error lines are shown), the slowest
+# component's "startup: all peers present after X s", how many components re-created their
+# participant after a stalled secured start ("secured start stalled", --startup-retry),
+# commands applied, and (for S >= 10, when the monitor judges them) whether both promises held.
 #
 # Without --keystore a fresh keystore is made in a temporary directory (`skyarm keystore create
 # --governance KIND`, default: the keystore's default). --no-security runs the same launches
-# unsecured (the comparison). Exit 0 only if every run started. --keep DIR keeps every run's
+# unsecured (the comparison). Exit 0 only if every run started and every launch exited 0. --keep DIR keeps every run's
 # log and outputs in DIR/run_<i>/. --set passes KEY=VALUE to every `skyarm launch` (e.g.
 # profiles=FILE to try other Fast DDS settings).
 set -euo pipefail
@@ -99,6 +101,8 @@ fi
 echo "[secure_start] $runs launches of $(basename "$launch"), ${seconds} s each, domains $domains," \
      "$([ "$secure" -eq 1 ] && echo "secured (keystore $keystore)" || echo "UNSECURED"); $(uptime | sed 's/.*load/load/')"
 started=0
+exited_ok=0
+retries_all=0
 held=0
 judged=0
 slowest_all=0
@@ -125,7 +129,10 @@ for i in $(seq 1 "$runs"); do
       promises="promises BROKEN: $(grep -h "promise .*broken" "$out/launch.log" | sed 's/.*\] //' | tr '\n' ' ' || true)"; fi
   fi
   diverged=$(grep -h "^\[plant\].*summary:" "$out/launch.log" | grep -o "DIVERGED at t = [0-9.]* s" || true)
-  if [ "$rc" -eq 0 ] && [ "$timeouts" -eq 0 ] && [ "$applied" -gt 0 ] && [ -z "$diverged" ]; then
+  retries=$(grep -c "secured start stalled" "$out/launch.log" || true)
+  retries_all=$((retries_all + retries))
+  [ "$rc" -ne 0 ] || exited_ok=$((exited_ok + 1))
+  if [ "$timeouts" -eq 0 ] && [ "$applied" -gt 0 ] && [ -z "$diverged" ]; then
     started=$((started + 1)); verdict="started"
   elif [ "$timeouts" -eq 0 ] && [ "$applied" -gt 0 ] && [ -n "$diverged" ]; then
     verdict="FAILED: started, then the loop $diverged (too slow: load?)"
@@ -133,15 +140,18 @@ for i in $(seq 1 "$runs"); do
     verdict="FAILED"
   fi
   if [ "$slowest" != "-" ] && [ "$(echo "$slowest > $slowest_all" | bc)" -eq 1 ]; then slowest_all="$slowest"; fi
-  printf '[secure_start] run %2d/%d domain %d: %s (exit %d, slowest startup wait %s s, commands applied %s, %.1f s wall) %s\n' \
-    "$i" "$runs" "$domain" "$verdict" "$rc" "$slowest" "$applied" "$wall" "$promises"
-  if [ "$verdict" = FAILED ]; then
+  printf '[secure_start] run %2d/%d domain %d: %s (exit %d, slowest startup wait %s s, participants re-created %d, commands applied %s, %.1f s wall) %s\n' \
+    "$i" "$runs" "$domain" "$verdict" "$rc" "$slowest" "$retries" "$applied" "$wall" "$promises"
+  if [ "$retries" -gt 0 ]; then
+    { grep -h "secured start stalled" "$out/launch.log" || true; } | cut -c1-400 | sed 's/^/    /' || true
+  fi
+  if [ "$verdict" = FAILED ] || [ "$rc" -ne 0 ]; then
     { grep -h -i "startup timeout\|error\|REJECTED" "$out/launch.log" || true; } | head -5 | sed 's/^/    /' || true
   fi
   if [ -n "$keep" ]; then mkdir -p "$keep"; rm -rf "$keep/run_$i"; cp -r "$out" "$keep/run_$i"; fi
   rm -rf "$out"
 done
-summary="$started of $runs launches started and closed the loop (slowest startup wait ${slowest_all} s)"
+summary="$started of $runs launches started and closed the loop (slowest startup wait ${slowest_all} s, $retries_all participant(s) re-created after a stalled start); $exited_ok of $runs exited 0"
 [ "$judged" -eq 0 ] || summary="$summary; both promises held in $held of $judged judged runs"
 echo "[secure_start] $summary; $(uptime | sed 's/.*load/load/')"
-[ "$started" -eq "$runs" ]
+[ "$started" -eq "$runs" ] && [ "$exited_ok" -eq "$runs" ]

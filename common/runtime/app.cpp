@@ -1,5 +1,6 @@
 #include "common/runtime/app.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <iostream>
@@ -28,6 +29,7 @@ ParticipantOptions CommonOptions::participant(const std::string& name) const {
   p.netem = netem;
   p.security_dir = security;
   p.shared_memory = !no_shared_memory;
+  p.startup_retry_s = startup_retry;
   return p;
 }
 
@@ -79,6 +81,11 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
       ->capture_default_str();
   app.add_option("--startup-timeout", o->startup_timeout,
                  "seconds to wait for peers before exiting with code 1 (0 = forever)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--startup-retry", o->startup_retry,
+                 "secured only: seconds after which an unmet startup wait re-creates the participant "
+                 "(a new GUID), doubling each time, within --startup-timeout (0 = never)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   app.add_option("--log-level", o->log_level, std::string("log level: ") + kLogLevels)
@@ -153,7 +160,19 @@ int run_component(int argc, char** argv, const std::string& component,
     }
     common.scheduling.validate();
     if (!common.check) apply_scheduling(common.scheduling);
-    return body();
+    for (int retry = 1;; ++retry) {
+      try {
+        return body();
+      } catch (const StartupStalled& e) {
+        if (common.startup_timeout > 0) {
+          common.startup_timeout = std::max(0.1, common.startup_timeout - e.waited_s());
+        }
+        common.startup_retry *= 2.0;
+        spdlog::warn("{}. Re-creating the participant (retry {}, a new GUID; docs/security.md, "
+                     "\"Secured start\")",
+                     e.what(), retry);
+      }
+    }
   } catch (const config::ConfigError& e) {
     spdlog::error("configuration: {}", e.what());
     return 2;

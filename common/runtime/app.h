@@ -16,8 +16,13 @@
 /// other exception). Signal handling is installed before anything else.
 ///
 /// Common flags: --config, --profiles, --participant-profile, --domain, --mode,
-/// --startup-timeout, --log-level, --check, --scenario, --netem, --security, --no-shared-memory,
+/// --startup-timeout, --startup-retry, --log-level, --check, --scenario, --netem, --security, --no-shared-memory,
 /// and the realtime-execution flags --sched-policy, --sched-priority, --lock-memory, --cpus.
+///
+/// Secured start retry (startup.h): when the body throws StartupStalled, everything it made
+/// has been destroyed by then; the body runs again with --startup-retry doubled and
+/// --startup-timeout reduced by the time that attempt waited, so the whole start stays within
+/// --startup-timeout. Each retry is logged as a warning naming what was missing and the peers.
 ///
 /// Realtime execution (scheduling.h) is applied to the main thread after the flags and the
 /// config's `scheduling` section are read and before the body runs, so the participant the body
@@ -52,6 +57,9 @@ struct CommonOptions {
   int domain = 0;
   std::string mode = "realtime";  ///< realtime | lockstep
   double startup_timeout = 30.0;  ///< s, 0 = wait forever
+  /// Secured only: re-create the component when its startup wait is still unmet after this
+  /// many seconds (doubling each time, within startup_timeout; startup.h). 0 = never.
+  double startup_retry = 8.0;
   std::string log_level = "info";
   bool check = false;             ///< parse config and flags, then exit 0
   std::string scenario;           ///< scenario YAML (deploy/scenarios/paper.yaml)

@@ -98,6 +98,8 @@ class Participant::DiscoveryListener : public dds::DomainParticipantListener {
       } else if (info.status == Status::REMOVED_PARTICIPANT ||
                  info.status == Status::DROPPED_PARTICIPANT) {
         if (it != d.end()) d.erase(it);
+        auto& a = owner_->authorized_;
+        a.erase(std::remove(a.begin(), a.end(), guid.str()), a.end());
         // Its writers go with it, whether or not a REMOVED_WRITER was reported for each.
         auto& w = owner_->remote_writers_;
         for (auto wit = w.begin(); wit != w.end();) {
@@ -131,6 +133,12 @@ class Participant::DiscoveryListener : public dds::DomainParticipantListener {
     guid << info.guid.guidPrefix;
     if (info.status == Status::AUTHORIZED_PARTICIPANT) {
       spdlog::debug("security: participant {} authenticated", guid.str());
+      {
+        std::lock_guard<std::mutex> lock(owner_->discovered_mutex_);
+        auto& a = owner_->authorized_;
+        if (std::find(a.begin(), a.end(), guid.str()) == a.end()) a.push_back(guid.str());
+      }
+      owner_->discovery_waker_.notify();
     } else {
       spdlog::warn("security: participant {} REJECTED (authentication or permissions failed)", guid.str());
     }
@@ -165,6 +173,16 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
     qos.transport().user_transports.clear();
     qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
     spdlog::info("no shared memory: UDPv4 only, data sharing off");
+  } else if (options_.security_dir && !options_.netem && qos.transport().use_builtin_transports &&
+             qos.transport().user_transports.empty()) {
+    // Security turns data sharing off, and then a reader on the same host that announces both
+    // builtin transports receives every sample twice (shared memory and UDPv4) and decrypts
+    // both: 187 % against 138 % of one core for the secured loop (docs/security.md, "What
+    // protection costs"). UDPv4 is the one transport every SkyArm participant has (the
+    // monitor, the recorder, containers and namespaces use UDPv4 only).
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+    spdlog::info("secured: UDPv4 only (each sample received and decrypted once)");
   }
   std::optional<security::KeystorePaths> keystore;  // DDS Security (security.h)
   if (options_.security_dir) keystore = security::secure_participant_qos(qos, *options_.security_dir, options_.name);
@@ -258,6 +276,39 @@ std::vector<std::string> Participant::discovered_participants() const {
   std::vector<std::string> names;
   for (const auto& p : discovered_) names.push_back(p.second.empty() ? p.first : p.second);
   return names;
+}
+
+std::vector<Participant::Peer> Participant::peers() const {
+  std::lock_guard<std::mutex> lock(discovered_mutex_);
+  const bool secured = options_.security_dir.has_value();
+  const auto authorized = [&](const std::string& g) {
+    return !secured || std::find(authorized_.begin(), authorized_.end(), g) != authorized_.end();
+  };
+  std::vector<Peer> out;
+  for (const auto& [g, name] : discovered_) out.push_back({name.empty() ? g : name, g, authorized(g)});
+  for (const auto& g : authorized_) {
+    if (std::none_of(discovered_.begin(), discovered_.end(), [&](const auto& d) { return d.first == g; })) {
+      out.push_back({g + " (authorized, no discovery report)", g, true});
+    }
+  }
+  return out;
+}
+
+std::string Participant::guid() const {
+  std::ostringstream s;
+  s << participant_->guid().guidPrefix;
+  return s.str();
+}
+
+std::string Participant::describe_peers() const {
+  std::string s;
+  for (const auto& p : peers()) {
+    if (!s.empty()) s += ", ";
+    s += p.name;
+    if (p.name != p.guid) s += " " + p.guid;
+    if (options_.security_dir) s += p.authorized ? " authorized" : " NOT authorized";
+  }
+  return s.empty() ? "none" : s;
 }
 
 int Participant::remote_writers(const std::string& topic) const {

@@ -76,7 +76,10 @@ struct ParticipantOptions {
   /// DDS Security (common/runtime/security.h, docs/security.md): a keystore directory; the identity is
   /// chosen by `name`. The constructor checks the keystore first (SecurityError naming the
   /// file, exit 2) and that security is really active after creation (DdsError otherwise).
-  /// nullopt = unsecured.
+  /// nullopt = unsecured. A secured participant whose profile uses Fast DDS's builtin
+  /// transports (shared memory + UDPv4) runs on UDPv4 only: security turns data sharing off,
+  /// and over both builtin transports a same-host reader would get, and decrypt, every sample
+  /// twice. A profile with its own transports is kept as it is.
   std::optional<std::string> security_dir;
   /// false: the participant uses no shared memory at all: UDPv4 only (the profile's transports
   /// are replaced, unless `netem` already did) and data sharing off on every Writer/Reader it
@@ -84,6 +87,11 @@ struct ParticipantOptions {
   /// kept for failover): Fast DDS 2.9.1 does not recover a lock such a process held in a peer's
   /// shared memory ("Interprocess mutex timeout", docs/decisions.md).
   bool shared_memory = true;
+  /// Secured start retry (StartupWait, docs/security.md "Secured start"): with `security_dir`
+  /// set and this > 0, a startup wait still unmet after this many seconds throws
+  /// StartupStalled, and run_component re-creates the component (a new participant, so a new
+  /// GUID). 0 = never; ignored unsecured. Set from --startup-retry by CommonOptions.
+  double startup_retry_s = 0.0;
   /// Optional last word on the participant QoS loaded from the profile, before creation: the
   /// hook for things a profile cannot express, e.g. a latency-injecting transport decorator
   /// (common/netem) replacing the user transports. Not for QoS that belongs in the profiles file.
@@ -142,6 +150,20 @@ class Participant {
   /// Names of the remote participants discovered so far (for "waiting for ..." messages).
   std::vector<std::string> discovered_participants() const;
 
+  /// A remote participant as discovery and (secured) authentication left it.
+  struct Peer {
+    std::string name;  ///< its participant name, or its GUID prefix if it has none
+    std::string guid;  ///< GUID prefix
+    bool authorized;   ///< secured: AUTHORIZED_PARTICIPANT reported; unsecured: always true
+  };
+  /// Every remote participant discovered (or, secured, authorized without a discovery report)
+  /// and not removed since, in order of first report.
+  std::vector<Peer> peers() const;
+  /// This participant's GUID prefix.
+  std::string guid() const;
+  /// "plant 01.0f.aa.. authorized, reference 01.0f.bb.. NOT authorized" (or "none").
+  std::string describe_peers() const;
+
   /// Remote writers of `topic` known from discovery (the participant listener's
   /// on_publisher_discovery, so no local reader is needed: a relay can tell a topic is live
   /// before it subscribes). Counted whatever their QoS; this participant's own writers are not.
@@ -162,6 +184,7 @@ class Participant {
   Waker discovery_waker_;
   mutable std::mutex discovered_mutex_;
   std::vector<std::pair<std::string, std::string>> discovered_;  // (guid prefix, name)
+  std::vector<std::string> authorized_;                          // guid prefixes
   std::map<eprosima::fastrtps::rtps::GUID_t, std::string> remote_writers_;  // writer -> topic
 };
 

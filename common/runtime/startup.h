@@ -8,6 +8,15 @@
 /// would wait silently. The wait logs what it is still waiting for every few seconds and, on
 /// timeout, throws StartupTimeout whose message names every unmet requirement and the
 /// participants that were discovered (components exit 1 on it).
+///
+/// Secured start retry (docs/security.md, "Secured start"): Fast DDS 2.9.1 can leave a pair of
+/// secured participants started together unmatched for good (a peer's announcement handled
+/// once and then ignored, authentication started once, no handshake timer on the waiting
+/// side). A secured participant whose `startup_retry_s` is set therefore gives up waiting
+/// after that many seconds and throws StartupStalled; run_component then runs the component's
+/// body again, which makes a new participant (a new GUID prefix: both sides of the stuck pair
+/// start from fresh state), with the retry period doubled and the startup timeout reduced by
+/// the time already spent, so the total wait stays bounded by --startup-timeout.
 
 #include <functional>
 #include <stdexcept>
@@ -21,6 +30,19 @@ namespace skyarm::runtime {
 class StartupTimeout : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// A secured start still unmet after the participant's `startup_retry_s` (and before the
+/// startup timeout): the caller should destroy the component and create it again. The message
+/// names what was missing, this participant's GUID and every peer's authentication state.
+class StartupStalled : public StartupTimeout {
+ public:
+  StartupStalled(const std::string& what, double waited_s) : StartupTimeout(what), waited_s_(waited_s) {}
+  /// Seconds this wait lasted.
+  double waited_s() const { return waited_s_; }
+
+ private:
+  double waited_s_;
 };
 
 class StartupWait {
@@ -43,7 +65,8 @@ class StartupWait {
   }
 
   /// Blocks until every requirement holds. `timeout_s` <= 0 waits forever. Returns false if a
-  /// stop was requested meanwhile; throws StartupTimeout on timeout.
+  /// stop was requested meanwhile; throws StartupTimeout on timeout, and StartupStalled (a
+  /// secured participant with `startup_retry_s` > 0) once that much time passed before it.
   bool wait(double timeout_s, Waker& waker);
 
   /// Unmet requirements now, e.g. {"a writer of skyarm/plant/state (the plant): 0 of 1"}.

@@ -52,8 +52,10 @@
 #include <gtest/gtest.h>
 
 #include "common/config/scenario_loader.h"
+#include "common/runtime/app.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/security.h"
+#include "common/runtime/startup.h"
 #include "common/sim/closed_loop.h"
 #include "tests/common/test_domain.h"
 #include "tests/e2e/process_group.h"
@@ -575,5 +577,84 @@ TEST(SecuredTools, PlayRefusesASecuredDomain) {
   EXPECT_NE(log.find("play into an unsecured domain"), std::string::npos) << log;
 }
 
+// The secured start retry (docs/security.md, "Secured start"): a startup wait still unmet
+// after the participant's startup_retry_s throws StartupStalled naming this participant and
+// every peer with its authentication state.
+TEST(SecuredStartRetry, AStalledWaitNamesThisParticipantAndEveryPeerWithItsAuthorization) {
+  testing::TempDir tmp;
+  const std::string ks = tmp.path() + "/ks";
+  testing::create_keystore(ks, "plant,controller/test");
+  const int domain = testing::acquire_test_domain();
+  runtime::ParticipantOptions o = secured_options(domain, "plant", ks);
+  o.startup_retry_s = 0.5;
+  runtime::Participant plant(o);
+  runtime::Participant peer(secured_options(domain, "controller/test", ks));
+  const auto peer_authorized = [&] {
+    for (const auto& p : plant.peers()) {
+      if (p.guid == peer.guid()) return p.authorized;
+    }
+    return false;
+  };
+  // A healthy pair authorizes within seconds (the wait is a bound, not a measurement).
+  for (int i = 0; i < 600 && !peer_authorized(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(peer_authorized()) << plant.describe_peers();
+
+  runtime::StartupWait wait(plant);
+  wait.require("something that never comes", [] { return 0; });
+  try {
+    wait.wait(20.0, plant.discovery_waker());
+    ADD_FAILURE() << "no StartupStalled after startup_retry_s = 0.5";
+  } catch (const runtime::StartupStalled& e) {
+    const std::string what = e.what();
+    EXPECT_GE(e.waited_s(), 0.5);
+    EXPECT_NE(what.find("secured start stalled"), std::string::npos) << what;
+    EXPECT_NE(what.find("something that never comes: 0 of 1"), std::string::npos) << what;
+    EXPECT_NE(what.find("This participant " + plant.guid()), std::string::npos) << what;
+    EXPECT_NE(what.find("controller/test " + peer.guid() + " authorized"), std::string::npos) << what;
+  }
+}
+
+// run_component re-creates a stalled secured component, each time with a new participant
+// (a new GUID), until the retry no longer fits in what is left of --startup-timeout; then the
+// startup timeout ends it (exit 1). Unsecured, or with --startup-retry 0, it waits once.
+TEST(SecuredStartRetry, RunComponentReCreatesAStalledSecuredComponentWithANewGuidWithinTheTimeout) {
+  testing::TempDir tmp;
+  const std::string ks = tmp.path() + "/ks";
+  testing::create_keystore(ks, "plant");
+  const int domain = testing::acquire_test_domain();
+  const auto run = [&](const char* timeout, std::vector<std::string> extra, std::vector<std::string>* guids) {
+    std::vector<std::string> args{"plant", "--domain", std::to_string(domain), "--profiles",
+                                  src("deploy/qos/skyarm_profiles.xml"), "--startup-timeout", timeout,
+                                  "--sched-policy", "other", "--log-level", "warn"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    return runtime::run_component(
+        static_cast<int>(argv.size()), argv.data(), "plant", "retry test",
+        [guids](CLI::App&, runtime::CommonOptions& common) -> runtime::Body {
+          return [guids, &common]() -> int {
+            runtime::Participant p(common.participant("plant"));
+            guids->push_back(p.guid());
+            runtime::StartupWait wait(p);
+            wait.require("a peer that never comes", [] { return 0; });
+            return wait.wait(common.startup_timeout, p.discovery_waker()) ? 0 : 3;
+          };
+        });
+  };
+  std::vector<std::string> secured;
+  // Retries after 0.5 s, then 1 s (1.5 s spent); the next, 2 s, no longer fits in 3 s.
+  EXPECT_EQ(run("3", {"--security", ks, "--startup-retry", "0.5"}, &secured), 1);
+  ASSERT_GE(secured.size(), 2u);
+  EXPECT_LE(secured.size(), 3u);
+  for (std::size_t i = 1; i < secured.size(); ++i) {
+    EXPECT_EQ(std::count(secured.begin(), secured.end(), secured[i]), 1) << "GUID reused: " << secured[i];
+  }
+  std::vector<std::string> no_retry;
+  EXPECT_EQ(run("1", {"--security", ks, "--startup-retry", "0"}, &no_retry), 1);
+  EXPECT_EQ(no_retry.size(), 1u);
+  std::vector<std::string> unsecured;
+  EXPECT_EQ(run("1", {"--startup-retry", "0.3"}, &unsecured), 1);
+  EXPECT_EQ(unsecured.size(), 1u);
+}
 }  // namespace
 }  // namespace skyarm
