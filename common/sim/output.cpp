@@ -55,8 +55,11 @@ std::string csv_header() {
   return header;
 }
 
-void write_csv(const std::string& path, const std::vector<StepRecord>& records, int stride) {
+void write_csv(const std::string& path, const std::vector<StepRecord>& records, int stride, int digits) {
   if (stride < 1) throw std::invalid_argument("csv stride = " + std::to_string(stride) + ": must be >= 1");
+  if (digits < 1 || digits > kExactCsvDigits) {
+    throw std::invalid_argument("csv digits = " + std::to_string(digits) + ": must be in 1..17");
+  }
   std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "w"));
   if (!file) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
   std::FILE* f = file.get();
@@ -64,12 +67,12 @@ void write_csv(const std::string& path, const std::vector<StepRecord>& records, 
   for (std::size_t k = 0; k < records.size(); ++k) {
     if (k % static_cast<std::size_t>(stride) != 0 && k + 1 != records.size()) continue;
     const StepRecord& r = records[k];
-    std::fprintf(f, "%.12g", r.t);
+    std::fprintf(f, "%.*g", digits, r.t);
     for (const VectorN* v : {&r.eta, &r.eta_d, &r.eta_dot, &r.eta_dot_d, &r.delta, &r.delta_hat,
                              &r.S, &r.u}) {
-      for (int i = 0; i < kDof; ++i) std::fprintf(f, ",%.12g", (*v)[i]);
+      for (int i = 0; i < kDof; ++i) std::fprintf(f, ",%.*g", digits, (*v)[i]);
     }
-    std::fprintf(f, ",%.12g,%.12g,%d\n", r.rho, r.surface_norm, r.saturated ? 1 : 0);
+    std::fprintf(f, ",%.*g,%.*g,%d\n", digits, r.rho, digits, r.surface_norm, r.saturated ? 1 : 0);
   }
   if (std::ferror(f) || std::fflush(f) != 0) {
     throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));

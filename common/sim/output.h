@@ -22,9 +22,17 @@ namespace skyarm::sim {
 /// The CSV header line (without newline).
 std::string csv_header();
 
-/// Writes every `stride`-th record (and always the last one). Throws std::runtime_error naming
-/// the path when the file cannot be written; std::invalid_argument if stride < 1.
-void write_csv(const std::string& path, const std::vector<StepRecord>& records, int stride = 1);
+/// Significant digits of the CSV numbers: 12 for the figures and the readers of a run (the
+/// simulator's outputs are compared byte for byte at this precision), 17 for a CSV that
+/// round-trips every double exactly (the logger's --exact-csv, for bit-for-bit comparisons).
+inline constexpr int kCsvDigits = 12;
+inline constexpr int kExactCsvDigits = 17;
+
+/// Writes every `stride`-th record (and always the last one), each number with `digits`
+/// significant digits (%.<digits>g). Throws std::runtime_error naming the path when the file
+/// cannot be written; std::invalid_argument if stride < 1 or digits is not in 1..17.
+void write_csv(const std::string& path, const std::vector<StepRecord>& records, int stride = 1,
+               int digits = kCsvDigits);
 
 nlohmann::json to_json(const RunMetrics& metrics);
 nlohmann::json to_json(const Guarantee& guarantee);

@@ -3,9 +3,6 @@
 /// see loop_records.h.
 #include "components/logger/loop_records.h"
 
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -50,20 +47,6 @@ Fed epoch_gate(sim::RecordAssembler& a, std::uint32_t epoch, std::uint32_t* befo
 Fed merge(Fed gate, Added added) {
   const Fed f = fed(added);
   return gate == Fed::kRestarted && f == Fed::kUsed ? Fed::kRestarted : f;
-}
-
-void write_exact_csv(const std::string& path, const std::vector<sim::StepRecord>& records) {
-  std::FILE* f = std::fopen(path.c_str(), "w");
-  if (!f) throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
-  std::fprintf(f, "%s\n", sim::csv_header().c_str());
-  for (const auto& r : records) {
-    std::fprintf(f, "%.17g", r.t);
-    for (const VectorN* v : {&r.eta, &r.eta_d, &r.eta_dot, &r.eta_dot_d, &r.delta, &r.delta_hat, &r.S, &r.u}) {
-      for (int i = 0; i < dynamics::kDof; ++i) std::fprintf(f, ",%.17g", (*v)[i]);
-    }
-    std::fprintf(f, ",%.17g,%.17g,%d\n", r.rho, r.surface_norm, r.saturated ? 1 : 0);
-  }
-  if (std::fclose(f) != 0) throw std::runtime_error("cannot write " + path);
 }
 
 template <class T>
@@ -211,7 +194,7 @@ LoopOutputResult write_loop_outputs(const sim::RecordAssembler& assembler, const
   }
   result.csv = o.out_dir + "/" + control::to_string(*law) + ".csv";
   sim::write_csv(result.csv, a.records, o.csv_stride);
-  if (!o.exact_csv.empty()) write_exact_csv(o.exact_csv, a.records);
+  if (!o.exact_csv.empty()) sim::write_csv(o.exact_csv, a.records, 1, sim::kExactCsvDigits);
   const sim::RunMetrics metrics = sim::compute_metrics(a.records, scenario, *law, a.t0);
   const double sim_span = a.records.back().t - a.records.front().t;
   nlohmann::json summary =

@@ -15,3 +15,5 @@ skyarm_add_test(sim_sweep_test SOURCES sweep_test.cpp ${PROJECT_SOURCE_DIR}/tool
 skyarm_add_test(sim_record_assembly_test SOURCES record_assembly_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 60)
 # The flat configuration every process publishes and the plant and monitor compare.
 skyarm_add_test(sim_effective_config_test SOURCES effective_config_test.cpp LIBS skyarm_config LABELS unit TIMEOUT 60)
+# The one CSV writer (figures at 12 digits, the exact CSV at 17).
+skyarm_add_test(sim_csv_output_test SOURCES csv_output_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 60)
