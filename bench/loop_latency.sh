@@ -65,6 +65,7 @@ case "$seconds" in ''|*[!0-9]*) echo "loop_latency.sh: --seconds must be a posit
 for r in $rt_modes; do
   case "$r" in off|on) ;; *) echo "loop_latency.sh: --rt takes off and/or on, got '$r'" >&2; exit 2 ;; esac
 done
+case "$report" in ''|*[!A-Za-z0-9_-]*) echo "loop_latency.sh: --report must be a file name of letters, digits, '_' and '-', got '$report'" >&2; exit 2 ;; esac
 case "$domain_base" in ''|*[!0-9]*) echo "loop_latency.sh: --domain-base must be a non-negative integer, got '$domain_base'" >&2; exit 2 ;; esac
 [ "$domain_base" -le 212 ] || { echo "loop_latency.sh: --domain-base must be <= 212 (a run uses up to 20 domains from it)" >&2; exit 2; }
 case "$hops" in 2|3) ;; *) echo "loop_latency.sh: --hops must be 2 or 3, got '$hops'" >&2; exit 2 ;; esac

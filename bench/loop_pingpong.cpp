@@ -79,10 +79,10 @@ void fill_header(msg::SampleHeader& h, const char* source, std::uint64_t seq) {
   h.command_seq(msg::kNoInput);
 }
 
-/// A DataWriter/DataReader pair factory over the ToolParticipant, QoS from named profiles.
+/// A DataWriter/DataReader pair factory over the participant, QoS from named profiles.
 class Endpoints {
  public:
-  explicit Endpoints(skyarm::tools::ToolParticipant& p) : p_(p) {}
+  explicit Endpoints(rt::Participant& p) : p_(p) {}
   ~Endpoints() {
     for (auto* r : readers_) p_.subscriber()->delete_datareader(r);
     for (auto* w : writers_) p_.publisher()->delete_datawriter(w);
@@ -121,7 +121,7 @@ class Endpoints {
   }
 
  private:
-  skyarm::tools::ToolParticipant& p_;
+  rt::Participant& p_;
   std::vector<dds::Topic*> topics_;
   std::vector<dds::DataWriter*> writers_;
   std::vector<dds::DataReader*> readers_;
@@ -175,7 +175,7 @@ class PlantRole : public dds::DataReaderListener {
     }
   }
 
-  int run(skyarm::tools::ToolParticipant& p, const Options& o) {
+  int run(rt::Participant& p, const Options& o) {
     QuietWriterListener wl;  // listeners outlive the endpoints that call them
     Endpoints e(p);
     dds::DataWriter* state_writer = e.writer<msg::PlantState>(kStateTopic, rt::profile::kPeriodicWriter, &wl);
@@ -273,7 +273,7 @@ class ObserverRole : public dds::DataReaderListener {
     }
   }
 
-  int run(skyarm::tools::ToolParticipant& p, const Options& o) {
+  int run(rt::Participant& p, const Options& o) {
     handoff_ = o.handoff;
     QuietWriterListener wl;
     Endpoints e(p);
@@ -360,7 +360,7 @@ class ControllerRole {
     ControllerRole* owner_;
   };
 
-  int run(skyarm::tools::ToolParticipant& p, const Options& o) {
+  int run(rt::Participant& p, const Options& o) {
     hops_ = o.hops;
     QuietWriterListener wl;
     StateListener sl(this);
@@ -441,7 +441,7 @@ class ProbeRole : public dds::DataReaderListener {
     }
   }
 
-  int run(skyarm::tools::ToolParticipant& p, const Options& o) {
+  int run(rt::Participant& p, const Options& o) {
     Endpoints e(p);
     e.reader<msg::PlantStatus>(rt::topic::kPlantStatus, rt::profile::kStatusReader, this);
     while (!rt::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -514,7 +514,7 @@ int main(int argc, char** argv) {
     sched.lock_memory = lock_memory;
     sched.cpus = rt::SchedulingOptions::parse_cpus(cpus, "--cpus");
     rt::apply_scheduling(sched);  // before the participant: its threads inherit it
-    skyarm::tools::ToolParticipant participant(o.dds, "bench/" + o.role);
+    rt::Participant participant(o.dds.participant("bench/" + o.role));
     if (o.role == "plant") {
       PlantRole role;
       return role.run(participant, o);

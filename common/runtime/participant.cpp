@@ -7,6 +7,7 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/rtps/builtin/data/ReaderProxyData.h>
 #include <fastdds/rtps/builtin/data/WriterProxyData.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <spdlog/spdlog.h>
@@ -100,11 +101,11 @@ class Participant::DiscoveryListener : public dds::DomainParticipantListener {
         if (it != d.end()) d.erase(it);
         auto& a = owner_->authorized_;
         a.erase(std::remove(a.begin(), a.end(), guid.str()), a.end());
-        // Its writers go with it, whether or not a REMOVED_WRITER was reported for each.
-        auto& w = owner_->remote_writers_;
-        for (auto wit = w.begin(); wit != w.end();) {
-          if (wit->first.guidPrefix == info.info.m_guid.guidPrefix) wit = w.erase(wit);
-          else ++wit;
+        // Its endpoints go with it, whether or not a REMOVED_* was reported for each.
+        auto& e = owner_->endpoints_;
+        for (auto eit = e.begin(); eit != e.end();) {
+          if (eit->first.guidPrefix == info.info.m_guid.guidPrefix) eit = e.erase(eit);
+          else ++eit;
         }
       }
     }
@@ -112,18 +113,15 @@ class Participant::DiscoveryListener : public dds::DomainParticipantListener {
   }
   void on_publisher_discovery(dds::DomainParticipant* p,
                               eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
-    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
-    const auto& guid = info.info.guid();
-    if (p != nullptr && guid.guidPrefix == p->guid().guidPrefix) return;  // our own writer
-    {
-      std::lock_guard<std::mutex> lock(owner_->discovered_mutex_);
-      if (info.status == Status::REMOVED_WRITER) {
-        owner_->remote_writers_.erase(guid);
-      } else {
-        owner_->remote_writers_[guid] = info.info.topicName().to_string();
-      }
-    }
-    owner_->discovery_waker_.notify();
+    RemoteEndpoint e = endpoint_from(info.info, /*is_writer=*/true);
+    e.strength = info.info.m_qos.m_ownershipStrength.value;
+    update(p, info.info.guid(), info.status == eprosima::fastrtps::rtps::WriterDiscoveryInfo::REMOVED_WRITER,
+           std::move(e));
+  }
+  void on_subscriber_discovery(dds::DomainParticipant* p,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    update(p, info.info.guid(), info.status == eprosima::fastrtps::rtps::ReaderDiscoveryInfo::REMOVED_READER,
+           endpoint_from(info.info, /*is_writer=*/false));
   }
   // Secured participants only: every remote participant's authentication result.
   void onParticipantAuthentication(
@@ -145,6 +143,50 @@ class Participant::DiscoveryListener : public dds::DomainParticipantListener {
   }
 
  private:
+  /// The fields a discovered reader or writer proxy has in common (both expose guid(),
+  /// topicName(), typeName() and m_qos with these policies).
+  template <typename Proxy>
+  static RemoteEndpoint endpoint_from(const Proxy& proxy, bool is_writer) {
+    RemoteEndpoint e;
+    e.is_writer = is_writer;
+    e.topic = proxy.topicName().to_string();
+    e.type = proxy.typeName().to_string();
+    const auto& q = proxy.m_qos;
+    e.reliability = q.m_reliability.kind;
+    e.durability = q.m_durability.kind;
+    e.ownership = q.m_ownership.kind;
+    e.deadline_s = seconds_or_infinite(q.m_deadline.period);
+    e.liveliness = liveliness_name(q.m_liveliness.kind);
+    e.lease_s = seconds_or_infinite(q.m_liveliness.lease_duration);
+    return e;
+  }
+  static double seconds_or_infinite(const eprosima::fastrtps::Duration_t& d) {
+    if (d == eprosima::fastrtps::c_TimeInfinite) return -1.0;
+    return static_cast<double>(d.seconds) + 1e-9 * static_cast<double>(d.nanosec);
+  }
+  static const char* liveliness_name(dds::LivelinessQosPolicyKind kind) {
+    switch (kind) {
+      case dds::AUTOMATIC_LIVELINESS_QOS: return "automatic";
+      case dds::MANUAL_BY_PARTICIPANT_LIVELINESS_QOS: return "manual_by_participant";
+      case dds::MANUAL_BY_TOPIC_LIVELINESS_QOS: return "manual_by_topic";
+    }
+    return "unknown";
+  }
+  /// Adds, replaces or (removed) erases a remote endpoint; ignores this participant's own.
+  void update(dds::DomainParticipant* p, const eprosima::fastrtps::rtps::GUID_t& guid, bool removed,
+              RemoteEndpoint endpoint) {
+    if (p != nullptr && guid.guidPrefix == p->guid().guidPrefix) return;
+    {
+      std::lock_guard<std::mutex> lock(owner_->discovered_mutex_);
+      if (removed) {
+        owner_->endpoints_.erase(guid);
+      } else {
+        owner_->endpoints_[guid] = std::move(endpoint);
+      }
+    }
+    owner_->discovery_waker_.notify();
+  }
+
   Participant* owner_;
 };
 
@@ -313,8 +355,31 @@ std::string Participant::describe_peers() const {
 
 int Participant::remote_writers(const std::string& topic) const {
   std::lock_guard<std::mutex> lock(discovered_mutex_);
-  return static_cast<int>(std::count_if(remote_writers_.begin(), remote_writers_.end(),
-                                        [&](const auto& w) { return w.second == topic; }));
+  return static_cast<int>(std::count_if(endpoints_.begin(), endpoints_.end(), [&](const auto& e) {
+    return e.second.is_writer && e.second.topic == topic;
+  }));
+}
+
+std::vector<RemoteEndpoint> Participant::endpoints() const {
+  std::lock_guard<std::mutex> lock(discovered_mutex_);
+  std::vector<RemoteEndpoint> out;
+  for (const auto& [guid, e] : endpoints_) {
+    out.push_back(e);
+    std::ostringstream prefix;
+    prefix << guid.guidPrefix;
+    const auto it = std::find_if(discovered_.begin(), discovered_.end(),
+                                 [&](const auto& d) { return d.first == prefix.str(); });
+    if (it != discovered_.end()) out.back().participant = it->second;
+  }
+  return out;
+}
+
+std::vector<RemoteEndpoint> Participant::writers_of(const std::string& topic) const {
+  std::vector<RemoteEndpoint> out;
+  for (auto& e : endpoints()) {
+    if (e.is_writer && e.topic == topic) out.push_back(std::move(e));
+  }
+  return out;
 }
 
 namespace detail {

@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include <fastdds/dds/core/policy/QosPolicies.hpp>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
@@ -122,6 +123,25 @@ struct ReaderCounters {
 /// Name of a QoS policy id (for incompatible-QoS messages).
 const char* qos_policy_name(std::uint32_t policy_id);
 
+/// A remote reader or writer as discovery reports it, with the QoS that decides matching
+/// (`skyarm topic list` prints them; the bridge and the topic tools wait on them).
+struct RemoteEndpoint {
+  bool is_writer = false;
+  std::string topic;
+  std::string type;
+  std::string participant;  ///< the remote participant's name ("" until it is known)
+  eprosima::fastdds::dds::ReliabilityQosPolicyKind reliability =
+      eprosima::fastdds::dds::BEST_EFFORT_RELIABILITY_QOS;
+  eprosima::fastdds::dds::DurabilityQosPolicyKind durability =
+      eprosima::fastdds::dds::VOLATILE_DURABILITY_QOS;
+  eprosima::fastdds::dds::OwnershipQosPolicyKind ownership =
+      eprosima::fastdds::dds::SHARED_OWNERSHIP_QOS;
+  std::uint32_t strength = 0;   ///< writers: OWNERSHIP_STRENGTH
+  double deadline_s = -1.0;     ///< < 0: infinite
+  std::string liveliness;       ///< "automatic" | "manual_by_participant" | "manual_by_topic"
+  double lease_s = -1.0;        ///< < 0: infinite
+};
+
 class Participant {
  public:
   /// Loads the profiles file (once per process), creates the participant from
@@ -170,6 +190,12 @@ class Participant {
   /// A writer leaves the count when it is removed or its participant is removed or dropped.
   int remote_writers(const std::string& topic) const;
 
+  /// Every remote reader and writer known from discovery now (this participant's own are
+  /// not), with its participant's name when that is known.
+  std::vector<RemoteEndpoint> endpoints() const;
+  /// The remote writers of `topic` known now.
+  std::vector<RemoteEndpoint> writers_of(const std::string& topic) const;
+
   /// Wakes on discovery changes (the startup wait uses it).
   Waker& discovery_waker() { return discovery_waker_; }
 
@@ -185,7 +211,7 @@ class Participant {
   mutable std::mutex discovered_mutex_;
   std::vector<std::pair<std::string, std::string>> discovered_;  // (guid prefix, name)
   std::vector<std::string> authorized_;                          // guid prefixes
-  std::map<eprosima::fastrtps::rtps::GUID_t, std::string> remote_writers_;  // writer -> topic
+  std::map<eprosima::fastrtps::rtps::GUID_t, RemoteEndpoint> endpoints_;  // remote readers and writers
 };
 
 namespace detail {

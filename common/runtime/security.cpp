@@ -353,7 +353,7 @@ RolePermissions role_permissions(const std::string& name) {
     r = {"monitor", {t::kMonitorAlarm, t::kConfig}, kEverything};
   } else if (name == "skyarm-switch" || name == "skyarm/switch") {
     r = {"switch tool", {t::kSwitch}, kEverything};
-  } else if (first == "skyarm") {  // ToolParticipant names: skyarm/topic-echo, ...
+  } else if (first == "skyarm") {  // the tools: skyarm/topic-echo, ...
     r = {"tool", {}, kEverything};
   } else {
     throw std::invalid_argument("component '" + name + "': unknown role (known: " + known_roles() + ")");

@@ -191,12 +191,7 @@ int play(const PlayOptions& o) {
     if (!components::find_topic(t)) throw config::ConfigError("(command line)", "--topics", "'" + t + "' is not a SkyArm topic");
   }
 
-  runtime::ParticipantOptions po;
-  po.profiles_file = o.dds.profiles;
-  po.participant_profile = o.dds.participant_profile;
-  po.domain_id = o.dds.resolved_domain();
-  po.name = "skyarm/play";
-  runtime::Participant participant(po);
+  runtime::Participant participant(o.dds.participant("skyarm/play"));  // unsecured: refused above
   std::map<std::uint16_t, std::unique_ptr<RawWriter>> writers;  // channel id -> writer
   for (const auto& [id, ch] : summary.channels) {
     const runtime::TopicDescription* t = components::find_topic(ch.topic);

@@ -77,14 +77,8 @@ std::string known_list(const std::map<std::string, Known>& known) {
 int run_switch(const SwitchOptions& o) {
   using namespace skyarm::runtime;
   if (o.id.empty() || o.id.size() > 64) throw std::invalid_argument("controller id '" + o.id + "': must be 1..64 characters");
-  ParticipantOptions po;
-  po.profiles_file = o.dds.profiles.empty() ? default_profiles_file() : o.dds.profiles;
-  po.participant_profile = o.dds.participant_profile.empty() ? profile::kParticipant : o.dds.participant_profile;
-  po.domain_id = o.dds.resolved_domain();
-  po.name = "skyarm-switch";
-  po.security_dir = o.dds.security_dir();  // the Participant checks the keystore
   Waker waker;
-  Participant participant(po);
+  Participant participant(o.dds.participant("skyarm-switch"));  // it checks the keystore
   Reader<msg::ControllerStatus> status_reader(participant, ClockMode::kRealtime, &waker, ReaderMode::kQueue);
   Reader<msg::PlantState> state_reader(participant, ClockMode::kRealtime, &waker, ReaderMode::kLatest);
   Reader<msg::PlantStatus> plant_status_reader(participant, ClockMode::kRealtime, &waker, ReaderMode::kQueue);

@@ -21,8 +21,10 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <spdlog/spdlog.h>
 
 #include "common/runtime/clock.h"
+#include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/topics.h"
 #include "tools/skyarm/dds_tool.h"
@@ -75,43 +77,50 @@ const char* durability_name(dds::DurabilityQosPolicyKind k) {
   return "unknown";
 }
 
+/// The participant of a topic tool. These tools print data on stdout, so the participant's
+/// own info lines (security active, transports) are not printed; warnings and errors are.
+runtime::ParticipantOptions tool_participant(const DdsToolOptions& options, const std::string& name) {
+  if (spdlog::get_level() < spdlog::level::warn) spdlog::set_level(spdlog::level::warn);
+  return options.participant(name);
+}
+
 /// Waits until `participant` has discovered a writer of `topic` or the wait expires. Returns
 /// the writers found (empty: none, or a stop was requested).
-std::vector<EndpointInfo> wait_for_writers(ToolParticipant& participant, const std::string& topic,
+std::vector<runtime::RemoteEndpoint> wait_for_writers(runtime::Participant& participant, const std::string& topic,
                                            double wait_s) {
-  runtime::ScopedWakerAttach attach(&participant.waker());
+  runtime::ScopedWakerAttach attach(&participant.discovery_waker());
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(wait_s > 0 ? wait_s : 1e9));
   while (!runtime::stop_requested()) {
-    const auto generation = participant.waker().generation();
+    const auto generation = participant.discovery_waker().generation();
     auto writers = participant.writers_of(topic);
     if (!writers.empty()) return writers;
     if (Clock::now() >= deadline) break;
-    participant.waker().wait_for_change(generation, std::min(deadline, Clock::now() + std::chrono::milliseconds(200)));
+    participant.discovery_waker().wait_for_change(generation, std::min(deadline, Clock::now() + std::chrono::milliseconds(200)));
   }
   return {};
 }
 
-std::string no_writer_message(ToolParticipant& participant, const std::string& topic, double wait_s) {
+std::string no_writer_message(runtime::Participant& participant, const std::string& topic, double wait_s) {
   std::string seen;
-  for (const auto& name : participant.participants()) seen += (seen.empty() ? "" : ", ") + name;
+  for (const auto& name : participant.discovered_participants()) seen += (seen.empty() ? "" : ", ") + name;
   return "no writer of " + topic + " discovered on domain " +
-         std::to_string(participant.options().domain) + " within " + format_duration(wait_s) +
+         std::to_string(participant.domain_id()) + " within " + format_duration(wait_s) +
          " (participants seen: " + (seen.empty() ? "none" : seen) + ")";
 }
 
 /// The tools' reader QoS for topic T given the writers discovered (rules in topic_commands.h).
 template <class T>
-dds::DataReaderQos tool_reader_qos(const ToolParticipant& participant,
-                                   const std::vector<EndpointInfo>& writers) {
+dds::DataReaderQos tool_reader_qos(const runtime::Participant& participant,
+                                   const std::vector<runtime::RemoteEndpoint>& writers) {
   using Tp = runtime::Topic<T>;
   const bool status_like = std::string(Tp::kRealtimeWriter) == runtime::profile::kStatusWriter &&
                            std::string(Tp::kLockstepWriter) == runtime::profile::kStatusWriter;
   dds::DataReaderQos qos =
       participant.reader_qos(status_like ? runtime::profile::kStatusReader : runtime::profile::kRecorderReader);
-  const EndpointInfo& w = writers.front();
+  const runtime::RemoteEndpoint& w = writers.front();
   qos.ownership().kind = w.ownership;
-  const bool all_reliable = std::all_of(writers.begin(), writers.end(), [](const EndpointInfo& e) {
+  const bool all_reliable = std::all_of(writers.begin(), writers.end(), [](const runtime::RemoteEndpoint& e) {
     return e.reliability == dds::RELIABLE_RELIABILITY_QOS;
   });
   if (!status_like || !all_reliable) qos.reliability().kind = dds::BEST_EFFORT_RELIABILITY_QOS;
@@ -151,7 +160,7 @@ class WakeListener : public dds::DataReaderListener {
 template <class T>
 class ToolReader {
  public:
-  ToolReader(ToolParticipant& participant, const std::vector<EndpointInfo>& writers)
+  ToolReader(runtime::Participant& participant, const std::vector<runtime::RemoteEndpoint>& writers)
       : participant_(participant), listener_(&waker_) {
     using Tp = runtime::Topic<T>;
     for (const auto& w : writers) {
@@ -193,7 +202,7 @@ class ToolReader {
   const WakeListener& listener() const { return listener_; }
 
  private:
-  ToolParticipant& participant_;
+  runtime::Participant& participant_;
   runtime::Waker waker_;
   WakeListener listener_;
   dds::Topic* topic_ = nullptr;
@@ -214,7 +223,7 @@ struct HzOptions {
 };
 
 template <class T>
-int echo(ToolParticipant& participant, const EchoOptions& options) {
+int echo(runtime::Participant& participant, const EchoOptions& options) {
   const auto writers = wait_for_writers(participant, options.topic, options.wait_s);
   if (writers.empty()) {
     if (runtime::stop_requested()) return 0;
@@ -327,7 +336,7 @@ class RateStats {
 };
 
 template <class T>
-int hz(ToolParticipant& participant, const HzOptions& options) {
+int hz(runtime::Participant& participant, const HzOptions& options) {
   const auto writers = wait_for_writers(participant, options.topic, options.wait_s);
   if (writers.empty()) {
     if (runtime::stop_requested()) return 0;
@@ -372,19 +381,19 @@ struct ListOptions {
   bool verbose = false;
 };
 
-int list(ToolParticipant& participant, const ListOptions& options) {
+int list(runtime::Participant& participant, const ListOptions& options) {
   {
-    runtime::ScopedWakerAttach attach(&participant.waker());
+    runtime::ScopedWakerAttach attach(&participant.discovery_waker());
     const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                              std::chrono::duration<double>(options.wait_s));
     while (!runtime::stop_requested() && Clock::now() < deadline) {
-      participant.waker().wait_for_change(participant.waker().generation(),
+      participant.discovery_waker().wait_for_change(participant.discovery_waker().generation(),
                                           std::min(deadline, Clock::now() + std::chrono::milliseconds(200)));
     }
   }
   struct Row {
     std::set<std::string> types;
-    std::vector<EndpointInfo> writers, readers;
+    std::vector<runtime::RemoteEndpoint> writers, readers;
   };
   std::map<std::string, Row> rows;
   for (auto& e : participant.endpoints()) {
@@ -393,11 +402,11 @@ int list(ToolParticipant& participant, const ListOptions& options) {
     (e.is_writer ? row.writers : row.readers).push_back(e);
   }
   if (rows.empty()) {
-    std::cerr << "skyarm topic list: no topics discovered on domain " << participant.options().domain
+    std::cerr << "skyarm topic list: no topics discovered on domain " << participant.domain_id()
               << " within " << format_duration(options.wait_s) << "\n";
     return 0;
   }
-  auto names = [](const std::vector<EndpointInfo>& v) {
+  auto names = [](const std::vector<runtime::RemoteEndpoint>& v) {
     std::vector<std::string> n;
     for (const auto& e : v) n.push_back(e.participant.empty() ? "?" : e.participant);
     std::sort(n.begin(), n.end());
@@ -491,7 +500,7 @@ void register_topic_commands(CLI::App& app, int* exit_code) {
   list_cmd->add_flag("-v,--verbose", list_options->verbose, "also print each endpoint's QoS");
   list_cmd->callback([=] {
     runtime::install_signal_handling();
-    ToolParticipant participant(*dds_options, "skyarm/topic-list");
+    runtime::Participant participant(tool_participant(*dds_options, "skyarm/topic-list"));
     *exit_code = list(participant, *list_options);
   });
 
@@ -513,7 +522,7 @@ void register_topic_commands(CLI::App& app, int* exit_code) {
   echo_cmd->callback([=] {
     check_topic(echo_options->topic);
     runtime::install_signal_handling();
-    ToolParticipant participant(*dds_options, "skyarm/topic-echo");
+    runtime::Participant participant(tool_participant(*dds_options, "skyarm/topic-echo"));
     *exit_code = with_topic_type(echo_options->topic, [&](auto tag) {
       return echo<decltype(tag)>(participant, *echo_options);
     });
@@ -535,7 +544,7 @@ void register_topic_commands(CLI::App& app, int* exit_code) {
   hz_cmd->callback([=] {
     check_topic(hz_options->topic);
     runtime::install_signal_handling();
-    ToolParticipant participant(*dds_options, "skyarm/topic-hz");
+    runtime::Participant participant(tool_participant(*dds_options, "skyarm/topic-hz"));
     *exit_code = with_topic_type(hz_options->topic, [&](auto tag) {
       return hz<decltype(tag)>(participant, *hz_options);
     });
