@@ -21,11 +21,11 @@
 #include "common/runtime/app.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 
 namespace fdds = ::eprosima::fastdds::dds;
 namespace runtime = skyarm::runtime;
-namespace components = skyarm::components;
+namespace recording = skyarm::recording;
 namespace msg = skyarm::msg;
 
 namespace {
@@ -55,11 +55,11 @@ int main(int argc, char** argv) {
   NullListener listener;
   std::vector<fdds::DataReader*> readers;
   for (const auto& t : runtime::kAllTopics) {
-    readers.push_back(runtime::detail::create_reader(participant, t.name, components::make_raw_type(t),
-                                                     components::recorder_profile(t, mode), &listener));
+    readers.push_back(runtime::detail::create_reader(participant, t.name, recording::make_raw_type(t),
+                                                     recording::recorder_profile(t, mode), &listener));
   }
   std::vector<std::uint64_t> taken(readers.size(), 0);
-  components::RawSample sample;
+  recording::RawSample sample;
   fdds::SampleInfo info;
   bool shutdown = false;
   while (!runtime::stop_requested() && !shutdown) {
@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
         ++taken[i];
         if (std::string(runtime::kAllTopics[i].name) == runtime::topic::kSimControl) {
           msg::SimControl c;
-          if (components::decode(sample.bytes, &c) && c.command() == msg::SIM_SHUTDOWN) shutdown = true;
+          if (recording::decode(sample.bytes, &c) && c.command() == msg::SIM_SHUTDOWN) shutdown = true;
         }
       }
     }

@@ -12,17 +12,10 @@ foreach(component plant observer controller reference logger)
   add_executable(${component} ${component}/main.cpp)
   target_link_libraries(${component} PRIVATE skyarm_${component}_node)
 endforeach()
-# The logger records every topic to MCAP through pass-through types (bytes, not decoded).
-# skyarm_recording: the pass-through types and the per-topic schemas, shared with the bridge.
-add_library(skyarm_recording STATIC logger/raw_topic.cpp logger/recorder_schemas.cpp)
-target_link_libraries(skyarm_recording PUBLIC skyarm_component_common skyarm_mcap_schemas)
-target_link_libraries(skyarm_logger_node PUBLIC skyarm_recording skyarm_mcap skyarm_mcap_schemas)
+# The logger records every topic to MCAP through pass-through types (common/recording).
+target_link_libraries(skyarm_logger_node PUBLIC skyarm_recording skyarm_loop_records skyarm_mcap skyarm_mcap_schemas)
 # The controller's optional latency compensation (docs/algorithm.md §8).
 target_sources(skyarm_controller_node PRIVATE controller/compensation.cpp)
-# Rebuilding the simulator's outputs from a run's samples (the logger and `skyarm export`).
-add_library(skyarm_loop_records STATIC logger/loop_records.cpp)
-target_link_libraries(skyarm_loop_records PUBLIC skyarm_component_common)
-target_link_libraries(skyarm_logger_node PUBLIC skyarm_loop_records)
 # The guarantee monitor process: components/monitor/CMakeLists.txt.
 add_subdirectory(monitor)
 # The Foxglove WebSocket bridge: components/bridge/CMakeLists.txt.

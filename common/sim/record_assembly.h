@@ -4,7 +4,7 @@
 /// the ONE implementation used by the recorder (components/logger, live DDS samples) and by
 /// `skyarm export` (tools/mcap/export_run.h, the same samples read back from its MCAP file).
 /// No DDS, no logging (math core, layering rule): the callers convert their messages into the
-/// plain samples below (components/logger/loop_records.h does it for the IDL types) and report.
+/// plain samples below (common/recording/loop_records.h does it for the IDL types) and report.
 ///
 /// Samples are filed into per-step slots, indexed by the plant's state sequence number k:
 ///   add_state(k)      state k: t, eta, eta_dot, u_applied (u_(k-1)), saturated, applied_controller

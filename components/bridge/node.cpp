@@ -22,10 +22,18 @@
 #include "components/bridge/foxglove_server.h"
 #include "components/bridge/views.h"
 #include "components/common/node_util.h"
-#include "components/logger/raw_topic.h"
-#include "components/logger/recorder_schemas.h"
+#include "common/recording/raw_topic.h"
+#include "common/recording/recorder_schemas.h"
 
 namespace skyarm::components {
+// The recording library (common/recording): pass-through types, schemas, loop records.
+using recording::RawSample;
+using recording::make_raw_type;
+using recording::recorder_profile;
+using recording::RecorderSchema;
+using recording::recorder_schema;
+using recording::to_ns;
+using recording::decode;
 
 namespace dds = eprosima::fastdds::dds;
 using bridge::ChannelSpec;

@@ -27,11 +27,25 @@
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/stats/latency_histogram.h"
-#include "components/logger/loop_records.h"
-#include "components/logger/raw_topic.h"
-#include "components/logger/recorder_schemas.h"
+#include "common/recording/loop_records.h"
+#include "common/recording/raw_topic.h"
+#include "common/recording/recorder_schemas.h"
 
 namespace skyarm::components {
+// The recording library (common/recording): pass-through types, schemas, loop records.
+using recording::RawSample;
+using recording::make_raw_type;
+using recording::recorder_profile;
+using recording::RecorderSchema;
+using recording::recorder_schema;
+using recording::to_ns;
+using recording::Fed;
+using recording::feed;
+using recording::LoopOutputOptions;
+using recording::LoopOutputResult;
+using recording::write_loop_outputs;
+using recording::LogLevel;
+using recording::decode;
 
 namespace dds = eprosima::fastdds::dds;
 using runtime::ClockMode;

@@ -1,12 +1,12 @@
 #pragma once
 /// @file
 /// The logger process, i.e. the recorder: it subscribes to EVERY SkyArm topic
-/// (runtime::kAllTopics) with pass-through readers (components/logger/raw_topic.h: the CDR
+/// (runtime::kAllTopics) with pass-through readers (common/recording/raw_topic.h: the CDR
 /// bytes exactly as received), writes them to an MCAP file (--mcap PATH or logger.mcap), and at
 /// the end writes the SAME outputs as the in-process simulator (`skyarm sim`), rebuilt from the
 /// decoded samples through common/sim's writers and the same plot script: <out>/<law>.csv,
 /// <out>/summary.json, <out>/scenario.yaml, <out>/fig*.png. The rebuild is sim::RecordAssembler
-/// fed by components/logger/loop_records.h, shared with `skyarm export`. Its participant is
+/// fed by common/recording/loop_records.h, shared with `skyarm export`. Its participant is
 /// UDPv4-only by default (main.cpp says why).
 ///
 /// I/O contract (every reader a raw queue: every sample is taken, recorded, then decoded)

@@ -26,7 +26,7 @@
 #include <websocketpp/config/asio_no_tls_client.hpp>
 
 #include "common/runtime/participant.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 #include "tests/common/test_domain.h"
 #include "tests/e2e/process_group.h"
 
@@ -217,14 +217,14 @@ TEST(BridgeOnDemand, NoClientNoReaderASubscriptionCreatesOneAndDataFlows) {
     s.header().source_id("plant");
     s.eta(std::vector<double>(8, 0.001 * static_cast<double>(seq)));
     writer->write(s);  // stamps publish_time_ns, so the bytes are taken after the write
-    written[seq] = components::encode(s);
+    written[seq] = recording::encode(s);
     std::this_thread::sleep_for(5ms);
   }
   ASSERT_TRUE(wait_until([&] { return client.payloads(1).size() >= 50; }, 10s))
       << client.payloads(1).size() << " of 100 states relayed\n" << slurp(log);
   for (const std::string& p : client.payloads(1)) {
     msg::PlantState s;
-    ASSERT_TRUE(components::decode(p, &s)) << p.size() << " bytes";
+    ASSERT_TRUE(recording::decode(p, &s)) << p.size() << " bytes";
     ASSERT_TRUE(written.count(s.header().seq())) << "seq " << s.header().seq() << " was never written";
     // The DataWriter pads its payload to a multiple of 4 bytes; encode() does not.
     const std::string& w = written[s.header().seq()];

@@ -19,7 +19,7 @@
 #include <gtest/gtest.h>
 
 #include "common/runtime/participant.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 #include "tests/common/test_domain.h"
 #include "tests/e2e/process_group.h"
 #include "tests/unit/security/keystore_fixture.h"
@@ -79,13 +79,13 @@ TEST(SecuredBridge, ItsIdentityReadsEveryTopicAndMayPublishNone) {
   for (const auto& t : runtime::kAllTopics) {
     // The profiles the bridge reads with do not matter to access control; the topic does.
     eprosima::fastdds::dds::DataReader* r = nullptr;
-    EXPECT_NO_THROW(r = runtime::detail::create_reader(participant, t.name, components::make_raw_type(t),
+    EXPECT_NO_THROW(r = runtime::detail::create_reader(participant, t.name, recording::make_raw_type(t),
                                                        t.realtime_reader, nullptr))
         << t.name;
     if (r) runtime::detail::delete_reader(participant, r);
     eprosima::fastdds::dds::DataWriter* w = nullptr;
     try {
-      w = runtime::detail::create_writer(participant, t.name, components::make_raw_type(t), t.realtime_writer, -1,
+      w = runtime::detail::create_writer(participant, t.name, recording::make_raw_type(t), t.realtime_writer, -1,
                                          nullptr);
     } catch (const std::exception&) {
       w = nullptr;

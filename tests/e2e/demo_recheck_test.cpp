@@ -38,7 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/mcap/mcap.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 #include "tests/common/test_domain.h"
 #include "tests/e2e/process_group.h"
 #include "tests/e2e/subprocess.h"
@@ -113,7 +113,7 @@ TEST(MonitorRecheck, DISABLED_RealtimeRunRechecksAsLive) {
       const auto it = channels.find(m->channel_id);
       if (it == channels.end()) continue;
       msg::SampleHeader h;
-      if (!components::decode(m->data, &h)) continue;
+      if (!recording::decode(m->data, &h)) continue;
       const std::string& topic = it->second.topic;
       if (!first_seq.count(topic)) {
         first_seq[topic] = h.seq();

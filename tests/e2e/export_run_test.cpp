@@ -30,8 +30,8 @@
 
 #include "common/mcap/mcap.h"
 #include "common/runtime/topics.h"
-#include "components/logger/raw_topic.h"
-#include "components/logger/recorder_schemas.h"
+#include "common/recording/raw_topic.h"
+#include "common/recording/recorder_schemas.h"
 #include "tests/common/test_domain.h"
 #include "tests/e2e/lockstep_loop.h"
 #include "tests/e2e/process_group.h"
@@ -168,11 +168,11 @@ TEST_F(ExportRun, RebuildsTheLoggersCsvByteForByteItsSummaryAndTheFigures) {
 void write_recording(const std::string& path, int steps, bool statuses, bool configuration) {
   mcap::Writer w(path);
   auto channel = [&](const runtime::TopicDescription& t) {
-    const components::RecorderSchema s = components::recorder_schema(t);
+    const recording::RecorderSchema s = recording::recorder_schema(t);
     return w.add_channel(w.add_schema(s.name, s.encoding, s.data), t.name, "cdr", {{"dds_type", t.type_name}});
   };
-  const std::uint16_t state_ch = channel(*components::find_topic(runtime::topic::kPlantState));
-  const std::uint16_t status_ch = channel(*components::find_topic(runtime::topic::kControllerStatus));
+  const std::uint16_t state_ch = channel(*recording::find_topic(runtime::topic::kPlantState));
+  const std::uint16_t status_ch = channel(*recording::find_topic(runtime::topic::kControllerStatus));
   if (configuration) {
     w.add_metadata("skyarm.run", {{"mode", "lockstep"}});
     w.add_attachment("scenario.yaml", "application/yaml", read_file(kScenario), 0, 0);
@@ -190,7 +190,7 @@ void write_recording(const std::string& path, int steps, bool statuses, bool con
     m.channel_id = state_ch;
     m.sequence = static_cast<std::uint32_t>(k + 1);
     m.log_time = m.publish_time = 1000000000ull + static_cast<std::uint64_t>(k) * 1000000ull;
-    m.data = components::encode(s);
+    m.data = recording::encode(s);
     w.write(m);
     if (!statuses) continue;
     msg::ControllerStatus c;
@@ -202,7 +202,7 @@ void write_recording(const std::string& path, int steps, bool statuses, bool con
     c.rho(0.5);
     c.u(zero);
     m.channel_id = status_ch;
-    m.data = components::encode(c);
+    m.data = recording::encode(c);
     w.write(m);
   }
   w.close();

@@ -66,7 +66,7 @@
 
 #include "common/mcap/mcap.h"
 #include "common/runtime/topics.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 #include "tests/common/test_domain.h"
 #include "tests/e2e/lockstep_loop.h"
 #include "tests/e2e/process_group.h"
@@ -112,7 +112,7 @@ std::string slurp(const std::string& path) {
 /// Source id of any SkyArm sample (every type starts with the SampleHeader).
 std::string source_of(const std::string& bytes) {
   msg::SampleHeader h;
-  return components::decode(bytes, &h) ? h.source_id().to_string() : std::string("?");
+  return recording::decode(bytes, &h) ? h.source_id().to_string() : std::string("?");
 }
 
 std::string mount_ns_of(pid_t pid) {
@@ -293,7 +293,7 @@ TEST_P(RecorderDiskFull, LoggerExitsNonZeroNamingTheCauseAndEveryClosedChunkStay
     last = msg->sequence;
     if (topic == runtime::topic::kPlantState) {
       msg::PlantState s;
-      ASSERT_TRUE(components::decode(msg->data, &s));
+      ASSERT_TRUE(recording::decode(msg->data, &s));
       ASSERT_EQ(s.header().seq(), states) << "hole in the recorded states";
       ++states;
     }

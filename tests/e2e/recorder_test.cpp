@@ -31,7 +31,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/mcap/mcap.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 #include "tests/common/test_domain.h"
 #include "tests/e2e/lockstep_loop.h"
 #include "tests/e2e/process_group.h"
@@ -67,7 +67,7 @@ std::vector<Recorded> read_all(const std::string& path, mcap::FileSummary* summa
 /// source "?" if it does not decode.
 msg::SampleHeader header_of(const std::string& bytes) {
   msg::SampleHeader h;
-  if (!components::decode(bytes, &h)) {
+  if (!recording::decode(bytes, &h)) {
     h.seq(msg::kNoInput);
     h.source_id("?");
   }
@@ -153,7 +153,7 @@ TEST_F(RecorderLockstep, EveryTopicIsRecordedWithZeroLossesAndTheRunConfiguratio
   for (const auto& r : messages) {
     if (r.topic != runtime::topic::kPlantState) continue;
     msg::PlantState s;
-    ASSERT_TRUE(components::decode(r.message.data, &s));
+    ASSERT_TRUE(recording::decode(r.message.data, &s));
     if (s.header().seq() == previous) continue;  // a repeat (the CSV has a row per step)
     previous = s.header().seq();
     ASSERT_TRUE(std::getline(csv, line)) << "CSV shorter than the recording at state " << k;
@@ -300,7 +300,7 @@ TEST(RecorderCrash, SigkillLeavesEveryClosedChunkReadableUpToTheLastSecond) {
     last_log = std::max(last_log, r.message.log_time);
     if (r.topic != runtime::topic::kPlantState) continue;
     msg::PlantState s;
-    ASSERT_TRUE(components::decode(r.message.data, &s));
+    ASSERT_TRUE(recording::decode(r.message.data, &s));
     EXPECT_EQ(s.header().seq(), next_seq) << "hole in the recorded states";
     next_seq = s.header().seq() + 1;
     ++states;

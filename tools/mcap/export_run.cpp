@@ -9,7 +9,7 @@
 #include "common/config/scenario_loader.h"
 #include "common/mcap/mcap.h"
 #include "common/runtime/topics.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 
 namespace skyarm::mcap::tools {
 namespace {
@@ -29,18 +29,18 @@ struct LoopProbe {
   void see(const std::string& topic, const std::string& bytes) {
     if (topic == runtime::topic::kPlantState) {
       msg::PlantState s;
-      if (components::decode(bytes, &s)) ++states;
+      if (recording::decode(bytes, &s)) ++states;
     } else if (topic == runtime::topic::kControllerStatus) {
       msg::ControllerStatus s;
-      if (components::decode(bytes, &s) && s.header().state_seq() != msg::kNoInput) ++statuses;
+      if (recording::decode(bytes, &s) && s.header().state_seq() != msg::kNoInput) ++statuses;
     }
   }
 };
 
 }  // namespace
 
-RunExportResult export_run(const RunExportOptions& o, const components::LogFn& log) {
-  using components::Fed;
+RunExportResult export_run(const RunExportOptions& o, const recording::LogFn& log) {
+  using recording::Fed;
   RunExportResult result;
   if (!o.mode.empty() && o.mode != "lockstep" && o.mode != "realtime") {
     throw std::invalid_argument("export: --mode '" + o.mode + "' is not lockstep or realtime");
@@ -93,7 +93,7 @@ RunExportResult export_run(const RunExportOptions& o, const components::LogFn& l
       continue;
     }
     const std::uint32_t before = assembler->epoch();
-    const Fed f = components::feed_raw(*assembler, t->second, m->data, &error);
+    const Fed f = recording::feed_raw(*assembler, t->second, m->data, &error);
     switch (f) {
       case Fed::kNotLoopTopic:
         continue;
@@ -104,7 +104,7 @@ RunExportResult export_run(const RunExportOptions& o, const components::LogFn& l
         ++result.rejected;
         break;
       case Fed::kRestarted:
-        log(components::LogLevel::kInfo, "epoch " + std::to_string(before) + " -> " + std::to_string(assembler->epoch()) +
+        log(recording::LogLevel::kInfo, "epoch " + std::to_string(before) + " -> " + std::to_string(assembler->epoch()) +
                                              ": the plant was reset, the rebuilt run restarts there");
         break;
       default:
@@ -132,7 +132,7 @@ RunExportResult export_run(const RunExportOptions& o, const components::LogFn& l
     return result;
   }
 
-  components::LoopOutputOptions out;
+  recording::LoopOutputOptions out;
   out.out_dir = o.out_dir;
   out.plots = o.plots;
   out.title = scenario->name + " (recording " + std::filesystem::path(o.file).filename().string() + ", " + mode + ")";
@@ -149,14 +149,14 @@ RunExportResult export_run(const RunExportOptions& o, const components::LogFn& l
   from["file"] = o.file;
   from["tool"] = "skyarm export";
   from["note"] = "rebuilt by `skyarm export` from the samples recorded in " + o.file +
-                 " (the recorder's own record assembly, components/logger/loop_records.h)";
+                 " (the recorder's own record assembly, common/recording/loop_records.h)";
   from.erase("mcap");
   out.summary_extra["rebuilt_from"] = from;
-  const components::LoopOutputResult r = components::write_loop_outputs(*assembler, *scenario, out, log);
+  const recording::LoopOutputResult r = recording::write_loop_outputs(*assembler, *scenario, out, log);
   result.records = r.records;
   result.gaps = r.gaps;
   result.csv = r.csv;
-  using S = components::LoopOutputResult::Status;
+  using S = recording::LoopOutputResult::Status;
   switch (r.status) {
     case S::kWritten:
       result.status = RunExportResult::Status::kWritten;

@@ -2,7 +2,7 @@
 /// @file
 /// `skyarm export FILE --out DIR`, second half (the first is the CSV per topic): from a
 /// recording of a control loop, the outputs `skyarm sim` and the recorder write, rebuilt from the recorded samples by the SAME code as the recorder
-/// (components/logger/loop_records.h -> sim::RecordAssembler, common/sim/record_assembly.h):
+/// (common/recording/loop_records.h -> sim::RecordAssembler, common/sim/record_assembly.h):
 ///   DIR/<law>.csv      the simulator's CSV (sim::write_csv; law from the controller status)
 ///   DIR/summary.json   the §7 metrics and the "distributed" section as the recorder computes
 ///                      them, plus "rebuilt_from" {file, tool, closed_cleanly, stopped,
@@ -22,7 +22,7 @@
 #include <cstdint>
 #include <string>
 
-#include "components/logger/loop_records.h"
+#include "common/recording/loop_records.h"
 
 namespace skyarm::mcap::tools {
 
@@ -54,6 +54,6 @@ struct RunExportResult {
 /// Throws McapError (not MCAP / unreadable), config::ConfigError (--scenario file invalid, or
 /// the attachment does not load), std::invalid_argument (--mode value), std::runtime_error
 /// (an output cannot be written).
-RunExportResult export_run(const RunExportOptions& options, const components::LogFn& log);
+RunExportResult export_run(const RunExportOptions& options, const recording::LogFn& log);
 
 }  // namespace skyarm::mcap::tools

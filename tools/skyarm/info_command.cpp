@@ -117,8 +117,8 @@ void register_mcap_commands(CLI::App& app, int* exit_code) {
     ro.plots = !args->no_plots;
     ro.scenario = args->scenario;
     ro.mode = args->mode;
-    auto log = [](skyarm::components::LogLevel level, const std::string& m) {
-      if (level == skyarm::components::LogLevel::kInfo) std::cout << m << "\n";
+    auto log = [](skyarm::recording::LogLevel level, const std::string& m) {
+      if (level == skyarm::recording::LogLevel::kInfo) std::cout << m << "\n";
       else std::cerr << "skyarm export: " << m << "\n";
     };
     using S = t::RunExportResult::Status;

@@ -3,7 +3,7 @@
 ///
 ///   skyarm play FILE [--rate R] [--loop] [--topics T,..] [--start S] [--duration D]
 ///       Republishes the recorded CDR bytes unchanged (pass-through writers registered under
-///       the real type names, components/logger/raw_topic.h) with the original timing: message
+///       the real type names, common/recording/raw_topic.h) with the original timing: message
 ///       i goes out at wall start + (log_time_i - log_time_first) / R. Each topic's writer uses
 ///       the topic's own writer profile for the recording's clock mode (metadata skyarm.run, or
 ///       --mode). Order per topic is the file's order. --start skips the first S s of the
@@ -63,15 +63,15 @@
 #include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 #include "tools/skyarm/commands.h"
 #include "tools/skyarm/dds_tool.h"
 
 namespace skyarm::tools {
 namespace {
 
-using components::decode;
-using components::RawSample;
+using recording::decode;
+using recording::RawSample;
 
 /// Opens a recording; a missing or foreign file is bad input (exit 2).
 std::unique_ptr<mcap::Reader> open_recording(const std::string& path) {
@@ -131,7 +131,7 @@ class RawWriter {
  public:
   RawWriter(runtime::Participant& participant, const runtime::TopicDescription& topic, const std::string& profile)
       : participant_(participant), topic_(topic), listener_(&counters_, nullptr) {
-    writer_ = runtime::detail::create_writer(participant_, topic.name, components::make_raw_type(topic), profile, -1,
+    writer_ = runtime::detail::create_writer(participant_, topic.name, recording::make_raw_type(topic), profile, -1,
                                              &listener_);
   }
   ~RawWriter() { runtime::detail::delete_writer(participant_, writer_); }
@@ -188,13 +188,13 @@ int play(const PlayOptions& o) {
   const runtime::ClockMode mode = mode_name == "lockstep" ? runtime::ClockMode::kLockstep : runtime::ClockMode::kRealtime;
   const std::vector<std::string> wanted = split_list(o.topics);
   for (const auto& t : wanted) {
-    if (!components::find_topic(t)) throw config::ConfigError("(command line)", "--topics", "'" + t + "' is not a SkyArm topic");
+    if (!recording::find_topic(t)) throw config::ConfigError("(command line)", "--topics", "'" + t + "' is not a SkyArm topic");
   }
 
   runtime::Participant participant(o.dds.participant("skyarm/play"));  // unsecured: refused above
   std::map<std::uint16_t, std::unique_ptr<RawWriter>> writers;  // channel id -> writer
   for (const auto& [id, ch] : summary.channels) {
-    const runtime::TopicDescription* t = components::find_topic(ch.topic);
+    const runtime::TopicDescription* t = recording::find_topic(ch.topic);
     if (!t) {
       std::cerr << "skyarm: " << o.file << ": channel " << id << " topic '" << ch.topic << "' is not a SkyArm topic: skipped\n";
       continue;

@@ -1,7 +1,7 @@
 /// @file
 /// Feeding decoded samples into sim::RecordAssembler and writing the simulator's outputs:
 /// see loop_records.h.
-#include "components/logger/loop_records.h"
+#include "common/recording/loop_records.h"
 
 #include <filesystem>
 #include <fstream>
@@ -16,11 +16,11 @@
 #include "common/sim/metrics.h"
 #include "common/sim/output.h"
 #include "common/sim/plots.h"
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 
 
 
-namespace skyarm::components {
+namespace skyarm::recording {
 namespace {
 
 using dynamics::VectorN;
@@ -233,4 +233,4 @@ LoopOutputResult write_loop_outputs(const sim::RecordAssembler& assembler, const
   return result;
 }
 
-}  // namespace skyarm::components
+}  // namespace skyarm::recording

@@ -9,7 +9,7 @@
 
 #include "common/runtime/topics.h"
 
-namespace skyarm::components {
+namespace skyarm::recording {
 
 struct RecorderSchema {
   std::string name;      ///< e.g. "skyarm/msg/PlantState"
@@ -20,4 +20,4 @@ struct RecorderSchema {
 /// Throws std::logic_error if the build has no schema for the topic's type.
 RecorderSchema recorder_schema(const runtime::TopicDescription& topic);
 
-}  // namespace skyarm::components
+}  // namespace skyarm::recording

@@ -29,7 +29,7 @@
 
 #include "common/runtime/topics.h"
 
-namespace skyarm::components {
+namespace skyarm::recording {
 
 /// One sample's serialized payload, encapsulation header included.
 struct RawSample {
@@ -98,4 +98,4 @@ inline std::uint64_t to_ns(const eprosima::fastrtps::rtps::Time_t& t) {
   return static_cast<std::uint64_t>(t.seconds()) * 1000000000ull + t.nanosec();
 }
 
-}  // namespace skyarm::components
+}  // namespace skyarm::recording

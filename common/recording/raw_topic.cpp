@@ -1,8 +1,8 @@
-#include "components/logger/raw_topic.h"
+#include "common/recording/raw_topic.h"
 
 #include <cstring>
 
-namespace skyarm::components {
+namespace skyarm::recording {
 
 using eprosima::fastrtps::rtps::SerializedPayload_t;
 
@@ -93,4 +93,4 @@ std::string recorder_profile(const runtime::TopicDescription& t, runtime::ClockM
   return own;
 }
 
-}  // namespace skyarm::components
+}  // namespace skyarm::recording

@@ -31,7 +31,7 @@
 #include "common/sim/scenario.h"
 #include "idl/skyarm.h"
 
-namespace skyarm::components {
+namespace skyarm::recording {
 
 enum class Fed {
   kUsed,          ///< filed into the assembler
@@ -86,4 +86,4 @@ struct LoopOutputResult {
 LoopOutputResult write_loop_outputs(const sim::RecordAssembler& assembler, const sim::Scenario& scenario,
                                     const LoopOutputOptions& options, const LogFn& log);
 
-}  // namespace skyarm::components
+}  // namespace skyarm::recording

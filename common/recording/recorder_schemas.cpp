@@ -1,10 +1,10 @@
-#include "components/logger/recorder_schemas.h"
+#include "common/recording/recorder_schemas.h"
 
 #include <stdexcept>
 
 #include "common/mcap/schemas.h"
 
-namespace skyarm::components {
+namespace skyarm::recording {
 
 RecorderSchema recorder_schema(const runtime::TopicDescription& topic) {
   const mcap::MessageSchema* s = mcap::find_schema(topic.type_name);
@@ -12,4 +12,4 @@ RecorderSchema recorder_schema(const runtime::TopicDescription& topic) {
   return {s->name, s->encoding, s->data};
 }
 
-}  // namespace skyarm::components
+}  // namespace skyarm::recording
