@@ -169,7 +169,7 @@ int run_component(int argc, char** argv, const std::string& component,
         }
         common.startup_retry *= 2.0;
         spdlog::warn("{}. Re-creating the participant (retry {}, a new GUID; docs/security.md, "
-                     "\"Secured start\")",
+                     "\"A secured start that stalls\")",
                      e.what(), retry);
       }
     }

@@ -88,10 +88,10 @@ struct ParticipantOptions {
   /// kept for failover): Fast DDS 2.9.1 does not recover a lock such a process held in a peer's
   /// shared memory ("Interprocess mutex timeout", docs/decisions.md).
   bool shared_memory = true;
-  /// Secured start retry (StartupWait, docs/security.md "Secured start"): with `security_dir`
-  /// set and this > 0, a startup wait still unmet after this many seconds throws
-  /// StartupStalled, and run_component re-creates the component (a new participant, so a new
-  /// GUID). 0 = never; ignored unsecured. Set from --startup-retry by CommonOptions.
+  /// Secured start retry (StartupWait; docs/security.md, "A secured start that stalls"): with
+  /// `security_dir` set and this > 0, a startup wait still unmet after this many seconds
+  /// throws StartupStalled, and run_component re-creates the component (a new participant, so
+  /// a new GUID). 0 = never; ignored unsecured. Set from --startup-retry by CommonOptions.
   double startup_retry_s = 0.0;
   /// Optional last word on the participant QoS loaded from the profile, before creation: the
   /// hook for things a profile cannot express, e.g. a latency-injecting transport decorator

@@ -9,10 +9,10 @@
 /// timeout, throws StartupTimeout whose message names every unmet requirement and the
 /// participants that were discovered (components exit 1 on it).
 ///
-/// Secured start retry (docs/security.md, "Secured start"): Fast DDS 2.9.1 can leave a pair of
-/// secured participants started together unmatched for good (a peer's announcement handled
-/// once and then ignored, authentication started once, no handshake timer on the waiting
-/// side). A secured participant whose `startup_retry_s` is set therefore gives up waiting
+/// Secured start retry (docs/security.md, "A secured start that stalls"): Fast DDS 2.9.1 can
+/// leave a pair of secured participants started together unmatched for good (both discovered
+/// the other, the authentication handshake never completes, and nothing retries it). A
+/// secured participant whose `startup_retry_s` is set therefore gives up waiting
 /// after that many seconds and throws StartupStalled; run_component then runs the component's
 /// body again, which makes a new participant (a new GUID prefix: both sides of the stuck pair
 /// start from fresh state), with the retry period doubled and the startup timeout reduced by
