@@ -26,14 +26,6 @@
 #include "common/recording/recorder_schemas.h"
 
 namespace skyarm::components {
-// The recording library (common/recording): pass-through types, schemas, loop records.
-using recording::RawSample;
-using recording::make_raw_type;
-using recording::recorder_profile;
-using recording::RecorderSchema;
-using recording::recorder_schema;
-using recording::to_ns;
-using recording::decode;
 
 namespace dds = eprosima::fastdds::dds;
 using bridge::ChannelSpec;
@@ -45,8 +37,8 @@ namespace {
 class RelayReader : public dds::DataReaderListener {
  public:
   RelayReader(runtime::Participant& participant, const runtime::TopicDescription& topic)
-      : participant_(participant), profile_(recorder_profile(topic, runtime::ClockMode::kRealtime)) {
-    reader_ = runtime::detail::create_reader(participant_, topic.name, make_raw_type(topic), profile_, this);
+      : participant_(participant), profile_(recording::recorder_profile(topic, runtime::ClockMode::kRealtime)) {
+    reader_ = runtime::detail::create_reader(participant_, topic.name, recording::make_raw_type(topic), profile_, this);
   }
   ~RelayReader() override { runtime::detail::delete_reader(participant_, reader_); }
   RelayReader(const RelayReader&) = delete;
@@ -58,7 +50,7 @@ class RelayReader : public dds::DataReaderListener {
     dds::SampleInfo info;
     while (reader_->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
-      std::uint64_t t = to_ns(info.reception_timestamp);
+      std::uint64_t t = recording::to_ns(info.reception_timestamp);
       if (t == 0) t = static_cast<std::uint64_t>(runtime::wall_ns());
       f(sample_, t);
       ++n;
@@ -80,7 +72,7 @@ class RelayReader : public dds::DataReaderListener {
   std::string profile_;
   runtime::ReaderCounters counters_;
   dds::DataReader* reader_ = nullptr;
-  RawSample sample_;
+  recording::RawSample sample_;
 };
 
 /// A SkyArm topic as the bridge sees it: its channel (advertised while the topic has a
@@ -214,7 +206,7 @@ struct BridgeNode::Impl {
     for (auto& r : relays) {
       const bool live = participant.remote_writers(r->topic.name) > 0;
       if (live && r->channel == 0) {
-        const RecorderSchema s = recorder_schema(r->topic);
+        const recording::RecorderSchema s = recording::recorder_schema(r->topic);
         r->channel = server->add_channel({r->topic.name, "cdr", s.name, s.data, s.encoding});
         spdlog::info("bridge: advertising {} (channel {})", r->topic.name, r->channel);
       } else if (!live && r->channel != 0) {
@@ -226,8 +218,8 @@ struct BridgeNode::Impl {
   }
 
   template <class T>
-  bool decode_or_count(const RawSample& s, T* out, const char* topic) {
-    if (decode(s.bytes, out)) return true;
+  bool decode_or_count(const recording::RawSample& s, T* out, const char* topic) {
+    if (recording::decode(s.bytes, out)) return true;
     ++undecodable;
     if (bad_sample_log.allow()) spdlog::warn("bridge: undecodable sample on {} ({} bytes): not drawn", topic, s.bytes.size());
     return false;
@@ -252,7 +244,7 @@ struct BridgeNode::Impl {
       if (!r->reader) continue;
       const std::string name = r->topic.name;
       const std::uint32_t ch = r->channel;
-      const std::size_t taken = r->reader->take([&](const RawSample& s, std::uint64_t t) {
+      const std::size_t taken = r->reader->take([&](const recording::RawSample& s, std::uint64_t t) {
         if (ch != 0 && server->has_subscribers(ch)) server->publish(ch, t, std::make_shared<const std::string>(s.bytes));
         if (want_series) {
           if (name == tn::kReference) {
