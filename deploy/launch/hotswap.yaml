@@ -88,6 +88,11 @@ processes:
   - name: plant
     executable: plant
     start_delay: 0.5
+    # The run ends with the plant (SIM_SHUTDOWN). Every other process then has 90 s to write
+    # its outputs (the logger's figures: up to ~30 s on a loaded 2-core VM) and exit on its own;
+    # one still running after that missed the end of the run or hangs at exit (seen with
+    # secured participants in Fast DDS 2.9.1): it is stopped and the launch fails naming it.
+    others_exit_within: 90
     args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",

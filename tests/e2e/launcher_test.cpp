@@ -86,6 +86,49 @@ processes:
   kill_marked(m);
 }
 
+// others_exit_within: after the process that ends a run (the plant) exited 0, a process that
+// does not exit on its own within the bound (a lost SIM_SHUTDOWN, a hang at exit) is stopped and
+// the launch fails naming it; one that exits in time leaves the launch at exit 0.
+TEST(Launcher, AProcessStillRunningAfterOthersExitWithinIsStoppedAndFailsTheLaunch) {
+  TempDir dir;
+  const std::string m = marker("linger");
+  const std::string file = dir.file("linger.yaml", R"(
+grace_period: 2
+processes:
+  - name: lingering
+    executable: sh
+    args: [-c, "sleep )" + m + R"("]
+  - name: ender
+    executable: sh
+    args: [-c, "sleep 0.3"]
+    others_exit_within: 0.5
+)");
+  Subprocess launch({skyarm_binary(), "launch", file});
+  const auto status = launch.wait(20);
+  ASSERT_TRUE(status) << launch.all();
+  EXPECT_EQ(exit_code(*status), 1) << launch.all();
+  EXPECT_NE(launch.err().find("failed: lingering still running; ender finished 0.5 s ago (others_exit_within)"),
+            std::string::npos)
+      << launch.all();
+  EXPECT_TRUE(wait_until_gone(m, 5).empty());
+  kill_marked(m);
+
+  const std::string in_time = dir.file("in_time.yaml", R"(
+processes:
+  - name: follower
+    executable: sh
+    args: [-c, "sleep 0.6"]
+  - name: ender
+    executable: sh
+    args: [-c, "sleep 0.3"]
+    others_exit_within: 5
+)");
+  Subprocess ok({skyarm_binary(), "launch", in_time});
+  const auto ok_status = ok.wait(20);
+  ASSERT_TRUE(ok_status) << ok.all();
+  EXPECT_EQ(exit_code(*ok_status), 0) << ok.all();
+}
+
 TEST(Launcher, ChildExitingNonZeroFailsTheLaunchAndIsNamed) {
   TempDir dir;
   const std::string m = marker("nonzero");
@@ -354,6 +397,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadFile{"negative_stop_grace",
                 "processes:\n  - {name: a, executable: sh, stop_grace: -1}\n",
                 "processes[0].stop_grace: = -1: must be >= 0 s"},
+        BadFile{"negative_others_exit_within",
+                "processes:\n  - {name: a, executable: sh, others_exit_within: -2}\n",
+                "processes[0].others_exit_within: = -2: must be >= 0 s"},
         BadFile{"args_not_a_list", "processes:\n  - {name: a, executable: sh, args: x}\n",
                 "processes[0].args: expected a list"},
         BadFile{"syntax", "processes: [\n", "<file>: not valid YAML at line"}),

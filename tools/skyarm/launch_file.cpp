@@ -57,7 +57,7 @@ std::string scalar(const YAML::Node& node, const std::string& file, const std::s
   return node.Scalar();
 }
 
-/// grace_period, start_delay, stop_grace: seconds >= 0.
+/// grace_period, start_delay, stop_grace, others_exit_within: seconds >= 0.
 YamlReader::NumberRule seconds() {
   return [](double v) { return v >= 0.0 ? std::string() : std::string("must be >= 0 s"); };
 }
@@ -220,7 +220,8 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     const std::string where = "processes[" + std::to_string(i) + "]";
     if (!node.IsMap()) throw ConfigError(path, where, "expected a map, got " + node_kind(node));
     YamlReader p(path, where, node);
-    p.allow_only({"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "enabled", "stop_grace"});
+    p.allow_only({"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "enabled", "stop_grace",
+                  "others_exit_within"});
     LaunchProcess process;
     if (!p.has("name")) throw ConfigError(path, where + ".name", "missing");
     p.string("name", &process.name);
@@ -283,6 +284,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     p.boolean("exit_ends_launch", &process.exit_ends_launch);
     p.number("start_delay", &process.start_delay_s, seconds());
     p.number("stop_grace", &process.stop_grace_s, seconds());
+    p.number("others_exit_within", &process.others_exit_within_s, seconds());
     spec.processes.push_back(std::move(process));
   }
   return spec;

@@ -22,6 +22,11 @@
 ///         stop_grace: 30               # optional, s between SIGTERM and SIGKILL for this process
 ///                                      #   (default: grace_period; for a process that writes
 ///                                      #   outputs at exit, e.g. the logger's plots)
+///         others_exit_within: 90       # optional, s: once it exited with status 0, every other
+///                                      #   process must exit on its own within this; one that
+///                                      #   does not is stopped (SIGTERM, then its grace) and the
+///                                      #   launch fails naming it (a run's end that never
+///                                      #   reached a process, or a hang at exit)
 ///
 /// Substitutions `${name}` apply to `executable`, `args`, `env` values and `vars` values;
 /// `$$` is a literal `$`. Built-in variables: `bin` (the directory holding `skyarm`),
@@ -54,6 +59,7 @@ struct LaunchProcess {
   bool exit_ends_launch = false;
   double start_delay_s = 0.0;
   double stop_grace_s = -1.0;  ///< < 0: the launch's grace_period
+  double others_exit_within_s = -1.0;  ///< < 0: no bound on the others after its exit
 };
 
 struct LaunchSpec {

@@ -138,6 +138,7 @@ class Supervisor {
           now - start_time_ >= options_.duration_s) {
         begin_stop("duration of " + format_seconds(options_.duration_s) + " elapsed", false);
       }
+      if (phase_ == Phase::kRunning && others_deadline_ >= 0 && now >= others_deadline_) stop_lingering();
       if (phase_ == Phase::kStopping && !sigkill_sent_) kill_overdue(now);
       if (all_children_done()) {
         if (drain_deadline_ < 0) {
@@ -316,6 +317,7 @@ class Supervisor {
         }
       }
       if (options_.duration_s > 0) next = std::min(next, start_time_ + options_.duration_s);
+      if (others_deadline_ >= 0) next = std::min(next, others_deadline_);
     } else if (!sigkill_sent_) {
       for (const auto& c : children_) {
         if (c.state == Child::State::kRunning && !c.got_sigkill) next = std::min(next, c.kill_at);
@@ -446,8 +448,12 @@ class Supervisor {
       if (clean_exit) {
         if (c.spec->exit_ends_launch) {
           begin_stop(name + " finished", false);
-        } else if (options_.verbose) {
-          say(name + " exited normally (status 0)");
+          return;
+        }
+        if (options_.verbose) say(name + " exited normally (status 0)");
+        if (c.spec->others_exit_within_s >= 0 && others_deadline_ < 0) {
+          others_deadline_ = monotonic_s() + c.spec->others_exit_within_s;
+          others_after_ = name + " finished " + format_seconds(c.spec->others_exit_within_s) + " ago";
         }
       } else {
         record_unexpected(c, name + " (pid " + std::to_string(c.pid) + ") " + how);
@@ -462,6 +468,22 @@ class Supervisor {
     } else {
       say("warning: " + name + " " + how + " while stopping");
     }
+  }
+
+  /// The others_exit_within of a finished process passed: whoever still runs did not see the
+  /// run end (a lost shutdown sample) or hangs at exit. Stopped, and the launch fails.
+  void stop_lingering() {
+    std::string names;
+    for (const auto& c : children_) {
+      if (c.state == Child::State::kRunning) names += (names.empty() ? "" : ", ") + c.spec->name;
+    }
+    others_deadline_ = -1;
+    if (names.empty()) return;
+    const std::string message = names + " still running; " + others_after_ +
+                                " (others_exit_within): the end of the run did not reach it, or it hangs at exit";
+    if (failure_.empty()) failure_ = message;
+    say(message + "; stopping it");
+    begin_stop(message, true);
   }
 
   void record_unexpected(Child& c, const std::string& message) {
@@ -546,6 +568,8 @@ class Supervisor {
   int signal_fd_ = -1;
   sigset_t old_mask_{};
   Phase phase_ = Phase::kRunning;
+  double others_deadline_ = -1;  ///< monotonic s; >= 0 once a process with others_exit_within exited
+  std::string others_after_;     ///< "plant finished 90 s ago", for the failure message
   double start_time_ = 0.0;
   double drain_deadline_ = -1.0;
   bool sigkill_sent_ = false;
