@@ -18,7 +18,8 @@
 # e.g. a logger that recorded too little: its error lines are shown), the slowest
 # component's "startup: all peers present after X s", how many components re-created their
 # participant after a stalled secured start ("secured start stalled", --startup-retry),
-# commands applied, and (for S >= 10, when the monitor judges them) whether both promises held.
+# commands applied, how many of the plant's states the logger recorded, and (for S >= 10,
+# when the monitor judges them) whether both promises held.
 #
 # Without --keystore a fresh keystore is made in a temporary directory (`skyarm keystore create
 # --governance KIND`, default: the keystore's default). --no-security runs the same launches
@@ -130,6 +131,9 @@ for i in $(seq 1 "$runs"); do
   fi
   diverged=$(grep -h "^\[plant\].*summary:" "$out/launch.log" | grep -o "DIVERGED at t = [0-9.]* s" || true)
   retries=$(grep -c "secured start stalled" "$out/launch.log" || true)
+  steps=$(grep -h "^\[plant\].*summary:" "$out/launch.log" | sed -n 's/.*summary: steps \([0-9]*\).*/\1/p' | tail -1 || true)
+  recorded=$(grep -h "^\[logger\].*summary:" "$out/launch.log" | sed -n 's/.*samples: state \([0-9]*\),.*/\1/p' | tail -1 || true)
+  recording="logger recorded ${recorded:-?} of ${steps:-?} states"
   retries_all=$((retries_all + retries))
   [ "$rc" -ne 0 ] || exited_ok=$((exited_ok + 1))
   if [ "$timeouts" -eq 0 ] && [ "$applied" -gt 0 ] && [ -z "$diverged" ]; then
@@ -140,8 +144,8 @@ for i in $(seq 1 "$runs"); do
     verdict="FAILED"
   fi
   if [ "$slowest" != "-" ] && [ "$(echo "$slowest > $slowest_all" | bc)" -eq 1 ]; then slowest_all="$slowest"; fi
-  printf '[secure_start] run %2d/%d domain %d: %s (exit %d, slowest startup wait %s s, participants re-created %d, commands applied %s, %.1f s wall) %s\n' \
-    "$i" "$runs" "$domain" "$verdict" "$rc" "$slowest" "$retries" "$applied" "$wall" "$promises"
+  printf '[secure_start] run %2d/%d domain %d: %s (exit %d, slowest startup wait %s s, participants re-created %d, commands applied %s, %s, %.1f s wall) %s\n' \
+    "$i" "$runs" "$domain" "$verdict" "$rc" "$slowest" "$retries" "$applied" "$recording" "$wall" "$promises"
   if [ "$retries" -gt 0 ]; then
     { grep -h "secured start stalled" "$out/launch.log" || true; } | cut -c1-400 | sed 's/^/    /' || true
   fi
