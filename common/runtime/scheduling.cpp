@@ -6,8 +6,11 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -51,6 +54,25 @@ std::string cpu_list(const std::vector<int>& cpus) {
 
 std::mutex g_mutex;
 std::string g_applied = "scheduling SCHED_OTHER (not requested)";
+
+/// The kernel's realtime throttling (/proc/sys/kernel/sched_rt_{runtime,period}_us): "" when
+/// unreadable. When the realtime threads saturate the CPUs, the kernel stops all of them for
+/// the rest of each period (50 ms of every second by default; docs/realtime.md).
+std::string rt_throttling() {
+  const auto read_us = [](const char* path) -> std::optional<long long> {
+    std::ifstream in(path);
+    long long v = 0;
+    if (in >> v) return v;
+    return std::nullopt;
+  };
+  const auto runtime_us = read_us("/proc/sys/kernel/sched_rt_runtime_us");
+  const auto period_us = read_us("/proc/sys/kernel/sched_rt_period_us");
+  if (!runtime_us || !period_us || *period_us <= 0) return "";
+  if (*runtime_us < 0) return "kernel RT throttling off";
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "kernel RT throttling %.3g of every %.3g s", *runtime_us * 1e-6, *period_us * 1e-6);
+  return buf;
+}
 
 }  // namespace
 
@@ -174,6 +196,9 @@ SchedulingResult apply_scheduling(const SchedulingOptions& options) {
   }
 
   std::string text = "scheduling " + r.applied.describe();
+  if (r.applied.policy != SchedPolicy::kOther) {
+    if (const std::string t = rt_throttling(); !t.empty()) text += "; " + t;
+  }
   if (!r.refused.empty()) {
     std::string why;
     for (const auto& x : r.refused) why += (why.empty() ? "" : "; ") + x;

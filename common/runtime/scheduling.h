@@ -64,7 +64,10 @@ struct SchedulingResult {
 SchedulingResult apply_scheduling(const SchedulingOptions& options);
 
 /// The result of the last apply_scheduling() of this process as text, for summary lines:
-/// "scheduling SCHED_FIFO 60, memory locked" or "scheduling SCHED_OTHER (not requested)".
+/// "scheduling SCHED_FIFO 60, memory locked; kernel RT throttling 0.95 of every 1 s" or
+/// "scheduling SCHED_OTHER (not requested)". With a realtime policy it names the kernel's
+/// realtime throttling (/proc/sys/kernel/sched_rt_runtime_us): realtime threads that saturate
+/// the CPUs are all stopped for the rest of each period (docs/realtime.md).
 std::string applied_scheduling();
 
 }  // namespace skyarm::runtime

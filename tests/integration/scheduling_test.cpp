@@ -104,6 +104,8 @@ TEST(Scheduling, ApplyIsInheritedByLaterThreadsOrRefusedWithAReason) {
     EXPECT_EQ(policy_in_thread, SCHED_FIFO);
     EXPECT_EQ(policy_in_child, SCHED_FIFO);
     EXPECT_NE(applied_scheduling().find("SCHED_FIFO 1"), std::string::npos) << applied_scheduling();
+    // The kernel's realtime throttling is named with it (on or off, as /proc says).
+    EXPECT_NE(applied_scheduling().find("; kernel RT throttling "), std::string::npos) << applied_scheduling();
   } else {
     EXPECT_EQ(result.applied.policy, SchedPolicy::kOther);
     EXPECT_EQ(policy_in_thread, SCHED_OTHER);
