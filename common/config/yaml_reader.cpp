@@ -131,9 +131,7 @@ YamlReader YamlReader::section(const std::string& key) {
   return YamlReader(file_, path_of(key), n);
 }
 
-void YamlReader::number(const std::string& key, double* out, const NumberRule& rule) {
-  YAML::Node n = get(key);
-  if (!n) return;
+double YamlReader::checked_number(const std::string& key, const YAML::Node& n, const NumberRule& rule) const {
   const std::string text = unquoted(key, n, "a number");
   const std::optional<double> v = parse_number(text);
   if (!v) fail(key, "'" + text + "' is not a number");
@@ -142,7 +140,13 @@ void YamlReader::number(const std::string& key, double* out, const NumberRule& r
     const std::string broken = rule(*v);
     if (!broken.empty()) fail(key, "= " + fmt(*v) + ": " + broken);
   }
-  *out = *v;
+  return *v;
+}
+
+void YamlReader::number(const std::string& key, double* out, const NumberRule& rule) {
+  YAML::Node n = get(key);
+  if (!n) return;
+  *out = checked_number(key, n, rule);
 }
 
 void YamlReader::integer(const std::string& key, long long* out, long long min, long long max) {
@@ -200,18 +204,7 @@ void YamlReader::vector(const std::string& key, std::vector<double>* out, std::s
     fail(key, "has " + std::to_string(n.size()) + " entries: must have " + std::to_string(size));
   }
   std::vector<double> v(size);
-  for (std::size_t i = 0; i < size; ++i) {
-    const std::string k = key + "[" + std::to_string(i) + "]";
-    const std::string text = unquoted(k, n[i], "a number");
-    const std::optional<double> x = parse_number(text);
-    if (!x) fail(k, "'" + text + "' is not a number");
-    if (!std::isfinite(*x)) fail(k, "= " + text + ": must be finite");
-    if (rule) {
-      const std::string broken = rule(*x);
-      if (!broken.empty()) fail(k, "= " + fmt(*x) + ": " + broken);
-    }
-    v[i] = *x;
-  }
+  for (std::size_t i = 0; i < size; ++i) v[i] = checked_number(key + "[" + std::to_string(i) + "]", n[i], rule);
   *out = std::move(v);
 }
 

@@ -94,6 +94,8 @@ class YamlReader {
   YAML::Node get(const std::string& key);
   /// The scalar text of `n` for a number or boolean; fails if `n` is not a plain scalar.
   std::string unquoted(const std::string& key, const YAML::Node& n, const std::string& expected) const;
+  /// A finite number at `n` that keeps `rule`; fails naming `key` otherwise.
+  double checked_number(const std::string& key, const YAML::Node& n, const NumberRule& rule) const;
 
   std::string file_;
   std::string prefix_;
