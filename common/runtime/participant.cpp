@@ -210,21 +210,20 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
     netem::apply_latency_injection(qos, *options_.netem,
                                    [](const std::string& line) { spdlog::info("{}", line); });
   }
-  if (!options_.shared_memory && !options_.netem) {
+  // UDPv4 only: without shared memory at all, or secured on the builtin transports. Security
+  // turns data sharing off, and then a reader on the same host that announces both builtin
+  // transports receives every sample twice (shared memory and UDPv4) and decrypts both: 187 %
+  // against 138 % of one core for the secured loop (docs/security.md, "What protection
+  // costs"). UDPv4 is the one transport every SkyArm participant has (the monitor, the
+  // recorder, containers and namespaces use UDPv4 only). A profile's own transports are kept.
+  const bool secured_builtin = options_.security_dir && qos.transport().use_builtin_transports &&
+                               qos.transport().user_transports.empty();
+  if (!options_.netem && (!options_.shared_memory || secured_builtin)) {
     qos.transport().use_builtin_transports = false;
     qos.transport().user_transports.clear();
     qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
-    spdlog::info("no shared memory: UDPv4 only, data sharing off");
-  } else if (options_.security_dir && !options_.netem && qos.transport().use_builtin_transports &&
-             qos.transport().user_transports.empty()) {
-    // Security turns data sharing off, and then a reader on the same host that announces both
-    // builtin transports receives every sample twice (shared memory and UDPv4) and decrypts
-    // both: 187 % against 138 % of one core for the secured loop (docs/security.md, "What
-    // protection costs"). UDPv4 is the one transport every SkyArm participant has (the
-    // monitor, the recorder, containers and namespaces use UDPv4 only).
-    qos.transport().use_builtin_transports = false;
-    qos.transport().user_transports.push_back(std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
-    spdlog::info("secured: UDPv4 only (each sample received and decrypted once)");
+    spdlog::info(!options_.shared_memory ? "no shared memory: UDPv4 only, data sharing off"
+                                         : "secured: UDPv4 only (each sample received and decrypted once)");
   }
   std::optional<security::KeystorePaths> keystore;  // DDS Security (security.h)
   if (options_.security_dir) keystore = security::secure_participant_qos(qos, *options_.security_dir, options_.name);
