@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <optional>
@@ -54,6 +55,7 @@ std::string cpu_list(const std::vector<int>& cpus) {
 
 std::mutex g_mutex;
 std::string g_applied = "scheduling SCHED_OTHER (not requested)";
+bool g_realtime = false;  // a realtime policy is in force (apply_scheduling)
 
 /// The kernel's realtime throttling (/proc/sys/kernel/sched_rt_{runtime,period}_us): "" when
 /// unreadable. When the realtime threads saturate the CPUs, the kernel stops all of them for
@@ -217,8 +219,29 @@ SchedulingResult apply_scheduling(const SchedulingOptions& options) {
   {
     std::lock_guard<std::mutex> lock(g_mutex);
     g_applied = text;
+    g_realtime = r.applied.policy != SchedPolicy::kOther;
   }
   return r;
+}
+
+void leave_realtime() {
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    if (!g_realtime) return;
+    g_realtime = false;
+  }
+  // Every thread: Fast DDS's receive and event threads inherited the policy.
+  std::error_code ec;
+  int moved = 0, failed = 0;
+  for (const auto& entry : std::filesystem::directory_iterator("/proc/self/task", ec)) {
+    const pid_t tid = static_cast<pid_t>(std::atoi(entry.path().filename().c_str()));
+    if (tid <= 0 || sched_getscheduler(tid) == SCHED_OTHER) continue;
+    sched_param p{};
+    if (sched_setscheduler(tid, SCHED_OTHER, &p) == 0) ++moved;
+    else if (errno != ESRCH) ++failed;  // (a thread that just ended)
+  }
+  if (failed > 0) spdlog::warn("leaving realtime: {} thread(s) kept their policy: {}", failed, std::strerror(errno));
+  spdlog::debug("left realtime: {} thread(s) back to SCHED_OTHER", moved);
 }
 
 std::string applied_scheduling() {

@@ -63,6 +63,13 @@ struct SchedulingResult {
 /// was refused. Never throws for a refusal; throws std::invalid_argument for invalid options.
 SchedulingResult apply_scheduling(const SchedulingOptions& options);
 
+/// Puts every thread of this process back to SCHED_OTHER, when the loop is over: a component's
+/// teardown (its DDS participant's deletion can take tens of milliseconds of CPU, more in
+/// Fast DDS 2.9.1's bad cases) and its outputs must not starve the lower-priority processes
+/// still receiving the run's last samples (the recorder, the monitor). No-op if no realtime
+/// policy was applied. Memory stays locked.
+void leave_realtime();
+
 /// The result of the last apply_scheduling() of this process as text, for summary lines:
 /// "scheduling SCHED_FIFO 60, memory locked; kernel RT throttling 0.95 of every 1 s" or
 /// "scheduling SCHED_OTHER (not requested)". With a realtime policy it names the kernel's

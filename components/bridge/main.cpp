@@ -4,6 +4,7 @@
 
 #include "common/config/scenario_loader.h"
 #include "common/runtime/app.h"
+#include "common/runtime/scheduling.h"
 #include "common/runtime/shutdown.h"
 #include "components/bridge/node.h"
 
@@ -39,6 +40,7 @@ int main(int argc, char** argv) {
           }
           components::BridgeNode node(cfg, scenario, common);
           const int rc = node.run();
+          runtime::leave_realtime();  // the loop is over: teardown at normal priority
           spdlog::info("summary: {}", node.summary());
           runtime::arm_teardown_watchdog(rc);
           return rc;

@@ -3,6 +3,7 @@
 
 #include "common/config/scenario_loader.h"
 #include "common/runtime/app.h"
+#include "common/runtime/scheduling.h"
 #include "common/runtime/shutdown.h"
 #include "components/logger/node.h"
 
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
           }
           components::LoggerNode node(cfg, scenario, common);
           const int rc = node.run();
+          runtime::leave_realtime();  // the loop is over: teardown at normal priority
           spdlog::info("summary: {}; {}", node.summary(), runtime::applied_scheduling());
           runtime::arm_teardown_watchdog(rc);
           return rc;

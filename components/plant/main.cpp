@@ -4,6 +4,7 @@
 
 #include "common/config/scenario_loader.h"
 #include "common/runtime/app.h"
+#include "common/runtime/scheduling.h"
 #include "common/runtime/shutdown.h"
 #include "components/plant/node.h"
 
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
           }
           components::PlantNode node(cfg, scenario, common);
           const int rc = node.run();
+          runtime::leave_realtime();  // the loop is over: teardown at normal priority
           spdlog::info("summary: {}; {}", node.summary(), runtime::applied_scheduling());
           runtime::arm_teardown_watchdog(rc);
           return rc;

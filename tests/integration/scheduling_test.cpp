@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <fstream>
 #include <string>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -113,6 +115,43 @@ TEST(Scheduling, ApplyIsInheritedByLaterThreadsOrRefusedWithAReason) {
     EXPECT_NE(applied_scheduling().find("refused"), std::string::npos) << applied_scheduling();
   }
   EXPECT_EQ(sched_getscheduler(0), SCHED_OTHER);  // the test's own thread is untouched
+}
+
+// At the end of a run every thread of the process, the ones created while realtime too, goes
+// back to SCHED_OTHER (a component's teardown must not starve the processes still recording).
+TEST(Scheduling, LeavingRealtimePutsEveryThreadBackToOther) {
+  SchedulingOptions o;
+  o.policy = SchedPolicy::kFifo;
+  o.priority = 1;
+  SchedulingResult result;
+  std::mutex m;
+  std::condition_variable cv;
+  bool left = false;
+  int worker_before = -1, worker_after = -1, main_after = -1;
+  std::thread t([&] {
+    result = apply_scheduling(o);
+    std::thread worker([&] {  // like a Fast DDS thread: created under the realtime policy
+      worker_before = sched_getscheduler(0);
+      std::unique_lock<std::mutex> lock(m);
+      cv.wait(lock, [&] { return left; });
+      worker_after = sched_getscheduler(0);
+    });
+    while (worker_before < 0) std::this_thread::yield();
+    leave_realtime();
+    main_after = sched_getscheduler(0);
+    {
+      std::lock_guard<std::mutex> lock(m);
+      left = true;
+    }
+    cv.notify_all();
+    worker.join();
+  });
+  t.join();
+  if (!result.refused.empty()) GTEST_SKIP() << "realtime refused here: " << result.refused[0];
+  EXPECT_EQ(worker_before, SCHED_FIFO);
+  EXPECT_EQ(main_after, SCHED_OTHER);
+  EXPECT_EQ(worker_after, SCHED_OTHER);
+  leave_realtime();  // a second call: nothing left to do
 }
 
 TEST(Scheduling, AnOfflineCpuIsRefusedNotFatal) {
