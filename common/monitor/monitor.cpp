@@ -12,8 +12,11 @@ namespace {
 constexpr const char* kPeriodicTopics[] = {kStateTopic, kTruthTopic, kEstimateTopic, kReferenceTopic,
                                            kCommandTopic};
 /// Links always present in the report (count 0 when nothing was measured).
-constexpr const char* kReportLinks[] = {"state",     "truth",           "estimate",          "command",
-                                        "reference", "state_to_command", "state_to_estimate", "plant_loop"};
+constexpr const char* kReportLinks[] = {"state",     "truth",            "estimate",          "command",   "reference",
+                                        "state_to_command", "state_to_estimate", "loop", "plant_loop"};
+/// The links whose latency is cause evidence: measured in the senders' own times, so the same
+/// for every receiver (the others are this receiver's arrival latency).
+constexpr const char* kCauseLinks[] = {"state_to_estimate", "state_to_command", "loop"};
 
 bool is_periodic(const std::string& topic) {
   for (const char* t : kPeriodicTopics)
@@ -138,14 +141,12 @@ Monitor::Monitor(const MonitorConfig& config, std::int64_t start_wall_ns)
       truth_seq_(kRing, kNoInput) {
   config_.validate();
   const double span = config_.window_s + std::max(config_.observer_persistence_s, config_.tracking_persistence_s) + 1.0;
-  host_miss_window_.set_span(span);
-  network_miss_window_.set_span(span);
+  late_sender_window_.set_span(span);
+  stale_command_window_.set_span(span);
   rate_window_.set_span(span);
   saturation_window_.set_span(span);
-  for (const char* link : kReportLinks) {
-    latency_[link];
-    latency_window_[link].set_span(span);
-  }
+  for (const char* link : kReportLinks) latency_[link];
+  for (const char* link : kCauseLinks) latency_window_[link].set_span(span);
 }
 
 void Monitor::raise(Alarm a) {
@@ -159,9 +160,10 @@ std::vector<Alarm> Monitor::take_new_alarms() {
   return out;
 }
 
-void Monitor::add_latency(const std::string& link, double seconds, std::int64_t wall_ns) {
+void Monitor::add_latency(const std::string& link, double seconds, std::int64_t publish_ns) {
   latency_[link].add(seconds);
-  latency_window_[link].push(s_of(wall_ns), seconds);
+  const auto w = latency_window_.find(link);
+  if (w != latency_window_.end()) w->second.push(s_of(publish_ns), seconds);
 }
 
 void Monitor::clear_episode(const std::string& topic, const std::string& writer, WriterAccount& wa,
@@ -244,7 +246,6 @@ void Monitor::end_gap(TopicAccount& ta, const std::string& topic, std::int64_t w
     (host ? ta.host_misses : ta.network_misses) += misses;
     (host ? wa.host_misses : wa.network_misses) += misses;
     wa.last_cause = e.cause;
-    (host ? host_miss_window_ : network_miss_window_).push(s_of(wall_ns), static_cast<double>(misses));
     why = host ? "; cause host_timing: the sender's publish times are " + fmt("%.1f", e.publish_gap_s * 1e3) +
                      " ms apart (it was late)"
                : "; cause network: the sender published " + fmt("%.1f", e.publish_gap_s * 1e3) +
@@ -268,7 +269,28 @@ void Monitor::record_deadline_missed(const std::string& topic, std::uint64_t cou
 void Monitor::sample_seen(const std::string& topic, const Meta& m) {
   const std::int64_t wall = wall_of(m);
   last_wall_ns_ = std::max(last_wall_ns_, wall);
+  newest_publish_ns_ = std::max(newest_publish_ns_, m.publish_ns);
   TopicAccount& ta = topics_[topic];
+  ta.newest_publish_ns = std::max(ta.newest_publish_ns, m.publish_ns);
+  {
+    // A late sender, from its own publish times: the same for every receiver of both samples.
+    WriterAccount& wa = ta.writers[m.source_id];
+    if (config_.check_deadlines && is_periodic(topic) && wa.last_seq && m.seq > *wa.last_seq) {
+      // Samples this receiver lost (a jump in seq) were published on time as far as it knows.
+      const double lost = static_cast<double>(m.seq - *wa.last_seq - 1) * control_period_s_;
+      const double gap = s_of(m.publish_ns - wa.last_publish_ns) - lost;
+      const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
+      if (k > 0) {
+        wa.late_sender_misses += k;
+        ta.late_sender_misses += k;
+        // Dated when the first miss fell due, so a silence that began before a broken check
+        // counts for it.
+        late_sender_window_.push(s_of(wa.last_publish_ns) + config_.deadline_period_s, static_cast<double>(k));
+      }
+    }
+    wa.last_seq = m.seq;
+    wa.last_publish_ns = m.publish_ns;
+  }
   if (config_.check_deadlines && is_periodic(topic) && ta.last_sample_ns != 0) {
     end_gap(ta, topic, wall, m.publish_ns, true);
   }
@@ -369,6 +391,11 @@ bool Monitor::accept_epoch(std::uint32_t epoch) {
     references_.clear();
     rate_window_.clear();
     saturation_window_.clear();
+    last_state_.reset();
+    command_applied_ = false;
+    last_applied_.reset();
+    loop_stop_.reset();
+    pending_links_.clear();
     observer_contract_.reset();
     active_contract_.reset();
   }
@@ -382,6 +409,7 @@ std::size_t Monitor::open_promise(Promise p) {
 
 void Monitor::close(Open& open, bool superseded) {
   if (!open.index) return;
+  settle_causes(true);  // a broken check's cause belongs in the record being closed
   const std::size_t idx = *open.index;
   Promise& p = promises_[idx];
   open.index.reset();
@@ -393,7 +421,7 @@ void Monitor::close(Open& open, bool superseded) {
     promises_.erase(promises_.begin() + static_cast<std::ptrdiff_t>(idx));
     for (Open* o : {&observer_, &controller_})
       if (o->index && *o->index > idx) --*o->index;
-    return;
+    return;  // (no cause was pending: settled above, and a record with one is broken)
   }
   p.superseded = superseded;
   std::string why;
@@ -413,7 +441,7 @@ void Monitor::close(Open& open, bool superseded) {
     p.verdict = Verdict::kBroken;
     p.level = Level::kLost;
     std::string cause_why;
-    p.cause = attribute(latest_sim_time_, last_wall_ns_, 0.0, &cause_why);
+    p.cause = attribute(latest_sim_time_, newest_publish_ns_, 0.0, &cause_why);
     why = (p.kind == "observer" ? std::string("no matched estimate after the deadline")
                                 : std::string("no state with a reference within max_reference_gap_s after the deadline")) +
           " (run until t = " + fmt("%.3f", latest_sim_time_) + " s); " + cause_why;
@@ -456,7 +484,7 @@ void Monitor::promise_alarm(const Promise& p, double value, double bound, double
   raise(a);
 }
 
-void Monitor::check(Open& open, double t, double value, std::int64_t wall_ns, double persistence) {
+void Monitor::check(Open& open, double t, double value, std::int64_t publish_ns, double persistence) {
   if (!open.index || !std::isfinite(t)) return;
   if (!std::isfinite(value)) value = kNonFinite;  // a diverged state or estimate: as bad as it gets
   Promise& p = promises_[*open.index];
@@ -475,49 +503,115 @@ void Monitor::check(Open& open, double t, double value, std::int64_t wall_ns, do
       p.verdict = Verdict::kBroken;
       p.first_violation_t = t;
       if (p.level == Level::kHeld) p.level = Level::kDegraded;
-      std::string why;
-      p.cause = attribute(t, wall_ns, 0.0, &why);
-      p.detail = std::string(quantity) + " = " + fmt("%.4g", value) + " > band " + fmt("%.4g", p.band) + " at t = " +
-                 fmt("%.3f", t) + " s (deadline " + fmt("%.3f", p.deadline) + " s); " + why;
-      promise_alarm(p, value, p.band, t, wall_ns);
+      PendingCause pc;
+      pc.promise = *open.index;
+      pc.t = t;
+      pc.publish_ns = publish_ns;
+      pc.value = value;
+      pc.bound = p.band;
+      pc.detail = std::string(quantity) + " = " + fmt("%.4g", value) + " > band " + fmt("%.4g", p.band) + " at t = " +
+                  fmt("%.3f", t) + " s (deadline " + fmt("%.3f", p.deadline) + " s)";
+      pending_causes_.push_back(std::move(pc));
     }
   }
   if (persistent > p.tolerance && p.level != Level::kLost) {
     p.level = Level::kLost;
     p.lost_at_t = t;
-    std::string why;
-    const Cause c = attribute(t, wall_ns, persistence, &why);
-    p.detail += (p.detail.empty() ? "" : "; ") + std::string("LOST: ") + quantity + " stayed over the operational tolerance " +
-                fmt("%.4g", p.tolerance) + " for " + fmt("%.3f", persistence) + " s (" + fmt("%.4g", persistent) +
-                ") at t = " + fmt("%.3f", t) + " s; " + why;
-    Promise copy = p;
-    copy.cause = c;
-    promise_alarm(copy, persistent, p.tolerance, t, wall_ns);
+    PendingCause pc;
+    pc.promise = *open.index;
+    pc.lost = true;
+    pc.t = t;
+    pc.publish_ns = publish_ns;
+    pc.persistence = persistence;
+    pc.value = persistent;
+    pc.bound = p.tolerance;
+    pc.detail = std::string("LOST: ") + quantity + " stayed over the operational tolerance " + fmt("%.4g", p.tolerance) +
+                " for " + fmt("%.3f", persistence) + " s (" + fmt("%.4g", persistent) + ") at t = " + fmt("%.3f", t) + " s";
+    pending_causes_.push_back(std::move(pc));
   }
 }
 
-Cause Monitor::attribute(double t, std::int64_t wall_ns, double persistence, std::string* why) const {
+bool Monitor::evidence_complete(std::int64_t publish_ns) const {
+  if (newest_publish_ns_ - publish_ns >= static_cast<std::int64_t>(kCauseSettle_s * 1e9)) return true;
+  // Every writer of a loop topic heard from lately has sent a sample published after it: its
+  // earlier samples are all in (a writer's samples arrive in order).
+  const std::int64_t recent = publish_ns - static_cast<std::int64_t>(2 * kCauseSettle_s * 1e9);
+  for (const auto& [topic, ta] : topics_) {
+    if (!is_periodic(topic)) continue;
+    for (const auto& [writer, wa] : ta.writers) {
+      if (wa.last_publish_ns >= recent && wa.last_publish_ns < publish_ns) return false;
+    }
+  }
+  return true;
+}
+
+void Monitor::settle_causes(bool force) {
+  if (loop_stop_ && !loop_stop_->settled && (force || evidence_complete(loop_stop_->publish_ns))) {
+    // While the evidence of the moment the loop stopped is still in the windows.
+    loop_stop_->cause = attribute_window(loop_stop_->t, loop_stop_->publish_ns, 0.0, &loop_stop_->why);
+    loop_stop_->settled = true;
+  }
+  while (!pending_causes_.empty()) {
+    const PendingCause& pc = pending_causes_.front();
+    if (!force && !evidence_complete(pc.publish_ns)) return;
+    const PendingCause done = pc;
+    pending_causes_.pop_front();
+    settle(done);
+  }
+}
+
+void Monitor::settle(const PendingCause& pc) {
+  Promise& p = promises_[pc.promise];
+  std::string why;
+  const Cause c = attribute(pc.t, pc.publish_ns, pc.persistence, &why);
+  p.detail += (p.detail.empty() ? "" : "; ") + pc.detail + "; " + why;
+  if (!pc.lost) p.cause = c;
+  Promise copy = p;
+  copy.cause = c;
+  promise_alarm(copy, pc.value, pc.bound, pc.t, last_wall_ns_);
+}
+
+Cause Monitor::attribute(double t, std::int64_t publish_ns, double persistence, std::string* out) const {
+  // A loop that stopped applying commands (the plant's safe action) is explained by what
+  // happened when it stopped, not by the silence since.
+  if (last_applied_ && publish_ns - last_applied_->first > static_cast<std::int64_t>(config_.deadline_period_s * 1e9)) {
+    const std::string stopped = "the plant has applied no command since t = " + fmt("%.3f", last_applied_->second) +
+                                " s; then, ";
+    if (loop_stop_ && loop_stop_->settled) {
+      *out = stopped + loop_stop_->why;
+      return loop_stop_->cause;
+    }
+    std::string text;
+    const Cause c = attribute_window(last_applied_->second, last_applied_->first, persistence, &text);
+    *out = stopped + text;
+    return c;
+  }
+  return attribute_window(t, publish_ns, persistence, out);
+}
+
+Cause Monitor::attribute_window(double t, std::int64_t publish_ns, double persistence, std::string* why) const {
   const double span = config_.window_s + persistence;
-  const double wall = s_of(wall_ns);
-  for (const auto& [link, series] : latency_window_) {
-    const auto s = series.summarize(wall - span, wall, config_.latency_quantile);
+  const double at = s_of(publish_ns);
+  for (const char* link : kCauseLinks) {
+    const auto s = latency_window_.at(link).summarize(at - span, at, config_.latency_quantile);
     if (s.count > 0 && s.quantile > config_.latency_budget_s) {
-      *why = "cause latency: " + link + " latency q" + fmt("%.2f", config_.latency_quantile) + " = " +
+      *why = "cause latency: " + std::string(link) + " latency q" + fmt("%.2f", config_.latency_quantile) + " = " +
              fmt("%.2f", s.quantile * 1e3) + " ms over the window > budget " +
-             fmt("%.2f", config_.latency_budget_s * 1e3) + " ms";
+             fmt("%.2f", config_.latency_budget_s * 1e3) + " ms" +
+             (std::string(link) == "loop" ? " (the applied command's age less one control period)" : "");
       return Cause::kLatency;
     }
   }
-  const auto host = host_miss_window_.summarize(wall - span, wall, 1.0);
+  const auto host = late_sender_window_.summarize(at - span, at, 1.0);
   if (host.sum >= config_.window_misses) {
-    *why = "cause host_timing: " + fmt("%.0f", host.sum) + " deadline miss(es) from a late sender in the " +
+    *why = "cause host_timing: " + fmt("%.0f", host.sum) + " deadline miss(es) in a sender's own publish times in the " +
            fmt("%.2f", span) + " s window";
     return Cause::kHostTiming;
   }
-  const auto net = network_miss_window_.summarize(wall - span, wall, 1.0);
+  const auto net = stale_command_window_.summarize(at - span, at, 1.0);
   if (net.sum >= config_.window_misses) {
-    *why = "cause network: " + fmt("%.0f", net.sum) + " deadline miss(es) on arrival only in the " + fmt("%.2f", span) +
-           " s window";
+    *why = "cause network: the plant applied a command older than the deadline (or none) at " + fmt("%.0f", net.sum) +
+           " step(s) in the " + fmt("%.2f", span) + " s window, its senders on time";
     return Cause::kNetwork;
   }
   if (observer_contract_) {
@@ -533,8 +627,8 @@ Cause Monitor::attribute(double t, std::int64_t wall_ns, double persistence, std
     *why = "cause saturation: " + std::to_string(sat.count) + " saturated state(s) in the window";
     return Cause::kSaturation;
   }
-  *why = "cause other: latency within budget, no deadline miss in the window, disturbance rate within sigma, no "
-         "saturation";
+  *why = "cause other: loop latency within budget, no late sender or stale command in the window, disturbance "
+         "rate within sigma, no saturation";
   return Cause::kOther;
 }
 
@@ -585,6 +679,7 @@ bool Monitor::configuration_consistent() const {
 }
 
 void Monitor::on_state(const StateSample& s) {
+  const SettleAfter settle_after{this};
   if (!s.meta.source_id.empty() && s.meta.source_id != plant_source_) {
     plant_source_ = s.meta.source_id;  // the state's writer is the plant
     for (auto& [source, a] : configs_) a.compared_with.reset();
@@ -592,13 +687,43 @@ void Monitor::on_state(const StateSample& s) {
   }
   sample_seen(kStateTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  const std::int64_t wall = wall_of(s.meta);
-  if (s.meta.receive_ns != 0) add_latency("state", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  if (s.meta.receive_ns != 0) add_latency("state", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   const std::size_t slot = static_cast<std::size_t>(s.meta.seq % kRing);
   state_publish_ns_[slot] = s.meta.publish_ns;
   state_publish_seq_[slot] = s.meta.seq;
+  if (!pending_links_.empty()) {
+    std::vector<PendingLink> still;
+    for (const auto& l : pending_links_) {
+      if (l.state_seq == s.meta.seq) add_latency(l.link, s_of(l.publish_ns - s.meta.publish_ns), l.publish_ns);
+      else if (l.state_seq > s.meta.seq) still.push_back(l);  // (older: that state was lost)
+    }
+    pending_links_.swap(still);
+  }
   latest_sim_time_ = std::max(latest_sim_time_, s.meta.sim_time);
   if (s.saturated) saturation_window_.push(s.meta.sim_time, 1.0);
+  if (last_state_ && s.meta.seq == last_state_->first + 1 && s.meta.sim_time > last_state_->second) {
+    control_period_s_ = s.meta.sim_time - last_state_->second;
+  }
+  last_state_ = {s.meta.seq, s.meta.sim_time};
+  if (config_.check_deadlines) {
+    // The loop as the plant lived it: how old the command it applied was (its own clock).
+    const double at = s_of(s.meta.publish_ns);
+    if (s.applied_command_seq != kNoInput && s.applied_command_age >= 0.0) {
+      command_applied_ = true;
+      if (!last_applied_ || s.meta.publish_ns > last_applied_->first) last_applied_ = {s.meta.publish_ns, s.meta.sim_time};
+      loop_stop_.reset();
+      latency_["loop"].add(s.applied_command_age);
+      latency_window_.at("loop").push(at, s.applied_command_age - control_period_s_);
+      if (s.applied_command_age > config_.deadline_period_s) stale_command_window_.push(at, 1.0);
+    } else if (s.applied_command_seq == kNoInput && command_applied_) {
+      stale_command_window_.push(at, 1.0);  // no command at all (the plant's safe action)
+      if (!loop_stop_ && last_applied_) {
+        loop_stop_.emplace();
+        loop_stop_->publish_ns = last_applied_->first;
+        loop_stop_->t = last_applied_->second;
+      }
+    }
+  }
   if (!controller_.index || !promises_[*controller_.index].applicable) return;
   // Nearest reference sample by sim time, carried to t by its derivatives.
   const ReferenceSample* best = nullptr;
@@ -625,14 +750,14 @@ void Monitor::on_state(const StateSample& s) {
     const double w = std::abs(s.eta[i] - d);
     worst = std::isfinite(w) ? std::max(worst, w) : std::numeric_limits<double>::infinity();
   }
-  check(controller_, s.meta.sim_time, worst, wall, config_.tracking_persistence_s);
+  check(controller_, s.meta.sim_time, worst, s.meta.publish_ns, config_.tracking_persistence_s);
 }
 
 void Monitor::on_truth(const TruthSample& s) {
+  const SettleAfter settle_after{this};
   sample_seen(kTruthTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  const std::int64_t wall = wall_of(s.meta);
-  if (s.meta.receive_ns != 0) add_latency("truth", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  if (s.meta.receive_ns != 0) add_latency("truth", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   const std::size_t slot = static_cast<std::size_t>(s.meta.seq % kRing);
   truth_delta_[slot] = s.delta;
   truth_seq_[slot] = s.meta.seq;
@@ -667,27 +792,22 @@ void Monitor::check_estimate(const EstimateSample& e, const std::vector<double>&
   }
   Promise& p = promises_[*observer_.index];
   p.source = "truth";  // (an estimate that came before the epoch's first truth used S)
-  check(observer_, e.meta.sim_time, err, wall_of(e.meta), config_.observer_persistence_s);
+  check(observer_, e.meta.sim_time, err, e.meta.publish_ns, config_.observer_persistence_s);
 }
 
 void Monitor::on_estimate(const EstimateSample& s) {
+  const SettleAfter settle_after{this};
   sample_seen(kEstimateTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  const std::int64_t wall = wall_of(s.meta);
-  if (s.meta.receive_ns != 0) add_latency("estimate", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
-  if (s.meta.state_seq != kNoInput) {
-    const std::size_t slot = static_cast<std::size_t>(s.meta.state_seq % kRing);
-    if (state_publish_seq_[slot] == s.meta.state_seq) {
-      add_latency("state_to_estimate", s_of(s.meta.publish_ns - state_publish_ns_[slot]), wall);
-    }
-  }
+  if (s.meta.receive_ns != 0) add_latency("estimate", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
+  state_link("state_to_estimate", s.meta.state_seq, s.meta.publish_ns);
   observer_writer_ = s.meta.source_id;
   if (!observer_.index) return;
   if (!truth_seen_in_epoch_) {
     // No truth topic (a real aircraft): the observer's own residual S.
     Promise& p = promises_[*observer_.index];
     if (p.source.empty()) p.source = "S";
-    check(observer_, s.meta.sim_time, norm(s.s), wall, config_.observer_persistence_s);
+    check(observer_, s.meta.sim_time, norm(s.s), s.meta.publish_ns, config_.observer_persistence_s);
     return;
   }
   if (s.meta.state_seq == kNoInput) {
@@ -705,10 +825,10 @@ void Monitor::on_estimate(const EstimateSample& s) {
 }
 
 void Monitor::on_reference(const ReferenceSample& s) {
+  const SettleAfter settle_after{this};
   sample_seen(kReferenceTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  const std::int64_t wall = wall_of(s.meta);
-  if (s.meta.receive_ns != 0) add_latency("reference", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
+  if (s.meta.receive_ns != 0) add_latency("reference", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   if (!references_.empty() && s.meta.sim_time < references_.back().meta.sim_time) return;  // out of order
   references_.push_back(s);
   while (!references_.empty() && references_.front().meta.sim_time < s.meta.sim_time - kReferenceKeep_s)
@@ -716,15 +836,20 @@ void Monitor::on_reference(const ReferenceSample& s) {
 }
 
 void Monitor::on_command(const CommandSample& s) {
+  const SettleAfter settle_after{this};
   sample_seen(kCommandTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  const std::int64_t wall = wall_of(s.meta);
-  if (s.meta.receive_ns != 0) add_latency("command", s_of(s.meta.receive_ns - s.meta.publish_ns), wall);
-  if (s.meta.state_seq != kNoInput) {
-    const std::size_t slot = static_cast<std::size_t>(s.meta.state_seq % kRing);
-    if (state_publish_seq_[slot] == s.meta.state_seq) {
-      add_latency("state_to_command", s_of(s.meta.publish_ns - state_publish_ns_[slot]), wall);
-    }
+  if (s.meta.receive_ns != 0) add_latency("command", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
+  state_link("state_to_command", s.meta.state_seq, s.meta.publish_ns);
+}
+
+void Monitor::state_link(const char* link, std::uint64_t state_seq, std::int64_t publish_ns) {
+  if (state_seq == kNoInput) return;
+  const std::size_t slot = static_cast<std::size_t>(state_seq % kRing);
+  if (state_publish_seq_[slot] == state_seq) {
+    add_latency(link, s_of(publish_ns - state_publish_ns_[slot]), publish_ns);
+  } else if (pending_links_.size() < kMaxPending) {
+    pending_links_.push_back({link, state_seq, publish_ns});  // it came before its state
   }
 }
 
@@ -794,6 +919,7 @@ void Monitor::on_plant_loop(const PlantLoopReport& r) {
 const std::vector<Promise>& Monitor::finish(std::int64_t wall_ns) {
   last_wall_ns_ = std::max(last_wall_ns_, wall_ns);
   if (!finished_) {
+    settle_causes(true);
     close(observer_, false);
     close(controller_, false);
     // Silences still open at the end: counted so far, cause unknown (the writer never resumed).
@@ -848,6 +974,11 @@ std::uint64_t Monitor::deadline_misses(const std::string& topic, Cause cause) co
   return u == unresolved_misses_.end() ? 0 : u->second;
 }
 
+std::uint64_t Monitor::late_sender_misses(const std::string& topic) const {
+  const auto it = topics_.find(topic);
+  return it == topics_.end() ? 0 : it->second.late_sender_misses;
+}
+
 std::uint64_t Monitor::samples(const std::string& topic) const {
   const auto it = topics_.find(topic);
   return it == topics_.end() ? 0 : it->second.samples;
@@ -872,20 +1003,29 @@ nlohmann::json Monitor::report(std::int64_t wall_ns) const {
   json misses = json::object();
   json samples = json::object();
   json last_sim = json::object();
-  std::uint64_t host_total = 0, network_total = 0, unresolved_total = 0, dds_total = 0;
+  std::uint64_t host_total = 0, network_total = 0, unresolved_total = 0, dds_total = 0, late_total = 0;
   for (const auto& [topic, ta] : topics_) {
     samples[topic] = ta.samples;
     last_sim[topic] = ta.last_sim_time;
     if (!is_periodic(topic)) continue;
     json by_writer = json::object();
     for (const auto& [writer, wa] : ta.writers) {
-      if (wa.misses > 0) {
-        by_writer[writer] = {{"total", wa.misses}, {"host_timing", wa.host_misses}, {"network", wa.network_misses}};
+      if (wa.misses > 0 || wa.late_sender_misses > 0) {
+        by_writer[writer] = {{"total", wa.misses},
+                             {"host_timing", wa.host_misses},
+                             {"network", wa.network_misses},
+                             {"late_sender", wa.late_sender_misses}};
       }
     }
     const std::uint64_t unresolved = deadline_misses(topic, Cause::kNone);
-    misses[topic] = {{"total", ta.misses},        {"host_timing", ta.host_misses}, {"network", ta.network_misses},
-                     {"unresolved", unresolved}, {"by_writer", by_writer},        {"dds_deadline_events", ta.dds_events}};
+    misses[topic] = {{"total", ta.misses},
+                     {"host_timing", ta.host_misses},
+                     {"network", ta.network_misses},
+                     {"unresolved", unresolved},
+                     {"late_sender", ta.late_sender_misses},
+                     {"by_writer", by_writer},
+                     {"dds_deadline_events", ta.dds_events}};
+    late_total += ta.late_sender_misses;
     host_total += ta.host_misses;
     network_total += ta.network_misses;
     unresolved_total += unresolved;
@@ -896,6 +1036,7 @@ nlohmann::json Monitor::report(std::int64_t wall_ns) const {
                                {"network", network_total},
                                {"unresolved", unresolved_total},
                                {"dds_deadline_events", dds_total},
+                               {"late_sender", late_total},
                                {"episodes", episodes_.size() + episodes_dropped_}};
   json eps = json::array();
   for (const auto& e : episodes_) {

@@ -32,14 +32,27 @@
 /// (superseded) and opens a new one; a record re-armed within window_s of arming and not broken
 /// is dropped (start-up churn).
 ///
-/// Cause of a broken promise, first match, over the window_s (+ persistence) before it:
-///   CAUSE_LATENCY           a link's window latency quantile exceeds latency_budget_s
-///   CAUSE_HOST_TIMING       >= window_misses deadline misses whose gap is in the sender's
-///                           own publish times (the sender was late: scheduling, CPU)
-///   CAUSE_NETWORK           >= window_misses misses whose gap is only on arrival (transport)
+/// Cause of a broken promise, first match, over the window_s (+ persistence) of the senders'
+/// publish times before the broken check. Only what the samples carry decides it (their
+/// header times and the plant's applied-command fields), never when this receiver got them, so
+/// the live monitor and `skyarm recheck` of the recording (another receiver) name the same
+/// cause:
+///   CAUSE_LATENCY           a loop link's window latency quantile exceeds latency_budget_s:
+///                           state_to_estimate, state_to_command (publish to publish), or loop
+///                           (the plant's applied_command_age: state published -> its command
+///                           applied, less one control period, the most it can have waited for
+///                           the step)
+///   CAUSE_HOST_TIMING       >= window_misses deadline misses in a sender's own publish times
+///                           (consecutive samples of one writer more than deadline_period_s
+///                           apart: it was late, or waited for a late input)
+///   CAUSE_NETWORK           the plant applied a command older than deadline_period_s (or none)
+///                           >= window_misses times while every sender was on time
 ///   CAUSE_DISTURBANCE_RATE  max ||d delta/dt|| from truth > the observer's sigma
 ///   CAUSE_SATURATION        a saturated state
 ///   CAUSE_OTHER             none of these
+/// The cause is decided, and the alarm raised, once every loop topic still flowing has
+/// delivered a sample published after the broken check (a writer's samples arrive in order, so
+/// nothing published before it is still to come), or after kCauseSettle_s of later samples.
 ///
 /// Deadline misses, decided on the monitor's clock from timestamps a recording holds too: a
 /// miss is deadline_period_s of silence on a periodic topic measured between arrivals (the
@@ -123,6 +136,8 @@ struct StateSample {
   Meta meta;
   std::vector<double> eta;
   bool saturated = false;
+  std::uint64_t applied_command_seq = kNoInput;  ///< PlantState.applied_command_seq
+  double applied_command_age = -1.0;            ///< s, PlantState.applied_command_age (< 0 unknown)
 };
 struct TruthSample {
   Meta meta;
@@ -295,6 +310,10 @@ class Monitor {
   std::uint64_t deadline_misses(const std::string& topic, const std::string& writer) const;
   /// Misses of `topic` whose cause was `cause` (kHostTiming, kNetwork, kNone: never resumed).
   std::uint64_t deadline_misses(const std::string& topic, Cause cause) const;
+  /// Deadline misses in the senders' own publish times on `topic`: floor(gap / period) for
+  /// each two consecutive samples of one writer published more than a period apart. Decided by
+  /// header times alone, so every receiver that got those samples counts the same.
+  std::uint64_t late_sender_misses(const std::string& topic) const;
   const std::vector<MissEpisode>& miss_episodes() const { return episodes_; }
   /// Per-link latency: "state", "truth", "estimate", "command", "reference", "state_to_command",
   /// "state_to_estimate" (header times), "plant_loop" (the plant's reports: see report()).
@@ -309,6 +328,9 @@ class Monitor {
  private:
   struct WriterAccount {
     std::uint64_t misses = 0;
+    std::uint64_t late_sender_misses = 0;
+    std::optional<std::uint64_t> last_seq;   ///< header.seq of its newest sample
+    std::int64_t last_publish_ns = 0;        ///< and its publish time
     std::uint64_t host_misses = 0, network_misses = 0;
     std::int64_t last_sample_ns = 0;
     std::int64_t last_miss_ns = 0;
@@ -329,6 +351,8 @@ class Monitor {
     std::uint64_t gap_misses_counted = 0;  ///< misses already counted for the open gap
     std::uint64_t dds_events = 0;          ///< DDS deadline callbacks (comparison only)
     std::uint64_t host_misses = 0, network_misses = 0;
+    std::uint64_t late_sender_misses = 0;
+    std::int64_t newest_publish_ns = 0;    ///< the latest publish time of any of its samples
     std::optional<std::size_t> gap_alarm;  ///< index in alarms_ of the alarm the open gap raised
     std::optional<std::uint64_t> start_alarm;
     std::map<std::string, WriterAccount> writers;
@@ -356,13 +380,41 @@ class Monitor {
   bool accept_epoch(std::uint32_t epoch);
   std::size_t open_promise(Promise p);
   void close(Open& open, bool superseded);
-  void check(Open& open, double t, double value, std::int64_t wall_ns, double persistence);
+  /// `publish_ns`: the checked sample's publish time (the end of its cause window).
+  void check(Open& open, double t, double value, std::int64_t publish_ns, double persistence);
   void check_estimate(const EstimateSample& e, const std::vector<double>& delta);
-  Cause attribute(double t, std::int64_t wall_ns, double persistence, std::string* why) const;
+  /// The cause over the window ending at the senders' time `publish_ns` (sim time `t`).
+  /// If the plant had applied no command for over a deadline by then, the window ends when it
+  /// applied its last one instead.
+  Cause attribute(double t, std::int64_t publish_ns, double persistence, std::string* why) const;
+  Cause attribute_window(double t, std::int64_t publish_ns, double persistence, std::string* why) const;
+  /// A broken check whose cause waits for the evidence published before it (see the file
+  /// comment): the promise (index into promises_), what to append to its detail, the alarm.
+  struct PendingCause {
+    std::size_t promise = 0;
+    bool lost = false;         ///< the operational level's alarm, not the band's
+    double t = 0.0;            ///< sim time of the check
+    std::int64_t publish_ns = 0;
+    double persistence = 0.0;
+    double value = 0.0, bound = 0.0;
+    std::string detail;        ///< the detail, less its "cause ..." part
+  };
+  /// Every sample published up to `publish_ns` that is still to come has come (see the file
+  /// comment), or kCauseSettle_s of later samples passed.
+  bool evidence_complete(std::int64_t publish_ns) const;
+  /// Decides the causes whose evidence is complete (all of them with `force`).
+  void settle_causes(bool force);
+  void settle(const PendingCause& pc);
+  static constexpr double kCauseSettle_s = 0.05;
+  struct SettleAfter {  ///< settles what a sample completed, however its handler returns
+    Monitor* m;
+    ~SettleAfter() { m->settle_causes(false); }
+  };
   void promise_alarm(const Promise& p, double value, double bound, double t, std::int64_t wall_ns);
   void raise(Alarm a);
   std::int64_t wall_of(const Meta& m) const { return m.receive_ns != 0 ? m.receive_ns : m.publish_ns; }
-  void add_latency(const std::string& link, double seconds, std::int64_t wall_ns);
+  /// Into the link's histogram, and for a cause link into its window at `publish_ns`.
+  void add_latency(const std::string& link, double seconds, std::int64_t publish_ns);
 
   static constexpr std::size_t kMaxPending = 1024;
   static constexpr std::size_t kMaxEpisodes = 10000;
@@ -383,9 +435,26 @@ class Monitor {
 
   std::map<std::string, TopicAccount> topics_;
   std::map<std::string, stats::LatencyHistogram> latency_;
-  std::map<std::string, WindowSeries> latency_window_;  // keyed by link, time = wall s
-  WindowSeries host_miss_window_;                       // wall s, value = count (host-caused)
-  WindowSeries network_miss_window_;                    // wall s, value = count (network-caused)
+  // Cause evidence, keyed by the senders' publish times (s).
+  std::map<std::string, WindowSeries> latency_window_;  // loop links (kCauseLinks)
+  WindowSeries late_sender_window_;                     // value = misses in a sender's own times
+  WindowSeries stale_command_window_;                   // 1 per state whose command was too old
+  std::deque<PendingCause> pending_causes_;
+  std::int64_t newest_publish_ns_ = 0;                  // of any sample
+  double control_period_s_ = 0.0;                       // state sim-time step (consecutive seqs)
+  std::optional<std::pair<std::uint64_t, double>> last_state_;  // (seq, sim time)
+  bool command_applied_ = false;                        // the plant applied a command this epoch
+  std::optional<std::pair<std::int64_t, double>> last_applied_;  // its last state that had one: (publish ns, sim s)
+  /// The loop stopped (states with no applied command after some had one): the cause over the
+  /// window ending at its last applied command, decided once that evidence is complete.
+  struct LoopStop {
+    std::int64_t publish_ns = 0;
+    double t = 0.0;
+    bool settled = false;
+    Cause cause = Cause::kNone;
+    std::string why;
+  };
+  std::optional<LoopStop> loop_stop_;
   std::vector<MissEpisode> episodes_;
   std::map<std::string, std::uint64_t> unresolved_misses_;  // topic -> misses of silences never resumed
   WindowSeries rate_window_;                            // sim s, ||d delta / dt||
@@ -407,6 +476,14 @@ class Monitor {
   bool truth_seen_in_epoch_ = false;
   std::uint64_t newest_truth_seq_ = 0;
   std::vector<EstimateSample> pending_estimates_;
+  /// state_to_estimate / state_to_command of samples that arrived before their state.
+  struct PendingLink {
+    const char* link;
+    std::uint64_t state_seq;
+    std::int64_t publish_ns;
+  };
+  std::vector<PendingLink> pending_links_;
+  void state_link(const char* link, std::uint64_t state_seq, std::int64_t publish_ns);
   std::uint64_t unmatched_estimates_ = 0;
   // Reference samples of this epoch, by sim time (recent ones).
   std::deque<ReferenceSample> references_;

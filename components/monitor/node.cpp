@@ -306,6 +306,8 @@ struct MonitorNode::Impl {
       s.meta = meta_of(m.header(), rx);
       s.eta = m.eta();
       s.saturated = m.saturated();
+      s.applied_command_seq = m.applied_command_seq();
+      s.applied_command_age = m.applied_command_age();
       epoch = std::max(epoch, s.meta.epoch);
       mon.on_state(s);
     });
@@ -430,7 +432,9 @@ struct MonitorNode::Impl {
       waker.wait_for_change(g, std::chrono::milliseconds(1));
     }
     const std::int64_t end = runtime::wall_ns();
-    pump();
+    // Stopped by a signal: what is queued still counts. At SIM_SHUTDOWN the run is over, and
+    // what comes after it is not fed (nor by `skyarm recheck`, which stops there too).
+    if (!shutdown_seen) pump();
     mon.tick(end);
     mon.finish(end);
     publish_alarms();

@@ -10,7 +10,8 @@
 ///                               recheck` of it, with the live monitor's configuration taken
 ///                               from monitor_report.json beside it, gives the live verdicts:
 ///                               the same promise verdicts, levels and causes (deadline misses
-///                               per topic are printed for both, not compared), every
+///                               per topic: the late-sender counts, which header times decide,
+///                               agree; the arrival totals are printed), every
 ///                               deadline-miss alarm with a
 ///                               measured gap above the deadline. A truncated copy is re-checked
 ///                               as partial (exit 3, "partial: stopped at byte").
@@ -85,12 +86,7 @@ std::map<std::string, json> current_promises(const json& report) {
   return out;
 }
 
-// Disabled: not reliable yet, so not part of the suite (a flaky test is a failing test). Under
-// load a promise's cause is sometimes "other" live and "network" re-checked (3 of 6 runs, two at
-// a time). The recording's first state was not seq 0 in 2 of 3 runs until the plant waited for
-// its status to be acknowledged (docs/monitor.md, "A recording from step 0"); 10 of 10 since.
-// README "Known limits" says so; run it with --gtest_also_run_disabled_tests.
-TEST(MonitorRecheck, DISABLED_RealtimeRunRechecksAsLive) {
+TEST(MonitorRecheck, RealtimeRunRechecksAsLive) {
   testing::TempDir tmp;
   const int domain = testing::acquire_test_domain();
   const std::string out = tmp.path() + "/demo";
@@ -152,15 +148,18 @@ TEST(MonitorRecheck, DISABLED_RealtimeRunRechecksAsLive) {
     EXPECT_EQ(p.at("cause"), q.at("cause")) << subject;
     EXPECT_EQ(p.at("checks_after_deadline").get<std::uint64_t>() > 0, q.at("checks_after_deadline").get<std::uint64_t>() > 0);
   }
-  // Deadline misses per topic: the same rule applied to two processes' arrival times (the
-  // monitor's and the recorder's). The two receivers are scheduled differently, so the counts
-  // differ (by 10-60 % in clean-clone runs, README "Guarantee monitor"): they are measured
-  // and printed here, not asserted; the verdicts, levels and causes above are.
+  // Deadline misses per topic. The late-sender count is decided by the senders' publish times
+  // alone, so both count the same (up to the run's last samples: each stops at the
+  // SIM_SHUTDOWN it received, and a recorder may lose a sample). The totals apply the same
+  // rule to two receivers' arrival times, which are scheduled differently: printed, not
+  // asserted (docs/monitor.md, "Re-check").
   for (const auto& [topic, m] : live.at("deadline_misses").items()) {
     const json& n = again.at("deadline_misses").at(topic);
     const double a = m.at("total").get<double>(), b = n.at("total").get<double>();
-    const double ha = m.at("host_timing").get<double>(), hb = n.at("host_timing").get<double>();
-    std::cout << topic << ": live " << a << " (host " << ha << "), recheck " << b << " (host " << hb << ")\n";
+    const double la = m.at("late_sender").get<double>(), lb = n.at("late_sender").get<double>();
+    std::cout << topic << ": live " << a << " (late sender " << la << "), recheck " << b << " (late sender " << lb
+              << ")\n";
+    EXPECT_LE(std::abs(la - lb), 1.0 + 0.02 * std::max(la, lb)) << topic;
     RecordProperty("misses_live_" + topic, std::to_string(a));
     RecordProperty("misses_recheck_" + topic, std::to_string(b));
   }

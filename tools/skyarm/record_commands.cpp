@@ -551,7 +551,8 @@ int recheck(const RecheckOptions& o) {
     if (topic == runtime::topic::kPlantState) {
       msg::PlantState s;
       if ((ok = decode(m->data, &s))) {
-        mon->on_state({meta_of(s.header(), m->log_time), s.eta(), s.saturated()});
+        mon->on_state({meta_of(s.header(), m->log_time), s.eta(), s.saturated(), s.applied_command_seq(),
+                       s.applied_command_age()});
         last_sim_time = std::max(last_sim_time, s.header().sim_time());
       }
     } else if (topic == runtime::topic::kPlantTruth) {

@@ -3,6 +3,7 @@
 // references and commands with chosen errors, latencies, gaps and flags; each test changes one
 // thing and checks the verdict, the cause, the alarm and the report.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -43,6 +44,10 @@ struct SyntheticRun {
   std::function<double(double)> tracking_error = [](double) { return 1e-3; };  // added to x
   std::function<double(double)> observer_error = [](double) { return 1e-3; };  // added to delta_hat[1]
   std::function<double(double)> state_latency = [](double) { return 0.0005; }; // s, plant -> monitor
+  std::function<double(double)> command_delay = [](double) { return 0.0004; }; // s, state -> command published
+  std::function<double(double)> command_age = [](double) { return 0.0012; };   // s, applied_command_age
+  std::function<double(double)> command_latency = [](double) { return 0.0003; }; // s, controller -> monitor
+  std::function<bool(double)> command_applied = [](double) { return true; };     // false: the plant's safe action
   std::function<bool(double)> saturated = [](double) { return false; };
   std::function<bool(double)> estimate_silent = [](double) { return false; };
   double disturbance_rate = 1.0;
@@ -62,7 +67,17 @@ struct SyntheticRun {
   // As a recording is re-checked: no tick of its own, one at each step's last arrival.
   bool offline = false;
 
+  /// Feeds every sample in [from, to] in the order of its receive time (ties: the order a
+  /// step produces them), as a receiver would.
   void feed(Monitor& m, double from, double to) const {
+    struct Event {
+      std::int64_t at;
+      std::size_t order;
+      std::function<void()> apply;
+    };
+    std::vector<Event> events;
+    auto at = [&](std::int64_t when, std::function<void()> fn) { events.push_back({when, events.size(), std::move(fn)}); };
+    std::uint64_t estimate_seq = seq0;  // the observer numbers what it publishes
     ObserverContract oc;
     oc.meta.epoch = epoch;
     oc.meta.state_seq = seq0;
@@ -71,7 +86,7 @@ struct SyntheticRun {
     oc.tc1 = tc1;
     oc.t0 = observer_t0;
     oc.sigma = sigma;
-    m.on_observer_contract(oc);
+    at(oc.meta.publish_ns, [&m, oc] { m.on_observer_contract(oc); });
     const int steps = static_cast<int>(std::llround((to - from) / kH));
     for (int i = 0; i <= steps; ++i) {
       const double t = from + i * kH;
@@ -97,7 +112,7 @@ struct SyntheticRun {
       cc.tc2 = law == "pt-aftsmc" ? tc2 : 0.0;
       cc.tc3 = law == "pt-aftsmc" ? tc3 : 0.0;
       cc.t0 = controller_t0;
-      m.on_controller_contract(cc);
+      at(cc.meta.receive_ns, [&m, cc] { m.on_controller_contract(cc); });
 
       const double tr = t - reference_lag;
       ReferenceSample r;
@@ -106,42 +121,51 @@ struct SyntheticRun {
       r.eta_d = ref_pos(tr);
       r.eta_dot_d = ref_vel(tr);
       r.eta_ddot_d = ref_acc(tr);
-      m.on_reference(r);
+      at(r.meta.receive_ns, [&m, r] { m.on_reference(r); });
 
       if (truth) {
         TruthSample ts;
         ts.meta = meta("plant", k, state_latency(t));
         ts.delta = delta_of(t, disturbance_rate);
-        m.on_truth(ts);
+        at(ts.meta.receive_ns, [&m, ts] { m.on_truth(ts); });
       }
       StateSample s;
       s.meta = meta("plant", k, state_latency(t));
       s.eta = ref_pos(t);
       s.eta[0] += tracking_error(t);
       s.saturated = saturated(t);
-      m.on_state(s);
+      const bool applied = k != seq0 && command_applied(t);
+      s.applied_command_seq = applied ? k - 1 : kNoInput;
+      s.applied_command_age = applied ? command_age(t) : 0.0;
+      at(s.meta.receive_ns, [&m, s] { m.on_state(s); });
 
       if (!estimate_silent(t)) {
         EstimateSample e;
         e.meta = meta("observer", k, 0.0004);
+        e.meta.seq = estimate_seq++;
         e.meta.publish_ns = pub + ns(0.0002);
         e.delta_hat = delta_of(t, disturbance_rate);
         e.delta_hat[1] += observer_error(t);
         e.s.assign(kN, 0.0);
         e.s[1] = -observer_error(t);
-        m.on_estimate(e);
+        at(e.meta.receive_ns, [&m, e] { m.on_estimate(e); });
       }
       CommandSample c;
-      c.meta = meta(controller.c_str(), k, 0.0003);
-      c.meta.publish_ns = pub + ns(0.0004);
+      c.meta = meta(controller.c_str(), k, 0.0);
+      c.meta.publish_ns = pub + ns(command_delay(t));
+      c.meta.receive_ns = std::max(c.meta.receive_ns, c.meta.publish_ns + ns(command_latency(t)));
       c.controller_id = controller;
-      m.on_command(c);
+      at(c.meta.receive_ns, [&m, c] { m.on_command(c); });
       if (offline) {
-        m.tick(c.meta.receive_ns);
+        const std::int64_t when = c.meta.receive_ns;
+        at(when, [&m, when] { m.tick(when); });
       } else if (!(t >= stall_from && t < stall_to)) {
-        m.tick(pub + ns(0.0006));
+        const std::int64_t when = pub + ns(0.0006);
+        at(when, [&m, when] { m.tick(when); });
       }
     }
+    std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.at < b.at; });
+    for (const auto& e : events) e.apply();
   }
   Monitor make() const { return Monitor(cfg, kStart); }
 };
@@ -295,8 +319,9 @@ TEST(MonitorPromises, WithoutTheTruthTopicTheObserversOwnResidualIsChecked) {
 }
 
 TEST(MonitorCauses, LatencyOverTheBudgetIsTheCause) {
+  // The controller publishes 30 ms after the state it answers: the loop's own latency.
   SyntheticRun run;
-  run.state_latency = [](double t) { return t > 1.6 ? 0.030 : 0.0005; };
+  run.command_delay = [](double t) { return t > 1.6 ? 0.030 : 0.0004; };
   run.tracking_error = [](double t) { return t > 1.7 ? 0.5 : 1e-3; };
   Monitor m = run.make();
   run.feed(m, 0.0, 2.5);
@@ -304,7 +329,7 @@ TEST(MonitorCauses, LatencyOverTheBudgetIsTheCause) {
   ASSERT_TRUE(pt);
   EXPECT_EQ(pt->verdict, Verdict::kBroken);
   EXPECT_EQ(pt->cause, Cause::kLatency);
-  EXPECT_NE(pt->detail.find("state latency"), std::string::npos) << pt->detail;
+  EXPECT_NE(pt->detail.find("state_to_command latency"), std::string::npos) << pt->detail;
   // Two alarms: over the band (the verdict) and over the operational tolerance (lost).
   ASSERT_EQ(count_alarms(m, AlarmKind::kPromiseBroken), 2u);
   std::vector<double> bounds;
@@ -320,6 +345,51 @@ TEST(MonitorCauses, LatencyOverTheBudgetIsTheCause) {
   EXPECT_FALSE(m.all_held());
 }
 
+TEST(MonitorCauses, TheCommandsAgeAtThePlantOverTheBudgetIsLatency) {
+  // Commands 4 ms old when the plant applies them (within the 5 ms deadline, so not stale):
+  // less one control period that is 3 ms of loop delay, over the 2 ms budget.
+  SyntheticRun run;
+  run.command_age = [](double t) { return t > 1.6 ? 0.004 : 0.0012; };
+  run.tracking_error = [](double t) { return t > 1.7 ? 0.5 : 1e-3; };
+  Monitor m = run.make();
+  run.feed(m, 0.0, 2.2);
+  const Promise* pt = find(m.finish(kStart + ns(2.3)), "pt-aftsmc");
+  ASSERT_TRUE(pt);
+  EXPECT_EQ(pt->cause, Cause::kLatency);
+  EXPECT_NE(pt->detail.find("loop latency"), std::string::npos) << pt->detail;
+  EXPECT_NEAR(m.report(kStart + ns(2.3))["latency"]["loop"]["max_ms"].get<double>(), 4.0, 0.05);
+}
+
+TEST(MonitorCauses, ALoopThatStoppedIsExplainedByWhatHappenedWhenItStopped) {
+  // 30 ms of controller latency over [0.1, 0.3) s; from 0.3 s the plant applies no command (its
+  // safe action) though the controller publishes on time again, and the states drift off. The
+  // check at the deadline (2 s) is 1.7 s later, beyond every window: the cause is the one of the
+  // window that ended at the plant's last applied command, decided when the loop stopped.
+  SyntheticRun run;
+  run.command_delay = [](double t) { return t >= 0.1 && t < 0.3 ? 0.030 : 0.0004; };
+  run.command_applied = [](double t) { return t < 0.3; };
+  run.tracking_error = [](double t) { return t > 0.3 ? 0.5 : 1e-3; };
+  Monitor m = run.make();
+  run.feed(m, 0.0, 2.2);
+  const Promise* pt = find(m.finish(kStart + ns(2.3)), "pt-aftsmc");
+  ASSERT_TRUE(pt);
+  EXPECT_EQ(pt->cause, Cause::kLatency) << pt->detail;
+  EXPECT_NE(pt->detail.find("the plant has applied no command since t = 0.299 s"), std::string::npos) << pt->detail;
+}
+
+TEST(MonitorCauses, TheMonitorsOwnArrivalLatencyIsNotTheLoopsCause) {
+  // The states reach the monitor 30 ms late; the loop itself is on time.
+  SyntheticRun run;
+  run.state_latency = [](double t) { return t > 1.6 ? 0.030 : 0.0005; };
+  run.tracking_error = [](double t) { return t > 2.1 ? 0.5 : 1e-3; };
+  Monitor m = run.make();
+  run.feed(m, 0.0, 2.5);
+  const Promise* pt = find(m.finish(kStart + ns(2.6)), "pt-aftsmc");
+  ASSERT_TRUE(pt);
+  EXPECT_EQ(pt->cause, Cause::kOther) << pt->detail;
+  EXPECT_GT(m.report(kStart + ns(2.6))["latency"]["state"]["max_ms"].get<double>(), 29.0);  // reported, still
+}
+
 TEST(MonitorCauses, ALateSenderInTheWindowIsHostTiming) {
   SyntheticRun run;
   run.observer_error = [](double t) { return t > 1.2 ? 0.2 : 1e-3; };
@@ -330,13 +400,29 @@ TEST(MonitorCauses, ALateSenderInTheWindowIsHostTiming) {
   ASSERT_TRUE(obs);
   EXPECT_EQ(obs->verdict, Verdict::kBroken);
   EXPECT_EQ(obs->cause, Cause::kHostTiming);
-  EXPECT_NE(obs->detail.find("late sender"), std::string::npos) << obs->detail;
+  EXPECT_NE(obs->detail.find("in a sender's own publish times"), std::string::npos) << obs->detail;
   EXPECT_EQ(m.deadline_misses(kEstimateTopic, Cause::kHostTiming), 3u);  // a 17 ms gap
   EXPECT_EQ(m.deadline_misses(kEstimateTopic, Cause::kNetwork), 0u);
+  EXPECT_EQ(m.late_sender_misses(kEstimateTopic), 3u);
+  EXPECT_EQ(m.late_sender_misses(kStateTopic), 0u);
 }
 
-TEST(MonitorCauses, ADelayOnArrivalOnlyIsNetwork) {
-  // Everything published in [1.100, 1.112) s arrives at 1.112 s: the senders were on time.
+TEST(MonitorCauses, AStaleCommandAtThePlantWithEverySenderOnTimeIsNetwork) {
+  // The plant applied 12 ms old commands for 12 steps; every writer published on time.
+  SyntheticRun run;
+  run.observer_error = [](double t) { return t > 1.2 ? 0.2 : 1e-3; };
+  run.command_age = [](double t) { return t >= 1.1 && t < 1.112 ? 0.012 : 0.0012; };
+  Monitor m = run.make();
+  run.feed(m, 0.0, 1.5);
+  const Promise* obs = find(m.finish(kStart + ns(1.6)), "observer");
+  ASSERT_TRUE(obs);
+  EXPECT_EQ(obs->cause, Cause::kNetwork);
+  EXPECT_NE(obs->detail.find("the plant applied a command older than the deadline"), std::string::npos) << obs->detail;
+}
+
+TEST(MonitorCauses, ADelayOnArrivalAtTheMonitorAloneIsCountedButIsNotTheCause) {
+  // Everything published in [1.100, 1.112) s arrives at 1.112 s: the senders were on time, the
+  // plant applied fresh commands; only this receiver waited.
   SyntheticRun run;
   run.observer_error = [](double t) { return t > 1.2 ? 0.2 : 1e-3; };
   run.stall_from = 1.1;
@@ -345,21 +431,49 @@ TEST(MonitorCauses, ADelayOnArrivalOnlyIsNetwork) {
   run.feed(m, 0.0, 1.5);
   const Promise* obs = find(m.finish(kStart + ns(1.6)), "observer");
   ASSERT_TRUE(obs);
-  EXPECT_EQ(obs->cause, Cause::kNetwork);
+  EXPECT_EQ(obs->cause, Cause::kOther) << obs->detail;
   for (const char* topic : {kStateTopic, kEstimateTopic, kCommandTopic, kTruthTopic}) {
     EXPECT_EQ(m.deadline_misses(topic), 2u) << topic;  // a 12 ms gap on arrival
     EXPECT_EQ(m.deadline_misses(topic, Cause::kNetwork), 2u) << topic;
     EXPECT_EQ(m.deadline_misses(topic, Cause::kHostTiming), 0u) << topic;
+    EXPECT_EQ(m.late_sender_misses(topic), 0u) << topic;
   }
   const auto j = m.report(kStart + ns(1.6));
   EXPECT_EQ(j["deadline_miss_causes"]["network"], 10);  // five periodic topics
   EXPECT_EQ(j["deadline_miss_causes"]["host_timing"], 0);
+  EXPECT_EQ(j["deadline_miss_causes"]["late_sender"], 0);
   for (const auto& a : m.alarms()) {
     if (a.kind == AlarmKind::kDeadlineMiss) {
       EXPECT_EQ(a.cause, Cause::kNetwork) << a.detail;
       EXPECT_GT(a.value, run.cfg.deadline_period_s) << a.detail;  // the gap it reports is over the deadline
     }
   }
+}
+
+TEST(MonitorCauses, TheCauseIsTheSameWhicheverWayTheSamplesArrive) {
+  // The controller fell silent for 11 ms just before the tracking error left the band. One
+  // receiver gets its commands at once, another 25 ms late (after the states that broke the
+  // band): both wait for the commands published before the check, and name the same cause.
+  SyntheticRun prompt;
+  prompt.tracking_error = [](double t) { return t > 2.1 ? 0.3 : 1e-3; };
+  prompt.command_delay = [](double t) { return t >= 2.09 && t < 2.1 ? 2.1004 - t : 0.0004; };
+  SyntheticRun late = prompt;
+  late.command_latency = [](double t) { return t >= 2.08 ? 0.025 : 0.0003; };
+  std::vector<std::string> causes;
+  for (const SyntheticRun* run : {&prompt, &late}) {
+    Monitor m = run->make();
+    run->feed(m, 0.0, 2.3);
+    const Promise* pt = find(m.finish(kStart + ns(2.4)), "pt-aftsmc");
+    ASSERT_TRUE(pt);
+    causes.push_back(to_string(pt->cause));
+    EXPECT_EQ(m.late_sender_misses(kCommandTopic), 2u);
+    for (const auto& a : m.alarms()) {
+      if (a.kind != AlarmKind::kPromiseBroken) continue;
+      EXPECT_EQ(a.cause, pt->cause);
+      EXPECT_LE(a.wall_ns, kStart + ns(2.101 + 0.1)) << "raised within 0.1 s of the first violation";
+    }
+  }
+  EXPECT_EQ(causes, (std::vector<std::string>{"host_timing", "host_timing"}));
 }
 
 TEST(MonitorCauses, ADisturbanceFasterThanSigmaIsTheCause) {
@@ -632,7 +746,10 @@ TEST(MonitorDeadlines, LiveAndOfflineCountTheSameFromTheSameTimestamps) {
   for (const char* topic : {kStateTopic, kTruthTopic, kEstimateTopic, kReferenceTopic, kCommandTopic}) {
     for (Cause c : {Cause::kHostTiming, Cause::kNetwork, Cause::kNone})
       EXPECT_EQ(offline.deadline_misses(topic, c), live.deadline_misses(topic, c)) << topic << " " << to_string(c);
+    EXPECT_EQ(offline.late_sender_misses(topic), live.late_sender_misses(topic)) << topic;
   }
+  EXPECT_EQ(live.late_sender_misses(kEstimateTopic), 4u);  // the observer's silence, not the stall
+  EXPECT_EQ(live.late_sender_misses(kStateTopic), 0u);
   EXPECT_EQ(count_alarms(offline, AlarmKind::kDeadlineMiss), count_alarms(live, AlarmKind::kDeadlineMiss));
 }
 
