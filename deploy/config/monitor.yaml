@@ -18,7 +18,10 @@ monitor:
   observer_persistence_s: 0.02
   tracking_operational_tolerance: 0.1
   tracking_persistence_s: 0.02
-  latency_budget_s: 0.002     # bench/results/sweep/latency_budget.yaml (skyarm sweep, roundtrip link)
+  # The latest sweep (bench/results/sweep/sweep.md, roundtrip link) gives the paper's law no
+  # budget (its residual is 1.7e-2 at 0 ms, 4.3e-3 at 1 ms, 2.5e-2 at 2 ms) and the compensated
+  # controller 10 ms; 2 ms is where the law's residual starts to grow with the latency.
+  latency_budget_s: 0.002
   latency_quantile: 0.9       # window quantile of each link's latency compared with the budget
   window_s: 0.5               # cause attribution looks this far back from a broken check
   window_misses: 1            # deadline misses in the window that make a cause
