@@ -49,12 +49,12 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "common/config/config_error.h"
+#include "common/runtime/app.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/scheduling.h"
 #include "common/runtime/shutdown.h"
 #include "common/stats/latency_histogram.h"
 #include "common/runtime/topics.h"
-#include "tools/skyarm/dds_tool.h"
 
 namespace {
 
@@ -137,7 +137,7 @@ struct Options {
   double duration_s = 60.0;
   double rate_hz = 1000.0;
   std::string out;
-  skyarm::tools::DdsToolOptions dds;
+  skyarm::runtime::DdsOptions dds;
 };
 
 void write_json(const std::string& path, std::uint64_t count, std::uint64_t lost, double p50,
@@ -498,7 +498,7 @@ int main(int argc, char** argv) {
   app.add_option("--sched-priority", sched_priority, "1..99 for fifo/rr")->check(CLI::Range(0, 99));
   app.add_flag("--lock-memory", lock_memory, "mlockall");
   app.add_option("--cpus", cpus, "CPU affinity, e.g. 0,1");
-  skyarm::tools::add_dds_tool_options(&app, &o.dds);
+  skyarm::runtime::add_dds_options(app, &o.dds);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -40,41 +40,11 @@ void RawPubSubType::deleteData(void* data) { delete static_cast<RawSample*>(data
 
 bool RawPubSubType::getKey(void*, eprosima::fastrtps::rtps::InstanceHandle_t*, bool) { return false; }
 
-namespace {
-template <class T>
-std::uint32_t max_size_of() {
-  typename runtime::Topic<T>::PubSubType t;
-  return t.m_typeSize;
-}
-
-std::uint32_t max_size(const std::string& topic) {
-  using namespace runtime;
-  if (topic == Topic<msg::PlantState>::kName) return max_size_of<msg::PlantState>();
-  if (topic == Topic<msg::PlantTruth>::kName) return max_size_of<msg::PlantTruth>();
-  if (topic == Topic<msg::PlantStatus>::kName) return max_size_of<msg::PlantStatus>();
-  if (topic == Topic<msg::Reference>::kName) return max_size_of<msg::Reference>();
-  if (topic == Topic<msg::DisturbanceEstimate>::kName) return max_size_of<msg::DisturbanceEstimate>();
-  if (topic == Topic<msg::ObserverStatus>::kName) return max_size_of<msg::ObserverStatus>();
-  if (topic == Topic<msg::ControlCommand>::kName) return max_size_of<msg::ControlCommand>();
-  if (topic == Topic<msg::ControllerStatus>::kName) return max_size_of<msg::ControllerStatus>();
-  if (topic == Topic<msg::SimControl>::kName) return max_size_of<msg::SimControl>();
-  if (topic == Topic<msg::SwitchRequest>::kName) return max_size_of<msg::SwitchRequest>();
-  if (topic == Topic<msg::MonitorAlarm>::kName) return max_size_of<msg::MonitorAlarm>();
-  if (topic == Topic<msg::EffectiveConfig>::kName) return max_size_of<msg::EffectiveConfig>();
-  return 64 * 1024;
-}
-}  // namespace
-
-const runtime::TopicDescription* find_topic(const std::string& name) {
-  for (const auto& t : runtime::kAllTopics) {
-    if (name == t.name) return &t;
-  }
-  return nullptr;
-}
-
 eprosima::fastdds::dds::TypeSupport make_raw_type(const runtime::TopicDescription& topic) {
-  // Headroom: a newer build's type may be larger (fields appended at the end).
-  return eprosima::fastdds::dds::TypeSupport(new RawPubSubType(topic.type_name, max_size(topic.name) + 4096));
+  // The 4-byte encapsulation header, and headroom: a newer build's type may be larger (fields
+  // appended at the end).
+  return eprosima::fastdds::dds::TypeSupport(
+      new RawPubSubType(topic.type_name, topic.max_serialized_size() + 4 + 4096));
 }
 
 /// The reader profile the recorder uses for a topic (see topics.h): realtime periodic,

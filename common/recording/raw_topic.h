@@ -56,9 +56,7 @@ class RawPubSubType : public eprosima::fastdds::dds::TopicDataType {
 /// bridge reads every topic through the realtime ones: they never slow a writer.
 std::string recorder_profile(const runtime::TopicDescription& t, runtime::ClockMode mode);
 
-/// The topic of that name in runtime::kAllTopics, or nullptr.
-const runtime::TopicDescription* find_topic(const std::string& name);
-/// A raw TypeSupport for one of the kAllTopics entries (max size from the generated type).
+/// A raw TypeSupport for one of the kAllTopics entries (its max_serialized_size, with headroom).
 eprosima::fastdds::dds::TypeSupport make_raw_type(const runtime::TopicDescription& topic);
 
 /// Decodes CDR bytes (encapsulation included) into `out`. False if the bytes are short,

@@ -20,11 +20,49 @@ ClockMode CommonOptions::clock_mode() const {
   return mode == "lockstep" ? ClockMode::kLockstep : ClockMode::kRealtime;
 }
 
+int DdsOptions::resolved_domain() const {
+  return domain_given ? domain : domain_from_environment().value_or(0);
+}
+
+std::optional<std::string> DdsOptions::security_dir() const {
+  return security::select_security_dir(security_given ? std::optional<std::string>(security_flag) : std::nullopt);
+}
+
+ParticipantOptions DdsOptions::participant(const std::string& name) const {
+  ParticipantOptions p;
+  p.profiles_file = profiles;
+  p.participant_profile = participant_profile;
+  p.domain_id = resolved_domain();
+  p.name = name;
+  p.security_dir = security_dir();
+  return p;
+}
+
+void add_dds_options(CLI::App& app, DdsOptions* o, bool security) {
+  o->profiles = default_profiles_file();
+  o->participant_profile = profile::kParticipant;
+  app.add_option("--profiles", o->profiles, "Fast DDS XML QoS profiles file (env SKYARM_PROFILES)")
+      ->capture_default_str();
+  app.add_option("--participant-profile", o->participant_profile,
+                 std::string("participant profile in the profiles file: ") + profile::kParticipant +
+                     " (shared memory + UDPv4) or " + profile::kParticipantUdp + " (UDPv4 only)")
+      ->capture_default_str();
+  app.add_option("--domain", o->domain,
+                 "DDS domain id, 0..232 (default: env SKYARM_DOMAIN, else ROS_DOMAIN_ID, else 0)")
+      ->check(CLI::Range(0, 232))
+      ->each([o](const std::string&) { o->domain_given = true; });
+  if (!security) return;
+  app.add_option("--security", o->security_flag,
+                 "DDS Security keystore directory (env SKYARM_SECURITY), made by `skyarm keystore "
+                 "create`; the identity is the participant's name")
+      ->each([o](const std::string&) { o->security_given = true; });
+}
+
 ParticipantOptions CommonOptions::participant(const std::string& name) const {
   ParticipantOptions p;
   p.profiles_file = profiles;
   p.participant_profile = participant_profile;
-  p.domain_id = domain;
+  p.domain_id = domain;  // resolved by run_component
   p.name = name;
   p.netem = netem;
   p.security_dir = security;
@@ -59,19 +97,9 @@ std::optional<int> domain_from_environment() {
 
 void add_common_options(CLI::App& app, CommonOptions* o, const std::string& component) {
   o->config = default_config_file(component);
-  o->profiles = default_profiles_file();
   o->scenario = default_scenario_file();
   app.add_option("--config", o->config, "component YAML configuration")->capture_default_str();
-  app.add_option("--profiles", o->profiles,
-                 "Fast DDS XML QoS profiles file (env SKYARM_PROFILES)")
-      ->capture_default_str();
-  app.add_option("--participant-profile", o->participant_profile,
-                 std::string("participant profile in the profiles file: ") + profile::kParticipant +
-                     " (shared memory + UDPv4) or " + profile::kParticipantUdp + " (UDPv4 only)")
-      ->capture_default_str();
-  app.add_option("--domain", o->domain,
-                 "DDS domain id, 0..232 (default: env SKYARM_DOMAIN, else ROS_DOMAIN_ID, else 0)")
-      ->check(CLI::Range(0, 232));
+  add_dds_options(app, o);
   app.add_option("--mode", o->mode,
                  "clock mode: realtime (the plant runs on a wall-clock timer) or lockstep (every "
                  "step waits for the command computed from its state)")
@@ -96,9 +124,6 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
                  "delay=5ms,jitter=1ms,dist=normal,loss=0.02,dst=127.0.0.1:7413; fields delay, "
                  "jitter, dist, loss, dst, seed, reorder, limit, limit_bytes "
                  "(common/netem/netem_config.h)");
-  app.add_option("--security", o->security_flag,
-                 "DDS Security keystore directory (env SKYARM_SECURITY), made by `skyarm keystore "
-                 "create`; the identity is chosen by the participant name");
   app.add_flag("--no-shared-memory", o->no_shared_memory,
                "no shared memory with the other processes (UDPv4 only, data sharing off): for a "
                "process that may be killed or stopped while the others fly on, e.g. a failover "
@@ -138,15 +163,11 @@ int run_component(int argc, char** argv, const std::string& component,
   }
   try {
     init_logging(component, common.log_level);
-    if (app.get_option("--domain")->count() == 0) {
-      if (const auto d = domain_from_environment()) common.domain = *d;
-    }
+    common.domain = common.resolved_domain();
     const CLI::Option* netem_flag = app.get_option("--netem");
     common.netem = netem::select_netem_config(
         netem_flag->count() > 0 ? std::optional<std::string>(common.netem_spec) : std::nullopt);
-    const CLI::Option* security_flag = app.get_option("--security");
-    common.security = security::select_security_dir(
-        security_flag->count() > 0 ? std::optional<std::string>(common.security_flag) : std::nullopt);
+    common.security = common.security_dir();
     if (common.security) security::preflight_keystore(*common.security);
     common.scheduling = SchedulingOptions::from_config(common.config);
     if (app.get_option("--sched-policy")->count() > 0) {

@@ -50,11 +50,32 @@
 
 namespace skyarm::runtime {
 
-struct CommonOptions {
-  std::string config;       ///< component YAML (deploy/config/<component>.yaml)
+/// How any SkyArm process joins the DDS domain, component or tool (`skyarm topic`, `skyarm
+/// switch`, `skyarm play`, the benchmarks): its flags (add_dds_options), resolved the same way.
+struct DdsOptions {
   std::string profiles;     ///< Fast DDS XML profiles
   std::string participant_profile = profile::kParticipant;
-  int domain = 0;
+  int domain = 0;           ///< --domain as given (meaningful if domain_given)
+  bool domain_given = false;
+  std::string security_flag;    ///< --security as given (meaningful if security_given)
+  bool security_given = false;  ///< --security was on the command line (even empty)
+
+  /// --domain, else domain_from_environment(), else 0. Throws std::invalid_argument for a bad
+  /// SKYARM_DOMAIN / ROS_DOMAIN_ID.
+  int resolved_domain() const;
+  /// --security, else SKYARM_SECURITY, else none (security::select_security_dir). Throws
+  /// security::SecurityError for an empty flag.
+  std::optional<std::string> security_dir() const;
+  /// The participant `name` (its keystore identity when secured) with these options alone.
+  ParticipantOptions participant(const std::string& name) const;
+};
+
+/// Adds --profiles, --participant-profile, --domain and, with `security`, --security.
+void add_dds_options(CLI::App& app, DdsOptions* options, bool security = true);
+
+/// A component's options: the DDS ones and the rest of add_common_options().
+struct CommonOptions : DdsOptions {
+  std::string config;       ///< component YAML (deploy/config/<component>.yaml)
   std::string mode = "realtime";  ///< realtime | lockstep
   double startup_timeout = 30.0;  ///< s, 0 = wait forever
   /// Secured only: re-create the component when its startup wait is still unmet after this
@@ -67,7 +88,6 @@ struct CommonOptions {
   /// Latency injection in force (from --netem, else SKYARM_NETEM), resolved by run_component
   /// before the body runs; nullopt = off. Copied into every participant().
   std::optional<netem::NetemConfig> netem;
-  std::string security_flag;      ///< --security as given (meaningful only if the flag was given)
   /// DDS Security keystore in force (--security, else SKYARM_SECURITY; common/runtime/
   /// security.h), checked by run_component before the body; nullopt = unsecured. Copied into
   /// every participant().
@@ -83,7 +103,8 @@ struct CommonOptions {
   std::string cpus_flag;          ///< --cpus as given
 
   ClockMode clock_mode() const;
-  /// ParticipantOptions for a participant named `name`.
+  /// ParticipantOptions for a participant named `name`: the resolved domain and keystore, the
+  /// latency injection, shared memory, the startup retry.
   ParticipantOptions participant(const std::string& name) const;
 };
 

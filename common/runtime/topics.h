@@ -28,6 +28,7 @@
 /// (`lockstep_recorder_command_reader` for commands).
 
 #include <cstdint>
+#include <string>
 
 #include "idl/skyarm.h"
 #include "idl/skyarmPubSubTypes.h"
@@ -152,7 +153,8 @@ SKYARM_TOPIC(EffectiveConfig, "skyarm/config/effective", "config", "config");
 
 #undef SKYARM_TOPIC
 
-/// Name, type name and profiles of every topic, for `skyarm topic list` and docs.
+/// Name, type name, profiles and size bound of every topic, for the tools that handle any
+/// topic by name (`skyarm topic`, the recorder, the bridge) and for docs.
 struct TopicDescription {
   const char* name;
   const char* type_name;
@@ -160,13 +162,23 @@ struct TopicDescription {
   const char* realtime_reader;
   const char* lockstep_writer;
   const char* lockstep_reader;
+  /// The largest serialized sample of the type (bytes), as its generated code bounds it.
+  std::uint32_t (*max_serialized_size)();
 };
+
+namespace detail {
+template <class T>
+std::uint32_t max_serialized_size() {
+  return static_cast<std::uint32_t>(T::getMaxCdrSerializedSize());
+}
+}  // namespace detail
 
 template <class T>
 constexpr TopicDescription describe() {
   using Tp = Topic<T>;
   return {Tp::kName,           Tp::kTypeName,       Tp::kRealtimeWriter,
-          Tp::kRealtimeReader, Tp::kLockstepWriter, Tp::kLockstepReader};
+          Tp::kRealtimeReader, Tp::kLockstepWriter, Tp::kLockstepReader,
+          &detail::max_serialized_size<T>};
 }
 
 inline constexpr TopicDescription kAllTopics[] = {
@@ -177,5 +189,8 @@ inline constexpr TopicDescription kAllTopics[] = {
     describe<msg::SimControl>(),          describe<msg::SwitchRequest>(),
     describe<msg::MonitorAlarm>(),        describe<msg::EffectiveConfig>(),
 };
+
+/// The description of the topic called `name`, or nullptr if it is not a SkyArm topic.
+const TopicDescription* find_topic(const std::string& name);
 
 }  // namespace skyarm::runtime

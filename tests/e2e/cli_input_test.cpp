@@ -59,6 +59,16 @@ TEST(CliInput, AnInvalidDomainInTheEnvironmentIsAnErrorNamingTheVariable) {
   EXPECT_NE(tool.text.find("SKYARM_DOMAIN='999'"), std::string::npos) << tool.text;
 }
 
+TEST(CliInput, AGivenDomainFlagWinsOverTheEnvironment) {
+  // One rule for components and tools (runtime::DdsOptions): --domain, else the environment.
+  const Result component = run({"/usr/bin/env", "SKYARM_DOMAIN=999", bin("plant"), "--check", "--domain", "3"});
+  EXPECT_EQ(component.code, 0) << component.text;
+  const Result tool = run({"/usr/bin/env", "SKYARM_DOMAIN=999", bin("skyarm"), "topic", "list", "--wait", "0.1",
+                           "--domain", std::to_string(testing::acquire_test_domain())});
+  EXPECT_EQ(tool.code, 0) << tool.text;
+  EXPECT_FALSE(contains(tool.text, "SKYARM_DOMAIN")) << tool.text;
+}
+
 TEST(CliInput, TheLauncherTakesItsDomainFromTheEnvironment) {
   const Result skyarm_domain = run({"/usr/bin/env", "SKYARM_DOMAIN=5", bin("skyarm"), "launch", demo_file(), "--print"});
   EXPECT_EQ(skyarm_domain.code, 0) << skyarm_domain.text;

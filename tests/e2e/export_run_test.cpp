@@ -171,8 +171,8 @@ void write_recording(const std::string& path, int steps, bool statuses, bool con
     const recording::RecorderSchema s = recording::recorder_schema(t);
     return w.add_channel(w.add_schema(s.name, s.encoding, s.data), t.name, "cdr", {{"dds_type", t.type_name}});
   };
-  const std::uint16_t state_ch = channel(*recording::find_topic(runtime::topic::kPlantState));
-  const std::uint16_t status_ch = channel(*recording::find_topic(runtime::topic::kControllerStatus));
+  const std::uint16_t state_ch = channel(*runtime::find_topic(runtime::topic::kPlantState));
+  const std::uint16_t status_ch = channel(*runtime::find_topic(runtime::topic::kControllerStatus));
   if (configuration) {
     w.add_metadata("skyarm.run", {{"mode", "lockstep"}});
     w.add_attachment("scenario.yaml", "application/yaml", read_file(kScenario), 0, 0);

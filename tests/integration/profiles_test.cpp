@@ -20,6 +20,25 @@ class Profiles : public ::testing::Test {
   Participant p_{testing::test_participant(testing::unique_domain(), "profiles")};
 };
 
+TEST(Topics, EveryTopicIsFoundByNameAndBoundsItsSerializedSize) {
+  for (const auto& t : runtime::kAllTopics) {
+    EXPECT_EQ(runtime::find_topic(t.name), &t) << t.name;
+    EXPECT_GT(t.max_serialized_size(), 64u) << t.name;  // a header at least
+  }
+  EXPECT_EQ(runtime::find_topic("skyarm/plant/stat"), nullptr);
+  EXPECT_EQ(runtime::find_topic(""), nullptr);
+  // What the generated type support allocates: the bound plus the 4-byte encapsulation,
+  // rounded up to 4 bytes.
+  runtime::Topic<msg::PlantState>::PubSubType state;
+  const std::uint32_t state_bound = runtime::find_topic(runtime::topic::kPlantState)->max_serialized_size() + 4;
+  EXPECT_LE(state_bound, state.m_typeSize);
+  EXPECT_GT(state_bound + 4, state.m_typeSize);
+  runtime::Topic<msg::EffectiveConfig>::PubSubType config;
+  const std::uint32_t config_bound = runtime::find_topic(runtime::topic::kConfig)->max_serialized_size() + 4;
+  EXPECT_LE(config_bound, config.m_typeSize);
+  EXPECT_GT(config_bound + 4, config.m_typeSize);
+}
+
 TEST_F(Profiles, EveryTopicsProfilesExistAndWriterOffersWhatReaderRequests) {
   for (const auto& t : runtime::kAllTopics) {
     for (auto [w, r] : {std::pair{t.realtime_writer, t.realtime_reader},

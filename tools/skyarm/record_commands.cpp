@@ -65,7 +65,6 @@
 #include "common/runtime/shutdown.h"
 #include "common/recording/raw_topic.h"
 #include "tools/skyarm/commands.h"
-#include "tools/skyarm/dds_tool.h"
 
 namespace skyarm::tools {
 namespace {
@@ -123,7 +122,7 @@ struct PlayOptions {
   double duration = 0.0;  // 0: to the end
   double wait = 2.0;
   std::string mode;       // "" = the recording's
-  DdsToolOptions dds;
+  runtime::DdsOptions dds;
 };
 
 /// One pass-through writer per played topic.
@@ -188,13 +187,13 @@ int play(const PlayOptions& o) {
   const runtime::ClockMode mode = mode_name == "lockstep" ? runtime::ClockMode::kLockstep : runtime::ClockMode::kRealtime;
   const std::vector<std::string> wanted = split_list(o.topics);
   for (const auto& t : wanted) {
-    if (!recording::find_topic(t)) throw config::ConfigError("(command line)", "--topics", "'" + t + "' is not a SkyArm topic");
+    if (!runtime::find_topic(t)) throw config::ConfigError("(command line)", "--topics", "'" + t + "' is not a SkyArm topic");
   }
 
   runtime::Participant participant(o.dds.participant("skyarm/play"));  // unsecured: refused above
   std::map<std::uint16_t, std::unique_ptr<RawWriter>> writers;  // channel id -> writer
   for (const auto& [id, ch] : summary.channels) {
-    const runtime::TopicDescription* t = recording::find_topic(ch.topic);
+    const runtime::TopicDescription* t = runtime::find_topic(ch.topic);
     if (!t) {
       std::cerr << "skyarm: " << o.file << ": channel " << id << " topic '" << ch.topic << "' is not a SkyArm topic: skipped\n";
       continue;
@@ -724,7 +723,7 @@ void register_record_commands(CLI::App& app, int* exit_code) {
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     cmd->add_option("--mode", o->mode, "writer QoS profiles: realtime | lockstep (default: the recording's mode)");
-    add_dds_tool_options(cmd, &o->dds, /*security=*/false);  // play refuses a secured domain
+    runtime::add_dds_options(*cmd, &o->dds, /*security=*/false);  // play refuses a secured domain
     cmd->callback([o, exit_code] {
       runtime::install_signal_handling();
       *exit_code = play(*o);

@@ -38,7 +38,6 @@
 #include "common/runtime/app.h"
 #include "common/runtime/participant.h"
 #include "tools/skyarm/commands.h"
-#include "tools/skyarm/dds_tool.h"
 
 namespace skyarm::tools {
 namespace {
@@ -47,7 +46,7 @@ using Clock = std::chrono::steady_clock;
 
 struct SwitchOptions {
   std::string id;
-  DdsToolOptions dds;
+  runtime::DdsOptions dds;
   double wait_s = 5.0;
   double timeout_s = 5.0;
 };
@@ -222,7 +221,7 @@ void register_switch_commands(CLI::App& app, int* exit_code) {
       "the plant measured. Unknown controller: exit 2; no takeover within --timeout: exit 1.");
   cmd->add_option("CONTROLLER_ID", o->id, "controller id, as in ControllerStatus (e.g. controller/pt-aftsmc)")
       ->required();
-  add_dds_tool_options(cmd, &o->dds);
+  runtime::add_dds_options(*cmd, &o->dds);
   cmd->add_option("--wait", o->wait_s, "s to wait for the controller's status (and a plant state)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--timeout", o->timeout_s, "s to wait for the plant to apply the new owner's commands")

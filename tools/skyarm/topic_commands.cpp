@@ -23,11 +23,11 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <spdlog/spdlog.h>
 
+#include "common/runtime/app.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/topics.h"
-#include "tools/skyarm/dds_tool.h"
 #include "tools/skyarm/message_text.h"
 
 namespace skyarm::tools {
@@ -41,13 +41,6 @@ std::string known_topics() {
   std::string out;
   for (const auto& t : runtime::kAllTopics) out += std::string(out.empty() ? "" : ", ") + t.name;
   return out;
-}
-
-const runtime::TopicDescription* find_topic(const std::string& name) {
-  for (const auto& t : runtime::kAllTopics) {
-    if (name == t.name) return &t;
-  }
-  return nullptr;
 }
 
 std::string format_ms(double seconds) {
@@ -79,7 +72,7 @@ const char* durability_name(dds::DurabilityQosPolicyKind k) {
 
 /// The participant of a topic tool. These tools print data on stdout, so the participant's
 /// own info lines (security active, transports) are not printed; warnings and errors are.
-runtime::ParticipantOptions tool_participant(const DdsToolOptions& options, const std::string& name) {
+runtime::ParticipantOptions tool_participant(const runtime::DdsOptions& options, const std::string& name) {
   if (spdlog::get_level() < spdlog::level::warn) spdlog::set_level(spdlog::level::warn);
   return options.participant(name);
 }
@@ -479,7 +472,7 @@ int with_topic_type(const std::string& topic, F&& f) {
 /// names) is accepted and removed: DDS topic names here have none.
 void check_topic(std::string& topic) {
   if (!topic.empty() && topic[0] == '/') topic.erase(0, 1);
-  if (find_topic(topic) == nullptr) {
+  if (runtime::find_topic(topic) == nullptr) {
     throw std::invalid_argument("unknown topic '" + topic + "' (SkyArm topics: " + known_topics() + ")");
   }
 }
@@ -490,10 +483,10 @@ void register_topic_commands(CLI::App& app, int* exit_code) {
   CLI::App* topic = app.add_subcommand("topic", "Inspect the topics of a running system (DDS discovery)");
   topic->require_subcommand(1);
 
-  auto dds_options = std::make_shared<DdsToolOptions>();
+  auto dds_options = std::make_shared<runtime::DdsOptions>();
   auto list_options = std::make_shared<ListOptions>();
   CLI::App* list_cmd = topic->add_subcommand("list", "Discovered topics with their types, writers and readers");
-  add_dds_tool_options(list_cmd, dds_options.get());
+  runtime::add_dds_options(*list_cmd, dds_options.get());
   list_cmd->add_option("--wait", list_options->wait_s, "s to listen to discovery before printing")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -518,7 +511,7 @@ void register_topic_commands(CLI::App& app, int* exit_code) {
   echo_cmd->add_option("--wait", echo_options->wait_s, "s to wait for a writer to appear (0: forever)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  add_dds_tool_options(echo_cmd, dds_options.get());
+  runtime::add_dds_options(*echo_cmd, dds_options.get());
   echo_cmd->callback([=] {
     check_topic(echo_options->topic);
     runtime::install_signal_handling();
@@ -540,7 +533,7 @@ void register_topic_commands(CLI::App& app, int* exit_code) {
   hz_cmd->add_option("--wait", hz_options->wait_s, "s to wait for a writer to appear (0: forever)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  add_dds_tool_options(hz_cmd, dds_options.get());
+  runtime::add_dds_options(*hz_cmd, dds_options.get());
   hz_cmd->callback([=] {
     check_topic(hz_options->topic);
     runtime::install_signal_handling();
