@@ -15,6 +15,7 @@
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/supervision/command_blend.h"
+#include "common/supervision/plant_supervisor.h"
 #include "components/common/node_util.h"
 
 namespace skyarm::components {
@@ -123,14 +124,12 @@ struct PlantNode::Impl {
   std::uint64_t control_seen = 0;
   Received<msg::SimControl> control_rx;
 
-  // The command being applied.
-  bool have_command = false;
+  // The command being applied: the gate's good command (its state and arrival), its payload.
+  supervision::CommandGate gate;
   VectorN u_good = VectorN::Zero();
   std::uint64_t u_good_seq = msg::kNoInput;
-  std::uint64_t u_good_state_seq = 0;
   std::uint64_t last_rejected_state_seq = msg::kNoInput;
   std::string u_good_controller;
-  std::int64_t u_good_receive_ns = 0;
   double applied_age = 0.0;
   std::uint64_t applied_seq = msg::kNoInput;
   std::string applied_controller;
@@ -228,6 +227,8 @@ struct PlantNode::Impl {
         command_reader(participant, mode, &waker, ReaderMode::kLatest),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         switch_reader(participant, mode, nullptr, ReaderMode::kQueue),
+        gate(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(c.hold_after)),
+             mode == ClockMode::kRealtime),
         blend(std::chrono::duration_cast<supervision::CommandBlend::Duration>(std::chrono::duration<double>(c.blend_time))) {
     if (mode == ClockMode::kRealtime && last_k < 0 && cfg.duration != 0.0) last_k = s.num_periods();
     reset_plant();
@@ -240,10 +241,9 @@ struct PlantNode::Impl {
     init.eta_dot = scenario.initial.eta_dot;
     plant.reset(init);
     k = 0;
-    have_command = false;
+    gate.reset();
     u_good.setZero();
     u_good_seq = msg::kNoInput;
-    u_good_state_seq = 0;
     applied_seq = msg::kNoInput;
     applied_controller.clear();
     applied_age = 0.0;
@@ -345,50 +345,36 @@ struct PlantNode::Impl {
   bool take_command() {
     if (!command_reader.take_newer(&cmd_rx, &cmd_seen)) return false;
     const auto& hdr = cmd_rx.sample.header();
+    supervision::CommandCandidate c;
+    c.controller = cmd_rx.sample.controller_id().to_string();
     // A controller not seen before (a new owner): its configuration is checked first.
-    if (cmd_rx.sample.controller_id() != u_good_controller || !have_command) poll_config();
-    if (!fenced.empty() && fenced.count(cmd_rx.sample.controller_id().to_string())) {
-      reject("configuration mismatch", "its configuration differs from the plant's (logged above)", &rejected_config);
-      return false;
-    }
+    if (c.controller != u_good_controller || !gate.have_command()) poll_config();
+    const bool is_fenced = !fenced.empty() && fenced.count(c.controller) > 0;
     // Loop latency: state published -> command from that state received (plant clock).
     const std::int64_t pub = published_at(hdr.state_seq());
-    if (pub >= 0 && cmd_rx.receive_ns >= pub) loop_latency.add((cmd_rx.receive_ns - pub) * 1e-9);
-
+    if (!is_fenced && pub >= 0 && cmd_rx.receive_ns >= pub) loop_latency.add((cmd_rx.receive_ns - pub) * 1e-9);
     VectorN u;
-    std::string error;
-    if (!convert::from_msg(cmd_rx.sample, &u, &error)) {
-      reject("invalid", error, &rejected_size);
+    if (!convert::from_msg(cmd_rx.sample, &u, &c.invalid) && c.invalid.empty()) c.invalid = "not a command vector";
+    c.epoch = hdr.epoch();
+    c.state_seq = hdr.state_seq();
+    c.received = std::chrono::nanoseconds(cmd_rx.receive_ns);
+    if (pub >= 0) c.state_published = std::chrono::nanoseconds(pub);
+    const supervision::GateVerdict v = gate.offer(c, epoch, static_cast<std::uint64_t>(k), is_fenced);
+    if (!v.taken()) {
+      std::uint64_t* counter = &rejected_order;
+      switch (v.rejection) {
+        case supervision::Rejection::kConfig: counter = &rejected_config; break;
+        case supervision::Rejection::kInvalid: counter = &rejected_size; break;
+        case supervision::Rejection::kEpoch: counter = &rejected_epoch; break;
+        case supervision::Rejection::kStale: counter = &rejected_stale; break;
+        default: break;  // unknown state, out of order
+      }
+      reject(supervision::to_string(v.rejection), v.detail, counter);
       return false;
     }
-    if (hdr.epoch() != epoch) {
-      reject("wrong epoch", "epoch " + std::to_string(hdr.epoch()) + ", plant epoch " + std::to_string(epoch),
-             &rejected_epoch);
-      return false;
-    }
-    if (hdr.state_seq() == msg::kNoInput || hdr.state_seq() > static_cast<std::uint64_t>(k)) {
-      reject("unknown state", "state_seq " + std::to_string(hdr.state_seq()) + " not published yet",
-             &rejected_order);
-      return false;
-    }
-    if (have_command && hdr.state_seq() < u_good_state_seq) {
-      reject("out of order", "computed from state " + std::to_string(hdr.state_seq()) +
-                                 ", already holding one from state " + std::to_string(u_good_state_seq),
-             &rejected_order);
-      return false;
-    }
-    if (mode == ClockMode::kRealtime && pub >= 0 && cmd_rx.receive_ns - pub > cfg.hold_after * 1e9) {
-      reject("stale", "computed from a state published " +
-                          std::to_string((cmd_rx.receive_ns - pub) * 1e-6) + " ms ago",
-             &rejected_stale);
-      return false;
-    }
-    have_command = true;
     u_good = u;
     u_good_seq = hdr.seq();
-    u_good_state_seq = hdr.state_seq();
-    u_good_controller = cmd_rx.sample.controller_id().to_string();
-    u_good_receive_ns = cmd_rx.receive_ns;
+    u_good_controller = c.controller;
     fresh_pending = true;
     return true;
   }
@@ -458,7 +444,7 @@ struct PlantNode::Impl {
     fresh_controller = u_good_controller;
     fresh_u = u_good;
     fresh_ns = now;
-    fresh_receive_ns = u_good_receive_ns;
+    fresh_receive_ns = gate.good_received().count();
     fresh_k = k;
   }
 
@@ -672,7 +658,7 @@ struct PlantNode::Impl {
         const auto g = waker.generation();
         if (runtime::stop_requested()) return 0;
         if (handle_control()) break;  // reset: republish state 0
-        if (take_command() && u_good_state_seq == static_cast<std::uint64_t>(k)) {
+        if (take_command() && gate.good_state_seq() == static_cast<std::uint64_t>(k)) {
           got = true;
           break;
         }
@@ -724,7 +710,7 @@ struct PlantNode::Impl {
       arm.start();
       const std::int64_t give_up = runtime::monotonic_ns() +
                                    static_cast<std::int64_t>(common.startup_timeout * 1e9);
-      while (!have_command) {
+      while (!gate.have_command()) {
         if (arm.wait_next() < 0) return 0;
         handle_control();
         publish_state();
@@ -742,8 +728,10 @@ struct PlantNode::Impl {
     timer.start();
     run_start_ns = timer.start_ns();
     publish_status();
-    const std::int64_t hold_ns = static_cast<std::int64_t>(cfg.hold_after * 1e9);
-    const std::int64_t safe_ns = static_cast<std::int64_t>(cfg.safe_after * 1e9);
+    using std::chrono::duration;
+    using std::chrono::nanoseconds;
+    const auto hold_after = std::chrono::duration_cast<nanoseconds>(duration<double>(cfg.hold_after));
+    const auto safe_after = std::chrono::duration_cast<nanoseconds>(duration<double>(cfg.safe_after));
     while (!runtime::stop_requested()) {
       const std::int64_t tick = timer.wait_next();
       if (tick < 0) break;
@@ -759,12 +747,13 @@ struct PlantNode::Impl {
       poll_switch_requests();
       take_command();
       const std::int64_t now = runtime::monotonic_ns();
-      const std::int64_t silence = now - u_good_receive_ns;
+      const supervision::PlantHealth health =
+          supervision::supervise(nanoseconds(now) - gate.good_received(), hold_after, safe_after);
       VectorN u;
-      if (silence <= hold_ns) {
+      if (health == supervision::PlantHealth::kNormal) {
         set_mode(msg::PLANT_NORMAL);
         u = u_good;
-      } else if (silence <= safe_ns) {
+      } else if (health == supervision::PlantHealth::kHolding) {
         set_mode(msg::PLANT_HOLDING);
         ++holding_steps;
         u = u_good;
@@ -775,7 +764,7 @@ struct PlantNode::Impl {
         u = control::safe_action(nominal, st.eta, st.eta_dot, cfg.damping);
       }
       double age = 0.0;
-      const std::int64_t pub = published_at(u_good_state_seq);
+      const std::int64_t pub = published_at(gate.good_state_seq());
       if (pub >= 0) age = (now - pub) * 1e-9;
       if (plant_mode != msg::PLANT_SAFE) {
         command_age.add(age);
