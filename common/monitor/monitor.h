@@ -12,7 +12,7 @@
 ///      (common/sim/metrics.cpp), against observer_band / tracking_band: the scenario's
 ///      metrics bands (the monitor process and `skyarm recheck` take them from the scenario
 ///      when they have it). The first check over the band breaks the promise and raises
-///      ALARM_PROMISE_BROKEN at once, with its cause.
+///      ALARM_PROMISE_BROKEN with its cause, as soon as that is decided (below).
 ///   2. The operational tolerance (`level`): a persistent value (the smallest over the last
 ///      *_persistence_s of sim time) over *_operational_tolerance means the promise is "lost";
 ///      broken against the band but within the tolerance is "degraded"; "held" otherwise.
@@ -53,6 +53,9 @@
 /// The cause is decided, and the alarm raised, once every loop topic still flowing has
 /// delivered a sample published after the broken check (a writer's samples arrive in order, so
 /// nothing published before it is still to come), or after kCauseSettle_s of later samples.
+/// When the plant had applied no command for over a deadline at the check (its safe action),
+/// the cause is that of the window ending at its last applied command, decided when the loop
+/// stopped.
 ///
 /// Deadline misses, decided on the monitor's clock from timestamps a recording holds too: a
 /// miss is deadline_period_s of silence on a periodic topic measured between arrivals (the
@@ -315,8 +318,9 @@ class Monitor {
   /// header times alone, so every receiver that got those samples counts the same.
   std::uint64_t late_sender_misses(const std::string& topic) const;
   const std::vector<MissEpisode>& miss_episodes() const { return episodes_; }
-  /// Per-link latency: "state", "truth", "estimate", "command", "reference", "state_to_command",
-  /// "state_to_estimate" (header times), "plant_loop" (the plant's reports: see report()).
+  /// Per-link latency: "state", "truth", "estimate", "command", "reference" (this receiver's
+  /// arrival), "state_to_command", "state_to_estimate" (header times), "loop" (the plant's
+  /// applied_command_age), "plant_loop" (the plant's reports: see report()).
   const std::map<std::string, stats::LatencyHistogram>& latency() const { return latency_; }
   std::uint64_t unmatched_estimates() const { return unmatched_estimates_; }
   std::uint64_t samples(const std::string& topic) const;
