@@ -13,6 +13,7 @@
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/supervision/failover_policy.h"
+#include "common/supervision/stall_watch.h"
 #include "components/common/node_util.h"
 
 namespace skyarm::components {
@@ -112,17 +113,14 @@ struct ControllerNode::Impl {
   std::vector<msg::SwitchRequest> requests;
   std::uint64_t switch_request_id = msg::kNoInput;
   std::uint32_t stalls = 0;
-  std::int64_t prev_top_ns = 0;                // loop-top time of the previous iteration
-  std::int64_t prev_wait_ns = 0;               // the wait it asked for after it (0: none)
-  std::int64_t recover_until_ns = 0;           // after a stall: silent until then
+  supervision::StallWatch stall_watch{seconds(cfg.stall_after), seconds(cfg.stall_recovery)};
   bool resync = false;                         // next step: advance rho by one h, not the gap
   bool law_running = false;                    // no-shadow: the law runs only while strongest
   bool owner = false;                          // the plant's newest state applied our command
   double contract_t0 = 0.0;                    // status t0: arm or takeover time
   double takeover_time = -1.0;
   std::uint64_t switches = 0, takeovers = 0, demotions = 0, idle_steps = 0;
-  std::int64_t stall_ns = 0;                   // stall_after in ns
-  const std::int64_t estimate_wait_ns = static_cast<std::int64_t>(cfg.estimate_wait * 1e9);
+  const std::int64_t estimate_wait_ns = seconds(cfg.estimate_wait).count();
 
   std::uint64_t commands = 0, rejected = 0, stale_skips = 0, estimate_late = 0, write_failures = 0;
   RateLimitedLog reject_log{std::chrono::seconds(1)};
@@ -160,14 +158,14 @@ struct ControllerNode::Impl {
   void on_input() {
     std::lock_guard<std::mutex> lock(step_mutex);
     if (!live) return;
-    const std::int64_t now = runtime::monotonic_ns();
+    const supervision::Duration now = now_d();
     // The loop is overdue by more than stall_after: this process was stopped or starved, and
     // the loop, not a listener, decides what is stale (on_stall).
-    if (prev_top_ns > 0 && now - prev_top_ns - prev_wait_ns > stall_ns) {
+    if (stall_watch.overdue(now)) {
       waker.notify();
       return;
     }
-    if (now < recover_until_ns) return;
+    if (stall_watch.recovering(now)) return;
     poll_inputs();
     if (ready()) {
       act();
@@ -286,22 +284,23 @@ struct ControllerNode::Impl {
   /// stopped (SIGSTOP) or starved. Everything it holds is stale: drop it, stay silent for
   /// stall_recovery, and if it owned the command stream, step below the strongest other live
   /// controller (which took over at its DEADLINE) so that it does not take the aircraft back.
-  void on_stall(std::int64_t stalled_ns, std::unique_lock<std::mutex>& lock) {
+  void on_stall(supervision::Duration stalled, std::unique_lock<std::mutex>& lock) {
     // Before its first command (start-up: discovery, first samples) a slow loop holds nothing
     // that could reach the plant: not a stall that matters.
     if (commands == 0) return;
     ++stalls;
-    const std::int64_t now = runtime::monotonic_ns();
-    recover_until_ns = now + static_cast<std::int64_t>(cfg.stall_recovery * 1e9);
+    const supervision::Duration now = now_d();
+    stall_watch.recover_from(now);
     // Demote only if the plant said it applied our commands (not the start-up strength guess).
     const bool was_active = owner;
     have_state = have_estimate = have_reference = false;
     acted_on_newest = true;
     owner = false;
     resync = true;
-    const int below = policy.strongest_live_peer(supervision::Duration(now), supervision::Duration(stalled_ns));
+    const int below = policy.strongest_live_peer(now, stalled);
     spdlog::warn("stalled for {:.1f} ms (SIGSTOP or starvation): inputs dropped, silent for {:.0f} ms{}",
-                 stalled_ns * 1e-6, cfg.stall_recovery * 1e3, was_active ? " (it was the active controller)" : "");
+                 std::chrono::duration<double, std::milli>(stalled).count(), cfg.stall_recovery * 1e3,
+                 was_active ? " (it was the active controller)" : "");
     if (was_active && below >= 0 && below <= strength) {
       const int lowered = std::max(0, below - 1);
       if (set_strength_unlocked(lock, lowered)) {
@@ -504,7 +503,6 @@ struct ControllerNode::Impl {
     // plain CPU starvation with eight 1 kHz processes on 2 cores and demoted a healthy owner;
     // states older than max_input_age are still never acted on (act()), and the plant rejects
     // commands from states older than its stale.hold_after (50 ms).
-    stall_ns = static_cast<std::int64_t>(cfg.stall_after * 1e9);
     // Idle waits are capped at max_input_age / 2, so that a stall is always seen as the loop
     // not having run (node.h "Stalls").
     const long idle_wait_us = std::max<long>(1000, static_cast<long>(cfg.max_input_age * 1e6 / 2));
@@ -512,12 +510,8 @@ struct ControllerNode::Impl {
     live = true;
     while (!runtime::stop_requested()) {
       const auto g = waker.generation();
-      const std::int64_t top = runtime::monotonic_ns();
-      if (mode == ClockMode::kRealtime && prev_top_ns > 0 && top - prev_top_ns - prev_wait_ns > stall_ns) {
-        on_stall(top - prev_top_ns - prev_wait_ns, lock);
-      }
-      prev_top_ns = top;
-      prev_wait_ns = 0;
+      const supervision::Duration top = now_d();
+      if (const auto stalled = stall_watch.top(top); stalled && mode == ClockMode::kRealtime) on_stall(*stalled, lock);
       if (control_reader.take_newer(&control_rx, &control_seen) &&
           control_rx.sample.command() == msg::SIM_SHUTDOWN) {
         spdlog::info("shutdown requested by '{}'", control_rx.sample.header().source_id().to_string());
@@ -525,7 +519,7 @@ struct ControllerNode::Impl {
       }
       handle_switch_requests(lock);
       poll_inputs();
-      if (mode == ClockMode::kRealtime && top < recover_until_ns) {
+      if (mode == ClockMode::kRealtime && stall_watch.recovering(top)) {
         // Recovering from a stall: drain what piled up, act on nothing.
         have_state = have_estimate = have_reference = false;
         acted_on_newest = true;
@@ -540,7 +534,7 @@ struct ControllerNode::Impl {
         const std::int64_t due = state_rx.receive_ns + estimate_wait_ns - runtime::monotonic_ns();
         timeout = std::chrono::nanoseconds(std::max<std::int64_t>(due, 20000));
       }
-      prev_wait_ns = timeout.count();
+      stall_watch.waiting(timeout);
       lock.unlock();
       waker.wait_for_change(g, timeout);
       lock.lock();

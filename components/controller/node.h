@@ -58,7 +58,7 @@
 ///   switch request  SwitchRequest naming this controller: strength = max(known strengths) + 1
 ///     (Writer::set_strength; not changed if already strictly the strongest); the others keep
 ///     theirs (strengths only grow, by one per switch). request_id is echoed in the status.
-///   stalls (realtime)  the loop measures its own progress: if two consecutive loop iterations
+///   stalls (realtime)  the loop measures its own progress (supervision::StallWatch): if two consecutive loop iterations
 ///     are further apart than the wait it asked for plus realtime.stall_after (50 ms; idle waits
 ///     are capped at max_input_age / 2), the process was stopped or starved (not counted before
 ///     its first command: start-up holds nothing stale that could reach the plant). It drops every
