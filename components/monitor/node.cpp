@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <string_view>
 
 #include <spdlog/spdlog.h>
@@ -11,6 +12,7 @@
 #include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
+#include "common/runtime/startup.h"
 
 namespace skyarm::components {
 
@@ -190,7 +192,11 @@ struct MonitorNode::Impl {
   QueueReader<msg::ControlCommand> command_reader;
   QueueReader<msg::ObserverStatus> observer_status_reader;
   QueueReader<msg::ControllerStatus> controller_status_reader;
-  QueueReader<msg::PlantStatus> plant_status_reader;
+  /// Created once the startup wait holds (run()): the plant waits for its recorders' and its
+  /// monitor's status readers before it closes the loop, so it cannot start before this
+  /// monitor has matched a writer of every required topic (docs/monitor.md, "A recording from
+  /// step 0"; a secured pair whose handshake stalled is re-created, docs/security.md).
+  std::optional<QueueReader<msg::PlantStatus>> plant_status_reader;
   QueueReader<msg::SimControl> control_reader;
   runtime::Writer<msg::MonitorAlarm> alarm_writer;
 
@@ -222,7 +228,6 @@ struct MonitorNode::Impl {
                        &waker),
         observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
         controller_status_reader(participant, Topic<msg::ControllerStatus>::reader_profile(mode), &waker),
-        plant_status_reader(participant, Topic<msg::PlantStatus>::reader_profile(mode), &waker),
         control_reader(participant, Topic<msg::SimControl>::reader_profile(mode), &waker),
         alarm_writer(participant, mode) {}
 
@@ -279,7 +284,7 @@ struct MonitorNode::Impl {
       c.sigma = m.sigma();
       mon.on_observer_contract(c);
     });
-    drain(plant_status_reader, plant_status_buf, [&](const msg::PlantStatus& m, std::int64_t rx) {
+    if (plant_status_reader) drain(*plant_status_reader, plant_status_buf, [&](const msg::PlantStatus& m, std::int64_t rx) {
       monitor::PlantLoopReport r;
       r.meta = meta_of(m.header(), rx);
       r.p50 = m.loop_latency_p50();
@@ -410,6 +415,31 @@ struct MonitorNode::Impl {
     }
   }
 
+  /// Waits, up to the start watchdog's start_timeout_s, for a writer of every required topic.
+  /// Nothing of the loop flows meanwhile (the plant waits for this monitor's status reader).
+  /// Unmet in time: a warning, and monitoring starts anyway (the watchdog raises
+  /// ALARM_START_TIMEOUT for what never comes). A secured start that stalls throws
+  /// StartupStalled (the participant is re-created). False: a stop was requested.
+  bool wait_for_writers() {
+    runtime::StartupWait wait(participant);
+    const std::map<std::string, const runtime::ReaderCounters*> readers{
+        {monitor::kStateTopic, &state_reader.counters()},     {monitor::kTruthTopic, &truth_reader.counters()},
+        {monitor::kEstimateTopic, &estimate_reader.counters()}, {monitor::kReferenceTopic, &reference_reader.counters()},
+        {monitor::kCommandTopic, &command_reader.counters()}};
+    for (const auto& topic : cfg.checks.required_topics) {
+      const runtime::ReaderCounters* c = readers.at(topic);  // MonitorConfig::validate: periodic topics only
+      wait.require("a writer of " + topic, [c] { return c->matched.load(); });
+    }
+    try {
+      return wait.wait(cfg.checks.start_timeout_s, waker);
+    } catch (const runtime::StartupStalled&) {
+      throw;
+    } catch (const runtime::StartupTimeout& e) {
+      spdlog::warn("monitoring without every required writer: {}", e.what());
+      return true;
+    }
+  }
+
   int run() {
     quiet = cfg.quiet;
     if (quiet) spdlog::set_level(spdlog::level::warn);
@@ -419,6 +449,8 @@ struct MonitorNode::Impl {
                  cfg.checks.observer_band, cfg.checks.tracking_band, cfg.checks.observer_operational_tolerance,
                  cfg.checks.tracking_operational_tolerance, cfg.checks.latency_budget_s * 1e3,
                  cfg.checks.start_timeout_s, runtime::to_string(mode), quiet ? "; console: promise verdicts only" : "");
+    if (!wait_for_writers()) return 0;
+    plant_status_reader.emplace(participant, Topic<msg::PlantStatus>::reader_profile(mode), &waker);
     while (!runtime::stop_requested() && !shutdown_seen) {
       const auto g = waker.generation();
       // The clock is read before the queues are drained: a sample that arrived before `now`
