@@ -88,7 +88,7 @@ services:
     command: [/opt/skyarm/bin/logger, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
-              --participant-profile, skyarm_participant_udp,
+              --participant-profile, skyarm_participant_recorder,
               --config, /opt/skyarm/deploy/config/logger.yaml, --startup-timeout, "60",
               --out, /recordings/run, --mcap, /recordings/run/run.mcap, --no-plots]
     volumes:
@@ -200,7 +200,7 @@ services:
     command: [/opt/skyarm/bin/monitor, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
-              --participant-profile, skyarm_participant_udp,
+              --participant-profile, skyarm_participant_recorder,
               --config, /opt/skyarm/deploy/config/monitor.yaml, --startup-timeout, "60",
               --report, /recordings/monitor_report.json]
     volumes:
@@ -225,7 +225,7 @@ services:
     command: [/opt/skyarm/bin/bridge, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
-              --participant-profile, skyarm_participant_udp,
+              --participant-profile, skyarm_participant_recorder,
               --config, /opt/skyarm/deploy/config/bridge.yaml,
               --address, 0.0.0.0, --port, "8765"]
     ports:

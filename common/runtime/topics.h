@@ -65,6 +65,8 @@ namespace profile {
 inline constexpr const char* kParticipant = "skyarm_participant";
 /// UDPv4 only: containers, network namespaces, latency injection (no shared memory).
 inline constexpr const char* kParticipantUdp = "skyarm_participant_udp";
+/// UDPv4 only with 4 MiB receive buffers: the recorders (logger, monitor, bridge).
+inline constexpr const char* kParticipantRecorder = "skyarm_participant_recorder";
 
 // Realtime endpoint profiles.
 /// Best-effort, keep-last 1, DEADLINE 5 ms (5 periods of 1 kHz): state, truth, estimate.

@@ -26,13 +26,15 @@ vars:
   participant_profile: skyarm_participant
   # The recorder on UDPv4 only: its readers have data-sharing off, and such a reader on shared
   # memory + UDPv4 gets every sample twice, which costs 1.55x the CPU (bench/RESULTS.md,
-  # "Recorder"). Realtime only: see docs/decisions.md for why lockstep.yaml does not.
-  recorder_participant_profile: skyarm_participant_udp
+  # "Recorder"); with 4 MiB receive buffers, so that a moment without CPU queues samples
+  # instead of dropping them (deploy/qos/skyarm_profiles.xml). Realtime only: see
+  # docs/decisions.md for why lockstep.yaml does not.
+  recorder_participant_profile: skyarm_participant_recorder
   # The monitor too: its readers have data-sharing off for the same reason (they copy every
   # sample as it arrives; with data-sharing a loaded host lost a third of the states to the
   # writer's keep-last-1 pool), and on UDPv4 only each sample arrives once (bench/RESULTS.md,
   # "Demo CPU").
-  monitor_participant_profile: skyarm_participant_udp
+  monitor_participant_profile: skyarm_participant_recorder
   config_dir: ${launch_dir}/../config
   law: pt-aftsmc
   mode: realtime

@@ -33,7 +33,7 @@ vars:
   # The recorder on UDPv4 only: its readers have data-sharing off, and such a reader on shared
   # memory + UDPv4 gets every sample twice, which costs 1.55x the CPU (bench/RESULTS.md,
   # "Recorder"). Realtime only: see docs/decisions.md for why lockstep.yaml does not.
-  recorder_participant_profile: skyarm_participant_udp
+  recorder_participant_profile: skyarm_participant_recorder
   config_dir: ${launch_dir}/../config
   mode: realtime
   startup_timeout: "30"

@@ -28,6 +28,17 @@
         <transport_id>skyarm_udpv4</transport_id>
         <type>UDPv4</type>
       </transport_descriptor>
+      <!-- The recorders' (logger, monitor, bridge): 4 MiB receive buffers instead of the
+           kernel's 208 KiB, about a second of the loop's traffic, so a recorder that is not
+           scheduled for a while (in a container, behind the loop's realtime threads) finds its
+           samples queued, not dropped. Not for the loop's own participants: there a queue is
+           latency, and a late sample is worth less than the next one. The kernel caps it at
+           net.core.rmem_max. -->
+      <transport_descriptor>
+        <transport_id>skyarm_udpv4_recorder</transport_id>
+        <type>UDPv4</type>
+        <receiveBufferSize>4194304</receiveBufferSize>
+      </transport_descriptor>
     </transport_descriptors>
 
     <!-- Default: Fast DDS's builtin transports (shared memory + UDPv4), one host. -->
@@ -54,6 +65,22 @@
         <builtin>
           <discovery_config>
             <!-- A vanished peer is dropped after 5 s (default 20 s); announced every 1 s. -->
+            <leaseDuration><sec>5</sec></leaseDuration>
+            <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
+          </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+
+    <!-- A recorder: UDPv4 only, with the large receive buffers above. -->
+    <participant profile_name="skyarm_participant_recorder">
+      <rtps>
+        <userTransports>
+          <transport_id>skyarm_udpv4_recorder</transport_id>
+        </userTransports>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <builtin>
+          <discovery_config>
             <leaseDuration><sec>5</sec></leaseDuration>
             <leaseAnnouncement><sec>1</sec></leaseAnnouncement>
           </discovery_config>

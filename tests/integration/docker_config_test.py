@@ -8,7 +8,8 @@ What it checks (each failure names the file, service and rule; exit 1 on any fai
   1. compose: `docker-compose -f docker/docker-compose.yml config` (Debian's docker-compose
      1.29) accepts the file alone and with docker/docker-compose.tc.yml, with and without
      SKYARM_NETEM set; the services are the expected ones; the observer and the controllers
-     share no network; only the router joins both networks; every component pins the participant profile skyarm_participant_udp and
+     share no network; only the router joins both networks; every component pins its participant profile (the loop
+     skyarm_participant_udp, the recorders skyarm_participant_recorder) and
      a private IPC namespace; every service has a health check; the logger mounts the
      recordings volume; the standby controller's strength is below the primary's.
   2. commands: every service's command from the `config` output, with the image paths mapped
@@ -29,7 +30,8 @@ What it checks (each failure names the file, service and rule; exit 1 on any fai
      executables link (ldd + dpkg -S); the build stage's COPY set configures with CMake exactly
      as in the image (-DSKYARM_BUILD_TESTS=OFF -DSKYARM_BUILD_BENCH=OFF) and has the targets
      the build stage builds; the shell scripts parse (sh -n); make-profiles.sh puts the
-     initial peers into skyarm_participant_udp only and the result is well-formed XML.
+     initial peers into skyarm_participant_udp and skyarm_participant_recorder only and the
+     result is well-formed XML.
 Needs root for step 2 (network namespaces); without root step 2 runs the commands without a
 namespace and without SKYARM_ROUTES, and says so.
 """
@@ -111,8 +113,10 @@ def check_structure(cfg, tc):
             fail("service %s has no health check" % name)
         if name in COMPONENTS:
             cmd = svc.get("command", [])
-            if "skyarm_participant_udp" not in cmd or cmd[cmd.index("skyarm_participant_udp") - 1] != "--participant-profile":
-                fail("service %s does not pin --participant-profile skyarm_participant_udp" % name)
+            # The recorders on the large-buffer profile, the loop on the plain UDPv4 one.
+            want = "skyarm_participant_recorder" if name in ("logger", "monitor", "bridge") else "skyarm_participant_udp"
+            if want not in cmd or cmd[cmd.index(want) - 1] != "--participant-profile":
+                fail("service %s does not pin --participant-profile %s" % (name, want))
             if svc.get("ipc") != "private":
                 fail("service %s: ipc is %s, expected private" % (name, svc.get("ipc")))
     logger_volumes = [str(v) for v in services.get("logger", {}).get("volumes", [])]
@@ -402,12 +406,12 @@ def check_scripts_and_profiles(source, out_profiles):
     for p in root.iter("{%s}participant" % ns["d"]):
         peers = p.findall("d:rtps/d:builtin/d:initialPeersList/d:locator/d:udpv4/d:address", ns)
         addrs = [a.text for a in peers]
-        if p.get("profile_name") == "skyarm_participant_udp":
+        if p.get("profile_name") in ("skyarm_participant_udp", "skyarm_participant_recorder"):
             if "239.255.0.1" not in addrs or "172.28.1.20" not in addrs or "172.28.2.30" not in addrs:
-                fail("generated profiles: skyarm_participant_udp initial peers are %s" % addrs)
+                fail("generated profiles: %s initial peers are %s" % (p.get("profile_name"), addrs))
         elif addrs:
             fail("generated profiles: %s got initial peers too" % p.get("profile_name"))
-    ok("make-profiles.sh: initial peers in skyarm_participant_udp only, well-formed XML")
+    ok("make-profiles.sh: initial peers in skyarm_participant_udp and skyarm_participant_recorder only, well-formed XML")
     return True
 
 

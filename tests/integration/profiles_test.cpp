@@ -2,6 +2,7 @@
 // topic's writer and reader profiles are compatible, and the timing/ownership choices the
 // docs state are what Fast DDS actually parsed (it ignores XML mistakes silently).
 
+#include <fastdds/rtps/transport/SocketTransportDescriptor.h>
 #include <gtest/gtest.h>
 
 #include "common/runtime/participant.h"
@@ -190,6 +191,19 @@ TEST(ProfileErrors, TheUdpOnlyParticipantProfileWorks) {
   dds::DomainParticipantQos q = p.native()->get_qos();
   EXPECT_FALSE(q.transport().use_builtin_transports);
   ASSERT_EQ(q.transport().user_transports.size(), 1u);
+}
+
+TEST(ProfileErrors, TheRecorderParticipantProfileIsUdpOnlyWithLargeReceiveBuffers) {
+  auto o = testing::test_participant(testing::unique_domain(), "recorder");
+  o.participant_profile = runtime::profile::kParticipantRecorder;
+  Participant p(o);
+  dds::DomainParticipantQos q = p.native()->get_qos();
+  EXPECT_FALSE(q.transport().use_builtin_transports);
+  ASSERT_EQ(q.transport().user_transports.size(), 1u);
+  const auto* udp = dynamic_cast<const eprosima::fastdds::rtps::SocketTransportDescriptor*>(
+      q.transport().user_transports[0].get());
+  ASSERT_NE(udp, nullptr);
+  EXPECT_EQ(udp->receiveBufferSize, 4u * 1024 * 1024);
 }
 
 }  // namespace
