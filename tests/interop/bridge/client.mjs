@@ -153,7 +153,11 @@ function misbehave() {
     const m = JSON.parse(data.toString());
     if (m.op !== "advertise") return;
     slow.send(JSON.stringify({ op: "subscribe", subscriptions: m.channels.map((c) => ({ id: subId++, channelId: c.id })) }));
-    if (subId > 8) slow._socket.pause();  // the run's channels are there: stop reading for good
+    // The plant's state is advertised when the run starts, before any of its data: stop
+    // reading for good then. (Whether the kernel's buffers take the whole short run depends
+    // on how they grew; slow_client.py, with a small receive buffer, is the one that always
+    // makes the bridge drop.)
+    if (m.channels.some((c) => c.topic === "skyarm/plant/state")) slow._socket.pause();
   });
   slow.on("error", () => {});
   extra.push(slow);

@@ -6,7 +6,8 @@
 #       on a DDS domain locked like tests/common/test_domain.h does:
 #       1. starts the bridge (--port 0, a small --max-client-buffer so the slow client is
 #          dropped for quickly);
-#       2. starts `node client.mjs run` (the real client plus the misbehaving ones);
+#       2. starts `node client.mjs run` (the real client plus the misbehaving ones) and
+#          slow_client.py (a client with a small socket receive buffer that stops reading);
 #       3. runs the lockstep loop of the paper scenario cut to SECONDS (default 3) with
 #          `skyarm launch deploy/launch/lockstep.yaml`, whose logger records run.mcap;
 #       4. stops the client, which checks what it received against run.mcap;
@@ -106,6 +107,14 @@ case "$action" in
     grep -q "client: ready" "$tmp/client.log" || {
       echo "run_bridge.sh: FAILED: the client did not get ready" >&2; cat "$tmp/client.log" "$tmp/bridge.log" >&2; exit 1; }
 
+    if [ "$action" = run ]; then
+      # 2'. A slow client with a small socket receive buffer that stops reading once the run's
+      # state is advertised: the bridge must drop for it and say so (step 6).
+      setsid /usr/bin/python3 "$root/tests/interop/bridge/slow_client.py" "$url" "$tmp/stop_slow" \
+        > "$tmp/slow_client.log" 2>&1 &
+      pids+=("$!")
+    fi
+
     if [ "$action" = secured ]; then
       # 3'. The secured realtime loop (plant, reference, observer, PT-AFTSMC controller) for
       # SECONDS: five secured participants with the bridge.
@@ -182,6 +191,8 @@ case "$action" in
     [ "$crc" -eq 0 ] || { echo "run_bridge.sh: FAILED: the play client's checks failed (exit $crc)" >&2; exit 1; }
 
     # 6. The bridge's log.
+    touch "$tmp/stop_slow"
+    cat "$tmp/slow_client.log"
     kill -TERM "$bridge_pid"
     brc=0; wait "$bridge_pid" || brc=$?
     echo "---- bridge log (last lines)"; tail -12 "$tmp/bridge.log"
