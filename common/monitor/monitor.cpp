@@ -271,7 +271,6 @@ void Monitor::sample_seen(const std::string& topic, const Meta& m) {
   last_wall_ns_ = std::max(last_wall_ns_, wall);
   newest_publish_ns_ = std::max(newest_publish_ns_, m.publish_ns);
   TopicAccount& ta = topics_[topic];
-  ta.newest_publish_ns = std::max(ta.newest_publish_ns, m.publish_ns);
   {
     // A late sender, from its own publish times: the same for every receiver of both samples.
     WriterAccount& wa = ta.writers[m.source_id];
@@ -392,7 +391,6 @@ bool Monitor::accept_epoch(std::uint32_t epoch) {
     rate_window_.clear();
     saturation_window_.clear();
     last_state_.reset();
-    command_applied_ = false;
     last_applied_.reset();
     loop_stop_.reset();
     pending_links_.clear();
@@ -709,15 +707,14 @@ void Monitor::on_state(const StateSample& s) {
     // The loop as the plant lived it: how old the command it applied was (its own clock).
     const double at = s_of(s.meta.publish_ns);
     if (s.applied_command_seq != kNoInput && s.applied_command_age >= 0.0) {
-      command_applied_ = true;
       if (!last_applied_ || s.meta.publish_ns > last_applied_->first) last_applied_ = {s.meta.publish_ns, s.meta.sim_time};
       loop_stop_.reset();
       latency_["loop"].add(s.applied_command_age);
       latency_window_.at("loop").push(at, s.applied_command_age - control_period_s_);
       if (s.applied_command_age > config_.deadline_period_s) stale_command_window_.push(at, 1.0);
-    } else if (s.applied_command_seq == kNoInput && command_applied_) {
+    } else if (s.applied_command_seq == kNoInput && last_applied_) {
       stale_command_window_.push(at, 1.0);  // no command at all (the plant's safe action)
-      if (!loop_stop_ && last_applied_) {
+      if (!loop_stop_) {
         loop_stop_.emplace();
         loop_stop_->publish_ns = last_applied_->first;
         loop_stop_->t = last_applied_->second;

@@ -356,7 +356,6 @@ class Monitor {
     std::uint64_t dds_events = 0;          ///< DDS deadline callbacks (comparison only)
     std::uint64_t host_misses = 0, network_misses = 0;
     std::uint64_t late_sender_misses = 0;
-    std::int64_t newest_publish_ns = 0;    ///< the latest publish time of any of its samples
     std::optional<std::size_t> gap_alarm;  ///< index in alarms_ of the alarm the open gap raised
     std::optional<std::uint64_t> start_alarm;
     std::map<std::string, WriterAccount> writers;
@@ -447,8 +446,8 @@ class Monitor {
   std::int64_t newest_publish_ns_ = 0;                  // of any sample
   double control_period_s_ = 0.0;                       // state sim-time step (consecutive seqs)
   std::optional<std::pair<std::uint64_t, double>> last_state_;  // (seq, sim time)
-  bool command_applied_ = false;                        // the plant applied a command this epoch
-  std::optional<std::pair<std::int64_t, double>> last_applied_;  // its last state that had one: (publish ns, sim s)
+  // The plant's last state this epoch that had an applied command: (publish ns, sim s).
+  std::optional<std::pair<std::int64_t, double>> last_applied_;
   /// The loop stopped (states with no applied command after some had one): the cause over the
   /// window ending at its last applied command, decided once that evidence is complete.
   struct LoopStop {
