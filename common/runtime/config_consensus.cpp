@@ -69,7 +69,10 @@ std::vector<ConfigVerdict> ConfigCheck::poll() {
   for (const msg::EffectiveConfig& m : scratch_) {
     ++received_;
     const std::string source = m.header().source_id().to_string();
-    if (source == own_source_) continue;
+    if (source == own_source_) {
+      own_received_ = true;
+      continue;
+    }
     ConfigVerdict v;
     v.source = source;
     v.fingerprint = m.fingerprint();
@@ -96,6 +99,15 @@ std::vector<ConfigVerdict> ConfigCheck::poll() {
 }
 
 bool ConfigCheck::complete() const { return received_ >= static_cast<std::uint64_t>(reader_.matched()); }
+
+std::string ConfigCheck::progress() const {
+  std::string heard;
+  auto add = [&heard](const std::string& source) { heard += (heard.empty() ? "'" : ", '") + source + "'"; };
+  if (own_received_) add(own_source_);
+  for (const auto& [source, v] : verdicts_) add(source);
+  return std::to_string(received_) + " sample(s) from " + std::to_string(reader_.matched()) +
+         " matched writer(s); heard from " + (heard.empty() ? std::string("none") : heard);
+}
 
 const ConfigVerdict* ConfigCheck::find(const std::string& source) const {
   const auto it = verdicts_.find(source);

@@ -64,6 +64,9 @@ class ConfigCheck {
 
   /// Every matched configuration writer's sample has arrived (own included).
   bool complete() const;
+  /// "3 sample(s) from 4 matched writer(s); heard from 'controller/x', 'observer', 'plant'":
+  /// with the participants discovered, it names a process whose sample has not arrived.
+  std::string progress() const;
   /// Matched configuration writers (own included) and samples received.
   int writers() const { return reader_.matched(); }
   std::uint64_t received() const { return received_; }
@@ -79,6 +82,7 @@ class ConfigCheck {
   Reader<msg::EffectiveConfig> reader_;
   std::vector<msg::EffectiveConfig> scratch_;
   std::map<std::string, ConfigVerdict> verdicts_;
+  bool own_received_ = false;
   std::uint64_t received_ = 0;
   std::uint64_t rejected_ = 0;
 };

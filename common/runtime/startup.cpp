@@ -10,8 +10,9 @@
 
 namespace skyarm::runtime {
 
-void StartupWait::require(std::string what, std::function<int()> current, int required) {
-  requirements_.push_back({std::move(what), std::move(current), required});
+void StartupWait::require(std::string what, std::function<int()> current, int required,
+                          std::function<std::string()> detail) {
+  requirements_.push_back({std::move(what), std::move(current), required, std::move(detail)});
 }
 
 std::vector<std::string> StartupWait::missing() const {
@@ -19,7 +20,8 @@ std::vector<std::string> StartupWait::missing() const {
   for (const auto& r : requirements_) {
     const int now = r.current();
     if (now < r.required) {
-      out.push_back(r.what + ": " + std::to_string(now) + " of " + std::to_string(r.required));
+      out.push_back(r.what + ": " + std::to_string(now) + " of " + std::to_string(r.required) +
+                    (r.detail ? " (" + r.detail() + ")" : ""));
     }
   }
   return out;

@@ -50,8 +50,10 @@ class StartupWait {
   explicit StartupWait(Participant& participant) : participant_(participant) {}
 
   /// A requirement: `what` describes it ("a writer of skyarm/plant/state (the plant)"),
-  /// `current` returns the present count, `required` the minimum.
-  void require(std::string what, std::function<int()> current, int required = 1);
+  /// `current` returns the present count, `required` the minimum; `detail`, if set, says more
+  /// while it is unmet (which peers were heard from).
+  void require(std::string what, std::function<int()> current, int required = 1,
+               std::function<std::string()> detail = {});
 
   template <class T>
   void require_writer_for(const Reader<T>& reader, const std::string& who, int required = 1) {
@@ -77,6 +79,7 @@ class StartupWait {
     std::string what;
     std::function<int()> current;
     int required;
+    std::function<std::string()> detail;
   };
   Participant& participant_;
   std::vector<Requirement> requirements_;

@@ -606,7 +606,8 @@ struct PlantNode::Impl {
         [this] {
           poll_config();
           return config_check.complete() ? 1 : 0;
-        });
+        },
+        1, [this] { return config_check.progress(); });
     if (!wait.wait(common.startup_timeout, waker)) return false;
     std::vector<std::string> refused;
     for (const auto& [source, v] : config_check.verdicts()) {

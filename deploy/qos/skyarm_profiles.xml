@@ -223,6 +223,13 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <!-- Data-sharing off: an event written once (a status change, a switch request, an
+             alarm, a configuration) goes over a transport, where a writer that matches a reader
+             late sends it a heartbeat and repairs what it lacks. Fast DDS 2.9.1 does not for a
+             data-sharing reader: one that matched the writer (and read its empty pool) before
+             the write, matched by the writer only after it, is told of the sample by the next
+             write alone (docs/decisions.md). -->
+        <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
     </data_writer>
@@ -247,6 +254,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>  <!-- see status_writer -->
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
     </data_writer>
@@ -269,6 +277,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>  <!-- see status_writer -->
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>10000000</nanosec></heartbeatPeriod></times>
     </data_writer>
@@ -294,6 +303,7 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
+        <data_sharing><kind>OFF</kind></data_sharing>  <!-- see status_writer -->
       </qos>
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
     </data_writer>

@@ -133,6 +133,17 @@ TEST_F(Profiles, RecordersDoNotUseDataSharingSoTheyKeepTheirOwnDeepHistory) {
   }
 }
 
+// Events written once (status, sim control, switch requests, alarms, the configuration) travel
+// over a transport, whose late-match heartbeat repairs a lost sample: a data-sharing reader in
+// Fast DDS 2.9.1 could miss one for good (the profile's comment, docs/decisions.md).
+TEST_F(Profiles, EventWritersAreReliableAndDoNotUseDataSharing) {
+  for (const char* name : {"status_writer", "request_writer", "alarm_writer", "config_writer"}) {
+    const auto q = p_.writer_qos(name);
+    EXPECT_EQ(q.reliability().kind, dds::RELIABLE_RELIABILITY_QOS) << name;
+    EXPECT_EQ(q.data_sharing().kind(), dds::OFF) << name;
+  }
+}
+
 // The guarantee monitor (components/monitor) reads state, truth, estimate, reference and
 // command: each of its readers must match the writer profile of its topic (offered deadline <=
 // requested, equal ownership kinds, reliability and durability no stronger than offered). Every

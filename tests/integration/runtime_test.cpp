@@ -9,6 +9,7 @@
 
 #include "common/convert/convert.h"
 #include "common/runtime/clock.h"
+#include "common/runtime/config_consensus.h"
 #include "common/runtime/startup.h"
 #include "tests/integration/test_domain.h"
 
@@ -45,6 +46,32 @@ TEST(StartupWait, TimeoutNamesWhatIsMissing) {
   } catch (const runtime::StartupTimeout& e) {
     EXPECT_NE(std::string(e.what()).find("skyarm/plant/state (the plant): 0 of 1"), std::string::npos)
         << e.what();
+  }
+}
+
+// A process reads its own configuration back through a reader created after its writer: the
+// plant's startup counts its own sample among the matched writers' (intraprocess delivery, not
+// data-sharing, in Fast DDS 2.9.1). Several rounds, since a lost sample would be intermittent.
+TEST(ConfigCheck, AProcessAlwaysHearsItsOwnAnnouncement) {
+  const int domain = testing::unique_domain();
+  const config::EffectiveConfig own({{"control_period", "0.001"}, {"mode", "realtime"}});
+  for (int round = 0; round < 20; ++round) {
+    runtime::Participant p(testing::test_participant(domain, "config-self"));
+    runtime::Waker waker;
+    runtime::ConfigAnnouncement announcement(p, runtime::ClockMode::kRealtime, "plant", own);
+    runtime::ConfigCheck check(p, runtime::ClockMode::kRealtime, "plant", own, &waker);
+    runtime::StartupWait wait(p);
+    wait.require("the configuration of every process", [&check] {
+      check.poll();
+      return check.complete() && check.received() > 0 ? 1 : 0;
+    }, 1, [&check] { return check.progress(); });
+    try {
+      ASSERT_TRUE(wait.wait(3.0, waker));
+    } catch (const runtime::StartupTimeout& e) {
+      FAIL() << "round " << round << ": " << e.what();
+    }
+    EXPECT_EQ(check.progress(), "1 sample(s) from 1 matched writer(s); heard from 'plant'");
+    EXPECT_TRUE(check.verdicts().empty());
   }
 }
 
