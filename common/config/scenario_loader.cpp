@@ -6,11 +6,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <initializer_list>
 #include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
+#include <vector>
 
 #include <yaml-cpp/yaml.h>
 
@@ -24,9 +25,9 @@ namespace {
 using dynamics::kDof;
 using dynamics::VectorN;
 
-std::string join(std::initializer_list<const char*> keys) {
+std::string join(const std::vector<std::string>& keys) {
   std::string out;
-  for (const char* k : keys) {
+  for (const std::string& k : keys) {
     if (!out.empty()) out += ", ";
     out += k;
   }
@@ -62,15 +63,14 @@ class Reader {
   }
 
   /// `node` must be a mapping whose keys are all in `allowed` (no duplicates).
-  void expect_map(const YAML::Node& node, const std::string& key,
-                  std::initializer_list<const char*> allowed) const {
+  void expect_map(const YAML::Node& node, const std::string& key, const std::vector<std::string>& allowed) const {
     if (!node.IsMap()) fail(key, "expected a mapping with keys {" + join(allowed) + "}, got " + kind_of(node));
     std::set<std::string> seen;
     for (const auto& entry : node) {
       if (!entry.first.IsScalar()) fail(key, "mapping keys must be plain names");
       const std::string name = entry.first.Scalar();
       bool known = false;
-      for (const char* a : allowed) known = known || name == a;
+      for (const std::string& a : allowed) known = known || name == a;
       if (!known) fail(child_key(key, name), "unknown key; valid keys here: " + join(allowed));
       if (!seen.insert(name).second) fail(child_key(key, name), "duplicate key");
     }
@@ -214,73 +214,53 @@ void read_model(const Reader& r, const YAML::Node& node, dynamics::ModelParams* 
   }
 }
 
-void read_observer(const Reader& r, const YAML::Node& node, control::ObserverParams* o) {
-  const std::string sec = "observer";
-  r.expect_map(node, sec, {"Tc1", "p1", "q1", "mu", "sigma", "k", "phi", "mode"});
-  r.opt_number(node, sec, "Tc1", &o->Tc1);
-  r.opt_number(node, sec, "p1", &o->p1);
-  r.opt_number(node, sec, "q1", &o->q1);
-  r.opt_number(node, sec, "mu", &o->mu);
-  r.opt_number(node, sec, "sigma", &o->sigma);
-  r.opt_number(node, sec, "k", &o->k);
-  r.opt_number(node, sec, "phi", &o->phi);
-  if (node["mode"].IsDefined()) {
-    const std::string mode = r.string(node["mode"], "observer.mode");
-    if (mode == "measured_acceleration") {
-      o->mode = control::ObserverMode::kMeasuredAcceleration;
-    } else if (mode == "differentiation") {
-      o->mode = control::ObserverMode::kDifferentiation;
-    } else {
-      r.fail("observer.mode", "'" + mode + "' is not one of: measured_acceleration, differentiation");
-    }
+/// A parameter set's keys, from its Serialize (control/params.h).
+struct KeyNames {
+  std::vector<std::string> names;
+  template <class T>
+  void Visit(const char* name, T*) {
+    names.emplace_back(name);
   }
-}
+};
 
-void read_controller(const Reader& r, const YAML::Node& node, control::ControllerParams* c) {
-  const std::string sec = "controller";
-  r.expect_map(node, sec, {"lambda1", "lambda2", "m", "n", "p", "q", "c1", "c2", "c3", "Tc2",
-                           "Tc3", "m2", "n2", "p2", "q2", "nu", "phi", "eps_s", "compensation",
-                           "adaptive"});
-  r.opt_number(node, sec, "lambda1", &c->lambda1);
-  r.opt_number(node, sec, "lambda2", &c->lambda2);
-  r.opt_number(node, sec, "m", &c->m);
-  r.opt_number(node, sec, "n", &c->n);
-  r.opt_number(node, sec, "p", &c->p);
-  r.opt_number(node, sec, "q", &c->q);
-  r.opt_number(node, sec, "c1", &c->c1);
-  r.opt_number(node, sec, "c2", &c->c2);
-  r.opt_number(node, sec, "c3", &c->c3);
-  r.opt_number(node, sec, "Tc2", &c->Tc2);
-  r.opt_number(node, sec, "Tc3", &c->Tc3);
-  r.opt_number(node, sec, "m2", &c->m2);
-  r.opt_number(node, sec, "n2", &c->n2);
-  r.opt_number(node, sec, "p2", &c->p2);
-  r.opt_number(node, sec, "q2", &c->q2);
-  r.opt_number(node, sec, "nu", &c->nu);
-  r.opt_number(node, sec, "phi", &c->phi);
-  r.opt_number(node, sec, "eps_s", &c->eps_s);
-  if (node["compensation"].IsDefined()) {
-    const std::string comp = r.string(node["compensation"], "controller.compensation");
-    if (comp == "estimate_plus_residual") {
-      c->compensation = control::Compensation::kEstimatePlusResidual;
-    } else if (comp == "estimate") {
-      c->compensation = control::Compensation::kEstimate;
+template <class P>
+void read_params(const Reader& r, const YAML::Node& node, const std::string& section, P* params);
+
+/// Reads the keys a parameter set declares from its mapping; an absent key keeps its default.
+class ParamReader {
+ public:
+  ParamReader(const Reader& r, const YAML::Node& node, std::string section)
+      : r_(r), node_(node), section_(std::move(section)) {}
+  void Visit(const char* name, double* value) { r_.opt_number(node_, section_, name, value); }
+  template <class T>
+  void Visit(const char* name, T* value) {
+    const YAML::Node n = node_[name];
+    if (!n.IsDefined()) return;
+    const std::string key = child_key(section_, name);
+    if constexpr (std::is_enum_v<T>) {
+      const std::string text = r_.string(n, key);
+      if (!control::parse_enum(text, value)) {
+        r_.fail(key, "'" + text + "' is not one of: " + control::enum_choices<T>());
+      }
     } else {
-      r.fail("controller.compensation", "'" + comp + "' is not one of: estimate_plus_residual, estimate");
+      static_assert(control::HasSerialize<T>::value, "a nested parameter set needs Serialize");
+      read_params(r_, n, key, value);
     }
   }
-  const YAML::Node a = node["adaptive"];
-  if (a.IsDefined()) {
-    const std::string asec = "controller.adaptive";
-    r.expect_map(a, asec, {"rho0", "rho_a", "rho_b", "d", "k1", "k2", "epsilon"});
-    r.opt_number(a, asec, "rho0", &c->adaptive.rho0);
-    r.opt_number(a, asec, "rho_a", &c->adaptive.rho_a);
-    r.opt_number(a, asec, "rho_b", &c->adaptive.rho_b);
-    r.opt_number(a, asec, "d", &c->adaptive.d);
-    r.opt_number(a, asec, "k1", &c->adaptive.k1);
-    r.opt_number(a, asec, "k2", &c->adaptive.k2);
-    r.opt_number(a, asec, "epsilon", &c->adaptive.epsilon);
-  }
+
+ private:
+  const Reader& r_;
+  const YAML::Node& node_;
+  std::string section_;
+};
+
+template <class P>
+void read_params(const Reader& r, const YAML::Node& node, const std::string& section, P* params) {
+  KeyNames keys;
+  params->Serialize(&keys);
+  r.expect_map(node, section, keys.names);
+  ParamReader in(r, node, section);
+  params->Serialize(&in);
 }
 
 sim::Scenario read_scenario(const Reader& r, const YAML::Node& root) {
@@ -329,13 +309,9 @@ sim::Scenario read_scenario(const Reader& r, const YAML::Node& root) {
       r.numbers(is["delta_hat"], "initial_state.delta_hat", kDof, s.initial.delta_hat);
     }
   }
-  if (root["observer"].IsDefined()) read_observer(r, root["observer"], &s.observer);
-  if (root["controller"].IsDefined()) read_controller(r, root["controller"], &s.controller);
-  if (const YAML::Node mt = root["metrics"]; mt.IsDefined()) {
-    r.expect_map(mt, "metrics", {"tracking_band", "observer_band"});
-    r.opt_number(mt, "metrics", "tracking_band", &s.metrics.tracking_band);
-    r.opt_number(mt, "metrics", "observer_band", &s.metrics.observer_band);
-  }
+  if (root["observer"].IsDefined()) read_params(r, root["observer"], "observer", &s.observer);
+  if (root["controller"].IsDefined()) read_params(r, root["controller"], "controller", &s.controller);
+  if (root["metrics"].IsDefined()) read_params(r, root["metrics"], "metrics", &s.metrics);
 
   try {
     s.validate();
@@ -398,6 +374,32 @@ void kv(YAML::Emitter& out, const char* key, const T& value) {
 }
 void kv(YAML::Emitter& out, const char* key, double value) {
   out << YAML::Key << key << YAML::Value << shortest(value);
+}
+
+/// Writes the keys a parameter set declares, in its order.
+class ParamEmitter {
+ public:
+  explicit ParamEmitter(YAML::Emitter& out) : out_(out) {}
+  void Visit(const char* name, double* value) { kv(out_, name, *value); }
+  template <class T>
+  void Visit(const char* name, T* value) {
+    if constexpr (std::is_enum_v<T>) {
+      kv(out_, name, control::enum_name(*value));
+    } else {
+      out_ << YAML::Key << name << YAML::Value << YAML::BeginMap;
+      value->Serialize(this);
+      out_ << YAML::EndMap;
+    }
+  }
+
+ private:
+  YAML::Emitter& out_;
+};
+
+template <class P>
+void emit_params(YAML::Emitter& out, const char* name, P params) {
+  ParamEmitter emitter(out);
+  emitter.Visit(name, &params);
 }
 
 }  // namespace
@@ -480,56 +482,9 @@ std::string emit_scenario_yaml(const sim::Scenario& s) {
   emit_vector(out, s.initial.delta_hat.data(), kDof);
   out << YAML::EndMap;
 
-  const control::ObserverParams& o = s.observer;
-  out << YAML::Key << "observer" << YAML::Value << YAML::BeginMap;
-  kv(out, "Tc1", o.Tc1);
-  kv(out, "p1", o.p1);
-  kv(out, "q1", o.q1);
-  kv(out, "mu", o.mu);
-  kv(out, "sigma", o.sigma);
-  kv(out, "k", o.k);
-  kv(out, "phi", o.phi);
-  kv(out, "mode", o.mode == control::ObserverMode::kMeasuredAcceleration ? "measured_acceleration"
-                                                                         : "differentiation");
-  out << YAML::EndMap;
-
-  const control::ControllerParams& c = s.controller;
-  out << YAML::Key << "controller" << YAML::Value << YAML::BeginMap;
-  kv(out, "lambda1", c.lambda1);
-  kv(out, "lambda2", c.lambda2);
-  kv(out, "m", c.m);
-  kv(out, "n", c.n);
-  kv(out, "p", c.p);
-  kv(out, "q", c.q);
-  kv(out, "c1", c.c1);
-  kv(out, "c2", c.c2);
-  kv(out, "c3", c.c3);
-  kv(out, "Tc2", c.Tc2);
-  kv(out, "Tc3", c.Tc3);
-  kv(out, "m2", c.m2);
-  kv(out, "n2", c.n2);
-  kv(out, "p2", c.p2);
-  kv(out, "q2", c.q2);
-  kv(out, "nu", c.nu);
-  kv(out, "phi", c.phi);
-  kv(out, "eps_s", c.eps_s);
-  kv(out, "compensation", c.compensation == control::Compensation::kEstimatePlusResidual
-                              ? "estimate_plus_residual"
-                              : "estimate");
-  out << YAML::Key << "adaptive" << YAML::Value << YAML::BeginMap;
-  kv(out, "rho0", c.adaptive.rho0);
-  kv(out, "rho_a", c.adaptive.rho_a);
-  kv(out, "rho_b", c.adaptive.rho_b);
-  kv(out, "d", c.adaptive.d);
-  kv(out, "k1", c.adaptive.k1);
-  kv(out, "k2", c.adaptive.k2);
-  kv(out, "epsilon", c.adaptive.epsilon);
-  out << YAML::EndMap << YAML::EndMap;
-
-  out << YAML::Key << "metrics" << YAML::Value << YAML::BeginMap;
-  kv(out, "tracking_band", s.metrics.tracking_band);
-  kv(out, "observer_band", s.metrics.observer_band);
-  out << YAML::EndMap;
+  emit_params(out, "observer", s.observer);
+  emit_params(out, "controller", s.controller);
+  emit_params(out, "metrics", s.metrics);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }

@@ -12,11 +12,9 @@
 ///     plant:        substeps, actuator_limit (none | [8])
 ///     disturbance:  signal          reference: signal
 ///     initial_state: eta[8], eta_dot[8], delta_hat[8]
-///     observer:     Tc1, p1, q1, mu, sigma, k, phi, mode (measured_acceleration | differentiation)
-///     controller:   lambda1, lambda2, m, n, p, q, c1, c2, c3, Tc2, Tc3, m2, n2, p2, q2, nu, phi,
-///                   eps_s, compensation (estimate_plus_residual | estimate),
-///                   adaptive: {rho0, rho_a, rho_b, d, k1, k2, epsilon}
-///     metrics:      tracking_band, observer_band
+///     observer:     control::ObserverParams      } the keys each Serialize() declares, in
+///     controller:   control::ControllerParams    } its order (adaptive: a nested section):
+///     metrics:      sim::MetricTolerances        } read and written from that one list
 ///
 /// A signal is a sequence of 8 coordinates (x y z phi theta psi q1 q2); each is a number (a
 /// constant) or a map {constant: c, terms: [{amplitude, omega, phase, decay}, ..]} meaning

@@ -222,7 +222,7 @@ LoopOutputResult write_loop_outputs(const sim::RecordAssembler& assembler, const
   if (o.plots) {
     std::string why;
     const sim::PlotStatus ps = sim::plot_run({o.out_dir, scenario.observer.Tc1,
-                                              scenario.controller.Tc2 + scenario.controller.Tc3, o.title,
+                                              scenario.controller.settling_bound(), o.title,
                                               {control::to_string(*law)}},
                                              &why);
     if (ps != sim::PlotStatus::kWritten) {

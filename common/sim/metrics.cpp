@@ -138,7 +138,7 @@ RunMetrics compute_metrics(const std::vector<StepRecord>& records, const Scenari
                       scenario.metrics.observer_band, times, err_norm);
   if (law == control::Law::kPtAftsmc) {
     m.pt_guarantee = check_guarantee("pt-aftsmc", "max_i |w_i|",
-                                     t0 + scenario.controller.Tc2 + scenario.controller.Tc3,
+                                     t0 + scenario.controller.settling_bound(),
                                      scenario.metrics.tracking_band, times, w_max);
   } else {
     // V0 = 0.5 S2(t0)^T S2(t0); the first record's surface norm is ||S2(t0)||.

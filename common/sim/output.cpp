@@ -8,6 +8,7 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <type_traits>
 
 namespace skyarm::sim {
 
@@ -32,6 +33,33 @@ json number(double value) {
 json vector_json(const VectorN& v) {
   json out = json::array();
   for (int i = 0; i < kDof; ++i) out.push_back(number(v[i]));
+  return out;
+}
+
+/// A parameter set (its Serialize, control/params.h) as a JSON object.
+class JsonParams {
+ public:
+  explicit JsonParams(json* out) : out_(out) {}
+  void Visit(const char* name, double* value) { (*out_)[name] = *value; }
+  template <class T>
+  void Visit(const char* name, T* value) {
+    if constexpr (std::is_enum_v<T>) {
+      (*out_)[name] = control::enum_name(*value);
+    } else {
+      JsonParams nested(&(*out_)[name]);
+      value->Serialize(&nested);
+    }
+  }
+
+ private:
+  json* out_;
+};
+
+template <class P>
+json params_json(P params) {
+  json out = json::object();
+  JsonParams archive(&out);
+  params.Serialize(&archive);
   return out;
 }
 
@@ -173,27 +201,9 @@ json to_json(const Scenario& s) {
   out["initial_state"] = {{"eta", vector_json(s.initial.eta)},
                           {"eta_dot", vector_json(s.initial.eta_dot)},
                           {"delta_hat", vector_json(s.initial.delta_hat)}};
-  const control::ObserverParams& o = s.observer;
-  out["observer"] = {{"Tc1", o.Tc1}, {"p1", o.p1}, {"q1", o.q1}, {"mu", o.mu},
-                     {"sigma", o.sigma}, {"k", o.k}, {"phi", o.phi},
-                     {"mode", o.mode == control::ObserverMode::kMeasuredAcceleration
-                                  ? "measured_acceleration"
-                                  : "differentiation"}};
-  const control::ControllerParams& c = s.controller;
-  out["controller"] = {{"lambda1", c.lambda1}, {"lambda2", c.lambda2}, {"m", c.m}, {"n", c.n},
-                       {"p", c.p}, {"q", c.q}, {"c1", c.c1}, {"c2", c.c2}, {"c3", c.c3},
-                       {"Tc2", c.Tc2}, {"Tc3", c.Tc3}, {"m2", c.m2}, {"n2", c.n2},
-                       {"p2", c.p2}, {"q2", c.q2}, {"nu", c.nu}, {"phi", c.phi},
-                       {"eps_s", c.eps_s},
-                       {"compensation", c.compensation == control::Compensation::kEstimatePlusResidual
-                                            ? "estimate_plus_residual"
-                                            : "estimate"}};
-  const control::AdaptiveGainParams& a = c.adaptive;
-  out["controller"]["adaptive"] = {{"rho0", a.rho0}, {"rho_a", a.rho_a}, {"rho_b", a.rho_b},
-                                   {"d", a.d}, {"k1", a.k1}, {"k2", a.k2},
-                                   {"epsilon", a.epsilon}};
-  out["metrics"] = {{"tracking_band", s.metrics.tracking_band},
-                    {"observer_band", s.metrics.observer_band}};
+  out["observer"] = params_json(s.observer);
+  out["controller"] = params_json(s.controller);
+  out["metrics"] = params_json(s.metrics);
   out["disturbance_derivative_bound"] = s.disturbance.derivative_norm_bound();
   return out;
 }

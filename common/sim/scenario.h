@@ -37,6 +37,12 @@ struct InitialState {
 struct MetricTolerances {
   double tracking_band = 1e-2;  ///< on |w_i| (m or rad)
   double observer_band = 1e-2;  ///< on ||S|| and ||delta - delta_hat|| (m/s^2, rad/s^2)
+
+  template <class Archive>
+  void Serialize(Archive* a) {
+    a->Visit("tracking_band", &tracking_band);
+    a->Visit("observer_band", &observer_band);
+  }
 };
 
 struct Scenario {

@@ -144,7 +144,7 @@ bool breaks_objective(const VerifyConfig& c, const RunRow& r) {
   switch (c.objective) {
     case Objective::kResidual: return r.has_pt && r.pt_verdict == sim::Verdict::kViolated;
     case Objective::kSettlingTime:
-      return r.has_pt && (!r.settling || *r.settling > c.base.controller.Tc2 + c.base.controller.Tc3);
+      return r.has_pt && (!r.settling || *r.settling > c.base.controller.settling_bound());
     case Objective::kObserver: return r.observer_verdict == sim::Verdict::kViolated;
   }
   return false;
@@ -376,7 +376,7 @@ class Aggregator {
   }
 
  private:
-  double tc23() const { return c_.base.controller.Tc2 + c_.base.controller.Tc3; }
+  double tc23() const { return c_.base.controller.settling_bound(); }
 
   static bool worse(const Ranked& a, const Ranked& b) {
     if (a.row.score != b.row.score) return a.row.score > b.row.score;

@@ -279,19 +279,14 @@ struct LoggerNode::Impl {
                                       {"host", host},
                                       {"start_time_ns", std::to_string(now)},
                                       {"control_period", std::to_string(scenario.control_period)}});
-    const auto& p = scenario.controller;
-    auto num = [](double v) {
-      char b[32];
-      std::snprintf(b, sizeof b, "%.17g", v);
-      return std::string(b);
-    };
-    mcap->add_metadata("skyarm.controller", {{"lambda1", num(p.lambda1)}, {"lambda2", num(p.lambda2)},
-                                             {"m", num(p.m)}, {"n", num(p.n)}, {"p", num(p.p)}, {"q", num(p.q)},
-                                             {"c1", num(p.c1)}, {"c2", num(p.c2)}, {"c3", num(p.c3)},
-                                             {"Tc2", num(p.Tc2)}, {"Tc3", num(p.Tc3)}, {"m2", num(p.m2)},
-                                             {"n2", num(p.n2)}, {"p2", num(p.p2)}, {"q2", num(p.q2)},
-                                             {"nu", num(p.nu)}, {"phi", num(p.phi)}, {"eps_s", num(p.eps_s)},
-                                             {"source", "scenario controller section (scenario.yaml attachment)"}});
+    // The controller section as the scenario emitter writes it (its Serialize, control/params.h).
+    std::map<std::string, std::string> controller;
+    const std::string prefix = "controller.";
+    for (const auto& [key, value] : own_config.entries()) {
+      if (key.compare(0, prefix.size(), prefix) == 0) controller.emplace(key.substr(prefix.size()), value);
+    }
+    controller.emplace("source", "scenario controller section (scenario.yaml attachment)");
+    mcap->add_metadata("skyarm.controller", controller);
     // The resolved scenario (what `skyarm replay` loads) and the files as given.
     mcap->add_attachment("scenario.yaml", "application/yaml", config::emit_scenario_yaml(scenario), now, now);
     const std::string scenario_src = read_file(common.scenario);

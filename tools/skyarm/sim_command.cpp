@@ -98,7 +98,7 @@ std::string format_guarantee(const sim::Guarantee& g) {
 
 void make_plots(const SimOptions& opt, const sim::Scenario& scenario,
                 const std::vector<control::Law>& laws) {
-  sim::RunPlots r{opt.out_dir, scenario.observer.Tc1, scenario.controller.Tc2 + scenario.controller.Tc3,
+  sim::RunPlots r{opt.out_dir, scenario.observer.Tc1, scenario.controller.settling_bound(),
                   scenario.name, {}};
   for (control::Law law : laws) r.laws.emplace_back(control::to_string(law));
   std::string why;
@@ -170,12 +170,7 @@ int run_sim(const SimOptions& opt) {
 
   std::printf("scenario '%s', %.3g s, h = %g s, observer %s, compensation %s\n",
               scenario.name.c_str(), scenario.duration, scenario.control_period,
-              scenario.observer.mode == control::ObserverMode::kMeasuredAcceleration
-                  ? "measured_acceleration"
-                  : "differentiation",
-              scenario.controller.compensation == control::Compensation::kEstimatePlusResidual
-                  ? "estimate_plus_residual"
-                  : "estimate");
+              control::enum_name(scenario.observer.mode), control::enum_name(scenario.controller.compensation));
   if (delays.any()) {
     std::printf("input delays: state %d periods (%.3g ms, observer %s), command %d periods (%.3g ms), "
                 "latency compensation %s\n",

@@ -4,14 +4,20 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/config/config_error.h"
 #include "common/config/config_file.h"
+#include "common/config/effective_config.h"
 #include "common/config/scenario_loader.h"
 
 namespace skyarm::config {
@@ -90,6 +96,89 @@ TEST(ScenarioConfig, EmitThenLoadRoundTripsANonDefaultScenario) {
   EXPECT_EQ(back.plant.actuator_limit, s.plant.actuator_limit);
   EXPECT_EQ(back.observer.mode, control::ObserverMode::kDifferentiation);
   EXPECT_EQ(back.controller.compensation, control::Compensation::kEstimate);
+}
+
+/// Every key a parameter set's Serialize declares, dotted from the scenario's root, with a
+/// pointer to its number or, for an enum, a spelling other than its value's.
+struct Fields {
+  std::string prefix;
+  std::vector<std::pair<std::string, double*>>* numbers;
+  std::vector<std::pair<std::string, std::string>>* choices;
+  void Visit(const char* name, double* value) { numbers->emplace_back(prefix + name, value); }
+  template <class T>
+  void Visit(const char* name, T* value) {
+    if constexpr (std::is_enum_v<T>) {
+      for (const auto& [v, spelling] : control::EnumNames<T>::kValues) {
+        if (v != *value) {
+          choices->emplace_back(prefix + name, spelling);
+          break;
+        }
+      }
+    } else {
+      Fields nested{prefix + name + ".", numbers, choices};
+      value->Serialize(&nested);
+    }
+  }
+};
+
+void collect(sim::Scenario* s, std::vector<std::pair<std::string, double*>>* numbers,
+             std::vector<std::pair<std::string, std::string>>* choices) {
+  Fields observer{"observer.", numbers, choices}, controller{"controller.", numbers, choices},
+      metrics{"metrics.", numbers, choices};
+  s->observer.Serialize(&observer);
+  s->controller.Serialize(&controller);
+  s->metrics.Serialize(&metrics);
+}
+
+/// "controller.adaptive.rho0", "1.5" -> "controller:\n  adaptive:\n    rho0: 1.5\n".
+std::string nested_yaml(const std::string& dotted, const std::string& value) {
+  std::string out, indent, rest = dotted;
+  for (std::size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1)) {
+    out += indent + rest.substr(0, dot) + ":\n";
+    indent += "  ";
+  }
+  return out + indent + rest + ": " + value + "\n";
+}
+
+// The loader, the emitter and the effective configuration all walk each set's Serialize: a key
+// set alone in a file is read into its field, written back, and published under its dotted name.
+TEST(ScenarioConfig, EveryKeyAParameterSetDeclaresIsReadWrittenAndPublished) {
+  sim::Scenario defaults = sim::paper_scenario();
+  std::vector<std::pair<std::string, double*>> numbers;
+  std::vector<std::pair<std::string, std::string>> choices;
+  collect(&defaults, &numbers, &choices);
+  ASSERT_EQ(numbers.size(), 7u + 18 + 7 + 2);  // observer, controller, its adaptive gain, metrics
+  ASSERT_EQ(choices.size(), 2u);                   // observer.mode, controller.compensation
+  auto check = [](const std::string& key, const std::string& text, const sim::Scenario& expected) {
+    SCOPED_TRACE(key + " = " + text);
+    const sim::Scenario loaded = load_scenario_from_string(nested_yaml(key, text), kOrigin);
+    EXPECT_EQ(emit_scenario_yaml(loaded), emit_scenario_yaml(expected));
+    const EffectiveConfig published = EffectiveConfig::of(loaded, "realtime");
+    bool found = false;
+    for (const auto& [k, v] : published.entries()) found |= k == key && v == text;
+    EXPECT_TRUE(found) << published.text();
+  };
+  for (std::size_t i = 0; i < numbers.size(); ++i) {
+    sim::Scenario expected = sim::paper_scenario();
+    std::vector<std::pair<std::string, double*>> fields;
+    std::vector<std::pair<std::string, std::string>> unused;
+    collect(&expected, &fields, &unused);
+    // A little off the default: every ratio rule still holds, and the text round-trips.
+    *fields[i].second = *fields[i].second * 1.0625;
+    char text[32];
+    for (int precision = 1; precision <= 17; ++precision) {  // the emitter's shortest round-trip text
+      std::snprintf(text, sizeof text, "%.*g", precision, *fields[i].second);
+      if (std::strtod(text, nullptr) == *fields[i].second) break;
+    }
+    check(fields[i].first, text, expected);
+  }
+  sim::Scenario differentiating = sim::paper_scenario(), estimate_only = sim::paper_scenario();
+  differentiating.observer.mode = control::ObserverMode::kDifferentiation;
+  estimate_only.controller.compensation = control::Compensation::kEstimate;
+  check(choices[0].first, choices[0].second, differentiating);
+  check(choices[1].first, choices[1].second, estimate_only);
+  EXPECT_EQ(expect_error("controller:\n  compensation: both\n").problem(),
+            "'both' is not one of: estimate_plus_residual, estimate");
 }
 
 TEST(ScenarioConfig, OmittedKeysTakeThePaperDefaults) {
