@@ -6,6 +6,7 @@
 /// latency, command age, timer lateness) and CLOCK_REALTIME for header.publish_time_ns (the
 /// only cross-process wall time; comparing it across hosts needs synchronized clocks).
 
+#include <chrono>
 #include <cstdint>
 
 #include "common/stats/latency_histogram.h"
@@ -16,6 +17,14 @@ namespace skyarm::runtime {
 std::int64_t monotonic_ns();
 /// CLOCK_REALTIME in ns since 1970 (header.publish_time_ns).
 std::int64_t wall_ns();
+
+/// A duration configured in seconds (a YAML double) as nanoseconds, rounded to the nearest: the
+/// one conversion from configured seconds to the clocks above.
+inline std::chrono::nanoseconds from_seconds(double seconds) {
+  return std::chrono::round<std::chrono::nanoseconds>(std::chrono::duration<double>(seconds));
+}
+/// A nanosecond interval (a difference of monotonic_ns() or of wall_ns() values) in seconds.
+inline double to_seconds(std::int64_t ns) { return std::chrono::duration<double>(std::chrono::nanoseconds(ns)).count(); }
 
 /// A periodic timer on absolute deadlines: tick i is due at start + i * period, slept to with
 /// clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME), so lateness never accumulates into drift.

@@ -288,8 +288,8 @@ struct BridgeNode::Impl {
     }
     if (newest_state != nullptr) {
       const std::int64_t now = runtime::monotonic_ns();
-      const bool scene_due = want_3d && now - last_scene_ns >= static_cast<std::int64_t>(1e9 / cfg.scene_rate);
-      const bool series_due = want_series && now - last_series_ns >= static_cast<std::int64_t>(1e9 / cfg.series_rate);
+      const bool scene_due = want_3d && now - last_scene_ns >= runtime::from_seconds(1.0 / cfg.scene_rate).count();
+      const bool series_due = want_series && now - last_series_ns >= runtime::from_seconds(1.0 / cfg.series_rate).count();
       if (scene_due || series_due) {
         bridge::Views::StateViews v;
         if (views.on_state(*newest_state, state_time, scene_due, series_due, &v)) {
@@ -313,7 +313,7 @@ struct BridgeNode::Impl {
   }
 
   int run() {
-    const auto poll = std::chrono::nanoseconds(static_cast<std::int64_t>(cfg.poll_period * 1e9));
+    const auto poll = runtime::from_seconds(cfg.poll_period);
     std::int64_t last_adverts = 0;
     while (!runtime::stop_requested()) {
       const std::int64_t now = runtime::monotonic_ns();

@@ -8,6 +8,7 @@
 
 #include "common/config/yaml_reader.h"
 #include "common/convert/convert.h"
+#include "common/runtime/clock.h"
 #include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
@@ -331,7 +332,7 @@ struct ControllerNode::Impl {
     const std::uint64_t k = sh.seq();
     acted_on_newest = true;
     if (mode == ClockMode::kRealtime) {
-      const double age = (runtime::monotonic_ns() - state_rx.receive_ns) * 1e-9;
+      const double age = runtime::to_seconds(runtime::monotonic_ns() - state_rx.receive_ns);
       if (age > cfg.max_input_age) {
         ++stale_skips;
         if (reject_log.allow()) {
@@ -403,7 +404,7 @@ struct ControllerNode::Impl {
     convert::fill_header(hf, &command_msg.header());
     convert::to_msg(out.u, &command_msg);
     if (mode == ClockMode::kRealtime &&
-        runtime::monotonic_ns() - state_rx.receive_ns > static_cast<std::int64_t>(cfg.max_input_age * 1e9)) {
+        runtime::monotonic_ns() - state_rx.receive_ns > runtime::from_seconds(cfg.max_input_age).count()) {
       ++stale_skips;  // stalled between the age check above and here: never publish it
       return;
     }

@@ -460,7 +460,7 @@ struct LoggerNode::Impl {
     o.exact_csv = cfg.exact_csv;
     o.plots = cfg.plots;
     o.title = scenario.name + " (distributed, " + runtime::to_string(mode) + ")";
-    o.wall_seconds = last_ns > first_ns ? (last_ns - first_ns) * 1e-9 : 0.0;
+    o.wall_seconds = last_ns > first_ns ? runtime::to_seconds(last_ns - first_ns) : 0.0;
     o.no_state_hint = " (domain " + std::to_string(common.domain) + ")";
     o.distributed_extra["recording"] = recording_json();
     const LoopOutputResult r = write_loop_outputs(assembler, scenario, o, [](LogLevel level, const std::string& m) {
@@ -511,7 +511,7 @@ struct LoggerNode::Impl {
     if (!wait.wait(common.startup_timeout, waker)) return finish();
     channels.push_back(std::make_unique<RawChannel>(participant, *status_channel->topic, status_channel->profile,
                                                     status_channel->channel_id));
-    const auto poll = std::chrono::nanoseconds(static_cast<std::int64_t>(cfg.poll_period * 1e9));
+    const auto poll = runtime::from_seconds(cfg.poll_period);
     // Polled, not woken per sample: a 1 kHz loop publishes ~6 samples per ms, and one wake-up
     // per poll period takes them all (the readers' histories are deep enough for many periods).
     while (!runtime::stop_requested() && !shutdown && !mcap_failed) {
@@ -521,7 +521,7 @@ struct LoggerNode::Impl {
     // Samples in flight on other topics: take until quiet.
     std::int64_t quiet_since = runtime::monotonic_ns();
     while (!mcap_failed &&
-           runtime::monotonic_ns() - quiet_since < static_cast<std::int64_t>(cfg.drain_quiet * 1e9)) {
+           runtime::monotonic_ns() - quiet_since < runtime::from_seconds(cfg.drain_quiet).count()) {
       const auto g = waker.generation();
       if (drain() > 0) quiet_since = runtime::monotonic_ns();
       waker.wait_for_change(g, std::chrono::milliseconds(5));

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/config/yaml_reader.h"
+#include "common/runtime/clock.h"
 #include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
@@ -352,7 +353,7 @@ struct MonitorNode::Impl {
     const std::uint64_t host = mon.deadline_misses(topic, monitor::Cause::kHostTiming);
     const std::uint64_t network = mon.deadline_misses(topic, monitor::Cause::kNetwork);
     if (c.alarms + c.cleared > 0 && !quiet) {
-      const double span = c.last_line_ns ? (now - c.last_line_ns) * 1e-9 : 0.0;
+      const double span = c.last_line_ns ? runtime::to_seconds(now - c.last_line_ns) : 0.0;
       spdlog::warn("ALARM {}: {} new, {} cleared; {} deadline miss(es) (host_timing {}, network {}){}; latest: {}", topic,
                    c.alarms, c.cleared, misses - c.misses_at_last_line, host - c.host_at_last_line,
                    network - c.network_at_last_line,

@@ -352,7 +352,7 @@ struct PlantNode::Impl {
     const bool is_fenced = !fenced.empty() && fenced.count(c.controller) > 0;
     // Loop latency: state published -> command from that state received (plant clock).
     const std::int64_t pub = published_at(hdr.state_seq());
-    if (!is_fenced && pub >= 0 && cmd_rx.receive_ns >= pub) loop_latency.add((cmd_rx.receive_ns - pub) * 1e-9);
+    if (!is_fenced && pub >= 0 && cmd_rx.receive_ns >= pub) loop_latency.add(runtime::to_seconds(cmd_rx.receive_ns - pub));
     VectorN u;
     if (!convert::from_msg(cmd_rx.sample, &u, &c.invalid) && c.invalid.empty()) c.invalid = "not a command vector";
     c.epoch = hdr.epoch();
@@ -410,17 +410,17 @@ struct PlantNode::Impl {
         c.from = fresh_controller;
         c.to = u_good_controller;
         c.t = t_of(k);
-        c.gap = gap * 1e-9;
+        c.gap = runtime::to_seconds(gap);
         c.gap_steps = gap_steps;
         c.jump = (u_good - fresh_u).norm();
         const bool requested = last_request.id != msg::kNoInput && last_request.controller == c.to &&
-                               now - last_request.receive_ns <= static_cast<std::int64_t>(cfg.request_window * 1e9);
+                               now - last_request.receive_ns <= runtime::from_seconds(cfg.request_window).count();
         if (requested) {
           c.request_id = last_request.id;
-          c.switch_time = (runtime::wall_ns() - last_request.publish_wall_ns) * 1e-9;
+          c.switch_time = runtime::to_seconds(runtime::wall_ns() - last_request.publish_wall_ns);
           last_request = SwitchRequestSeen{};
         } else {
-          c.switch_time = (now - fresh_receive_ns) * 1e-9;
+          c.switch_time = runtime::to_seconds(now - fresh_receive_ns);
         }
         ++owner_changes;
         spdlog::info("owner change {}: '{}' -> '{}' at t = {:.3f} s ({}): switch time {:.3f} ms, gap {:.3f} ms "
@@ -536,13 +536,13 @@ struct PlantNode::Impl {
     status_msg.commands_rejected_stale(rejected_stale);
     status_msg.step_change_p50(step_change.p50());
     status_msg.step_change_p99(step_change.p99());
-    status_msg.max_command_gap(max_gap_ns * 1e-9);
+    status_msg.max_command_gap(runtime::to_seconds(max_gap_ns));
     status_writer.write(status_msg);
     last_status_ns = runtime::monotonic_ns();
   }
 
   void maybe_status() {
-    if (runtime::monotonic_ns() - last_status_ns >= static_cast<std::int64_t>(cfg.status_period * 1e9)) {
+    if (runtime::monotonic_ns() - last_status_ns >= runtime::from_seconds(cfg.status_period).count()) {
       poll_config();  // a process started later
       publish_status();
     }
@@ -704,13 +704,13 @@ struct PlantNode::Impl {
   }
 
   int run_realtime() {
-    const std::int64_t period_ns = static_cast<std::int64_t>(std::llround(h * 1e9));
+    const std::int64_t period_ns = runtime::from_seconds(h).count();
     // Close the loop: republish state 0 until its command arrives.
     {
       runtime::PeriodicTimer arm(period_ns);
       arm.start();
       const std::int64_t give_up = runtime::monotonic_ns() +
-                                   static_cast<std::int64_t>(common.startup_timeout * 1e9);
+                                   runtime::from_seconds(common.startup_timeout).count();
       while (!gate.have_command()) {
         if (arm.wait_next() < 0) return 0;
         handle_control();
@@ -766,7 +766,7 @@ struct PlantNode::Impl {
       }
       double age = 0.0;
       const std::int64_t pub = published_at(gate.good_state_seq());
-      if (pub >= 0) age = (now - pub) * 1e-9;
+      if (pub >= 0) age = runtime::to_seconds(now - pub);
       if (plant_mode != msg::PLANT_SAFE) {
         command_age.add(age);
         ++applied;
@@ -810,7 +810,7 @@ int PlantNode::run() {
 
 std::string PlantNode::summary() const {
   const Impl& m = *impl_;
-  const double wall = m.run_end_ns > m.run_start_ns ? (m.run_end_ns - m.run_start_ns) * 1e-9 : 0.0;
+  const double wall = m.run_end_ns > m.run_start_ns ? runtime::to_seconds(m.run_end_ns - m.run_start_ns) : 0.0;
   char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "steps %llu (t = %.3f s) in %.3f s wall (%.0f steps/s); commands applied %llu, "

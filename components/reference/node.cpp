@@ -109,7 +109,7 @@ struct ReferenceNode::Impl {
     }
     epoch = hdr.epoch();
     newest_state = hdr.seq();
-    const std::int64_t off = hdr.publish_time_ns() - static_cast<std::int64_t>(std::llround(hdr.sim_time() * 1e9));
+    const std::int64_t off = hdr.publish_time_ns() - runtime::from_seconds(hdr.sim_time()).count();
     if (hdr.seq() == 0) {
       // State 0 is republished until the loop closes: its newest copy is the best estimate,
       // and no copy of it says when the plant's timer really started.
@@ -134,7 +134,7 @@ struct ReferenceNode::Impl {
       return;
     }
     note_state(hdr);
-    const double t = static_cast<double>(runtime::wall_ns() - offset_ns) * 1e-9;
+    const double t = runtime::to_seconds(runtime::wall_ns() - offset_ns);
     publish(std::max(0.0, t), published, newest_state);
   }
 

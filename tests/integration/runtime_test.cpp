@@ -25,6 +25,15 @@ TEST(PeriodicTimer, TicksAreConsecutiveAndLatenessIsRecordedForEach) {
   EXPECT_THROW(runtime::PeriodicTimer(0), std::invalid_argument);
 }
 
+TEST(Clock, ConfiguredSecondsBecomeTheNearestNanosecondAndBack) {
+  EXPECT_EQ(runtime::from_seconds(0.001).count(), 1'000'000);
+  EXPECT_EQ(runtime::from_seconds(0.2).count(), 200'000'000);
+  EXPECT_EQ(runtime::from_seconds(0.0000000016).count(), 2);  // rounded, not truncated
+  EXPECT_EQ(runtime::from_seconds(-0.5).count(), -500'000'000);
+  EXPECT_DOUBLE_EQ(runtime::to_seconds(1'500'000), 0.0015);
+  EXPECT_DOUBLE_EQ(runtime::to_seconds(runtime::from_seconds(2.5).count()), 2.5);
+}
+
 TEST(PeriodicTimer, AStallLongerThanTheCatchUpLimitSkipsTicksAndCountsThem) {
   runtime::PeriodicTimer timer(1'000'000, 5);
   timer.start_at(runtime::monotonic_ns() - 50'000'000);  // 50 periods behind
