@@ -1,12 +1,11 @@
 #include "common/config/scenario_loader.h"
 
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -16,6 +15,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/config/config_file.h"
+#include "common/config/yaml_reader.h"
 #include "common/dynamics/validation_error.h"
 
 namespace skyarm::config {
@@ -76,41 +76,27 @@ class Reader {
     }
   }
 
+  /// A number by the value rules every SkyArm reader shares (config::parse_number).
   double number(const YAML::Node& node, const std::string& key) const {
     if (!node.IsScalar()) fail(key, "expected a number, got " + kind_of(node));
     const std::string& text = node.Scalar();
     if (node.Tag() == "!") fail(key, "expected a number, got the quoted string \"" + text + "\"");
-    static const char* const kNonFinite[] = {".nan", ".NaN", ".NAN", ".inf", ".Inf", ".INF",
-                                             "+.inf", "+.Inf", "+.INF", "-.inf", "-.Inf", "-.INF"};
-    for (const char* nf : kNonFinite) {
-      if (text == nf) fail(key, "'" + text + "' is not a finite number");
-    }
-    errno = 0;
-    char* end = nullptr;
-    const double value = std::strtod(text.c_str(), &end);
-    if (text.empty() || end != text.c_str() + text.size()) {
-      fail(key, "expected a number, got '" + text + "'");
-    }
-    if (!std::isfinite(value) || errno == ERANGE) {
-      fail(key, "'" + text + "' is not a finite double");
-    }
-    return value;
+    const std::optional<double> value = parse_number(text);
+    if (!value) fail(key, "expected a number, got '" + text + "'");
+    if (!std::isfinite(*value)) fail(key, "'" + text + "' is not a finite number");
+    return *value;
   }
 
+  /// A whole number by config::parse_integer, in the range of int.
   int integer(const YAML::Node& node, const std::string& key) const {
     if (!node.IsScalar() || node.Tag() == "!") fail(key, "expected an integer, got " + kind_of(node));
     const std::string& text = node.Scalar();
-    errno = 0;
-    char* end = nullptr;
-    const long value = std::strtol(text.c_str(), &end, 10);
-    if (text.empty() || end != text.c_str() + text.size()) {
-      fail(key, "expected an integer, got '" + text + "'");
-    }
-    if (errno == ERANGE || value > std::numeric_limits<int>::max() ||
-        value < std::numeric_limits<int>::min()) {
+    const std::optional<long long> value = parse_integer(text);
+    if (!value) fail(key, "expected an integer, got '" + text + "'");
+    if (*value > std::numeric_limits<int>::max() || *value < std::numeric_limits<int>::min()) {
       fail(key, "integer '" + text + "' out of range");
     }
-    return static_cast<int>(value);
+    return static_cast<int>(*value);
   }
 
   std::string string(const YAML::Node& node, const std::string& key) const {

@@ -292,6 +292,18 @@ TEST(ScenarioConfig, NonFiniteNumbersAreRejected) {
   EXPECT_NE(e.problem().find("finite"), std::string::npos) << e.what();
 }
 
+// The scenario's numbers follow the value rules of every other SkyArm file (config::parse_number,
+// parse_integer): no hexadecimal, no C spellings of infinity, no padding.
+TEST(ScenarioConfig, NumbersFollowTheRulesOfEveryOtherConfigurationFile) {
+  for (const char* text : {"0x10", "inf", "1,5"}) {
+    const ConfigError e = expect_error(std::string("observer:\n  k: ") + text + "\n");
+    EXPECT_EQ(e.key(), "observer.k");
+    EXPECT_EQ(e.problem(), std::string("expected a number, got '") + text + "'");
+  }
+  EXPECT_EQ(expect_error("plant:\n  substeps: 0x4\n").problem(), "expected an integer, got '0x4'");
+  EXPECT_EQ(load_scenario_from_string("observer:\n  k: +1.5e-1\nplant:\n  substeps: +2\n", kOrigin).plant.substeps, 2);
+}
+
 TEST(ScenarioConfig, SyntaxErrorAndMissingFile) {
   const ConfigError e = expect_error("observer: [1, 2\n");
   EXPECT_EQ(e.file(), kOrigin);
