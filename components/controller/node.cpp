@@ -14,6 +14,7 @@
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/supervision/failover_policy.h"
+#include "common/supervision/law_schedule.h"
 #include "common/supervision/stall_watch.h"
 #include "components/common/node_util.h"
 
@@ -102,9 +103,7 @@ struct ControllerNode::Impl {
   convert::ReferenceData reference;
   msg::ControlCommand command_msg;
   msg::ControllerStatus status_msg;
-  bool armed = false;
-  std::uint32_t epoch = 0;
-  std::uint64_t last_k = 0;
+  supervision::LawSchedule schedule;           // when the law runs, over which interval
   bool acted_on_newest = true;
   // Hot swap (node.h "Hot swap").
   supervision::FailoverPolicy policy;          // peers, strength, who may write (docs/failover.md)
@@ -115,8 +114,6 @@ struct ControllerNode::Impl {
   std::uint64_t switch_request_id = msg::kNoInput;
   std::uint32_t stalls = 0;
   supervision::StallWatch stall_watch{seconds(cfg.stall_after), seconds(cfg.stall_recovery)};
-  bool resync = false;                         // next step: advance rho by one h, not the gap
-  bool law_running = false;                    // no-shadow: the law runs only while strongest
   bool owner = false;                          // the plant's newest state applied our command
   double contract_t0 = 0.0;                    // status t0: arm or takeover time
   double takeover_time = -1.0;
@@ -139,13 +136,13 @@ struct ControllerNode::Impl {
         switch_reader(participant, mode, &waker, ReaderMode::kQueue),
         command_writer(participant, mode, {}, c.strength, &waker),
         status_writer(participant, mode),
+        schedule(c.shadow, s.control_period),
         policy(c.id, control::to_string(c.law), c.strength, failover_config(c)) {
     command_msg.controller_id(cfg.id);
     command_msg.law(control::to_string(cfg.law));
     status_msg.controller_id(cfg.id);
     status_msg.law(control::to_string(cfg.law));
     strength = c.strength;
-    law_running = cfg.shadow;
   }
 
   /// Realtime: the inputs' listeners run on_input(). Lockstep: the loop does, since a reliable
@@ -200,8 +197,8 @@ struct ControllerNode::Impl {
       if (convert::from_msg(state_rx.sample, &d, &error)) {
         // A republished state (same seq: the plant is paused or waiting for its first command)
         // is acted on too: the last command is sent again (see act()).
-        const bool newer = !have_state || state_rx.sample.header().epoch() != epoch ||
-                           state_rx.sample.header().seq() >= last_k || !armed;
+        const bool newer =
+            !have_state || schedule.acts_on(state_rx.sample.header().seq(), state_rx.sample.header().epoch());
         state = d;
         have_state = true;
         if (newer) acted_on_newest = false;
@@ -297,7 +294,7 @@ struct ControllerNode::Impl {
     have_state = have_estimate = have_reference = false;
     acted_on_newest = true;
     owner = false;
-    resync = true;
+    schedule.resync();
     const int below = policy.strongest_live_peer(now, stalled);
     spdlog::warn("stalled for {:.1f} ms (SIGSTOP or starvation): inputs dropped, silent for {:.0f} ms{}",
                  std::chrono::duration<double, std::milli>(stalled).count(), cfg.stall_recovery * 1e3,
@@ -343,49 +340,30 @@ struct ControllerNode::Impl {
       if (estimate_rx.sample.header().state_seq() != k) ++estimate_late;
     }
     update_owner();
-    if (!cfg.shadow) {
-      // Comparison case: the standby does not run its law; it starts it (fresh, re-armed) when
-      // it is the strongest live controller (after a switch request, or peer_timeout after the
-      // stronger one went silent).
-      const bool run = strongest();
-      if (run && !law_running) {
-        armed = false;
-        spdlog::info("no shadow: starting the law at t = {:.3f} s (strongest live controller)", state.t);
-      } else if (!run && law_running) {
-        spdlog::info("no shadow: a stronger controller is live; law stopped at t = {:.3f} s", state.t);
-      }
-      law_running = run;
-    }
-    if (!law_running) {
+    using Action = supervision::LawSchedule::Action;
+    const supervision::LawSchedule::Step step = schedule.on_state(k, sh.epoch(), cfg.shadow || strongest());
+    if (step.started) spdlog::info("no shadow: starting the law at t = {:.3f} s (strongest live controller)", state.t);
+    if (step.stopped) spdlog::info("no shadow: a stronger controller is live; law stopped at t = {:.3f} s", state.t);
+    if (step.action == Action::kIdle) {
       ++idle_steps;
-      last_k = k;
       publish_status(nullptr, sh);
       return;
     }
-    double step_h = h;
-    if (!armed || sh.epoch() != epoch) {
-      epoch = sh.epoch();
-      controller->reset(state.t);
-      armed = true;
-      contract_t0 = state.t;
-      resync = false;
-      spdlog::info("armed at t0 = {:.3f} s (epoch {})", state.t, epoch);
-    } else if (resync && k > last_k) {
-      step_h = h;  // after a stall: continue the adaptation from where it was
-      resync = false;
-    } else if (k > last_k + 1) {
-      step_h = static_cast<double>(k - last_k) * h;
-    } else if (k <= last_k) {
+    if (step.action == Action::kResend) {
       // Republished state: nothing new to compute; resend the command computed from it (it
       // may have been lost, and the plant waits for it before closing the loop).
-      if (k == last_k && commands > 0 && writing) command_writer.write(command_msg);
+      if (step.same && commands > 0 && writing) command_writer.write(command_msg);
       return;
     }
-    last_k = k;
+    if (step.action == Action::kArm) {
+      controller->reset(state.t);
+      contract_t0 = state.t;
+      spdlog::info("armed at t0 = {:.3f} s (epoch {})", state.t, schedule.epoch());
+    }
     const control::ControlInputs in =
         compensation.inputs(state, k, sh.epoch(), state_rx.sample.applied_command_age(), reference,
                             reference_rx.sample.header().sim_time(), estimate);
-    const control::ControlOutput out = controller->step(in, step_h);
+    const control::ControlOutput out = controller->step(in, step.h);
     compensation.record_sent(out.u);  // the commands in flight, for the next predictions
     std::string error;
     if (!convert::check_finite(out.u, "u", &error)) {
@@ -395,7 +373,7 @@ struct ControllerNode::Impl {
     }
     convert::HeaderFields hf;
     hf.seq = commands;
-    hf.epoch = epoch;
+    hf.epoch = schedule.epoch();
     hf.sim_time = state.t;
     hf.source_id = cfg.id;
     hf.state_seq = k;
@@ -447,7 +425,7 @@ struct ControllerNode::Impl {
     if (now_owner && !owner) {
       ++takeovers;
       takeover_time = std::max(0.0, state.t - h);
-      if (armed && law_running) {
+      if (schedule.armed() && schedule.running()) {
         contract_t0 = takeover_time;
         spdlog::info("took over the command stream at t = {:.3f} s: contract re-armed (t0 = {:.3f} s{}), rho {:.4g} kept",
                      state.t, contract_t0,

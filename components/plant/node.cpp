@@ -14,7 +14,7 @@
 #include "common/runtime/config_consensus.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
-#include "common/supervision/command_blend.h"
+#include "common/supervision/handover.h"
 #include "common/supervision/plant_supervisor.h"
 #include "components/common/node_util.h"
 
@@ -158,49 +158,13 @@ struct PlantNode::Impl {
   std::uint64_t timer_skipped = 0;
   std::string timer_lateness;
 
-  // Owner changes (node.h "Owner changes"). A fresh command = a newly taken good command, at
-  // the tick that first applies it.
-  struct SwitchRequestSeen {
-    std::uint64_t id = msg::kNoInput;
-    std::string controller;
-    std::int64_t publish_wall_ns = 0;
-    std::int64_t receive_ns = 0;  // monotonic
-  };
+  // Owner changes and the blend (node.h "Owner changes"; supervision::Handover). A fresh
+  // command = a newly taken good command, at the tick that first applies it.
   std::vector<msg::SwitchRequest> switch_scratch;
-  SwitchRequestSeen last_request;
+  supervision::Handover handover;
   bool fresh_pending = false;           // take_command() took a new good command this tick
-  std::string fresh_controller;         // owner of the last fresh applied command
-  VectorN fresh_u = VectorN::Zero();
-  std::int64_t fresh_ns = 0;            // tick time it was applied (monotonic)
-  std::int64_t fresh_receive_ns = 0;    // when it was received
-  long fresh_k = -1;                    // plant step it was applied at
-  std::int64_t max_gap_ns = 0;
-  long max_gap_steps = 0;
-  std::int64_t max_owner_gap_ns = 0;   // the same, between one owner's consecutive commands
-  long max_owner_gap_steps = 0;
-  stats::LatencyHistogram step_change;  // ||u_k - u_(k-1)||, same owner (units of u, not s)
-  struct OwnerChange {
-    std::string from, to;
-    double t = 0.0;                     // sim time of the first applied command of `to`
-    std::uint64_t request_id = msg::kNoInput;
-    double switch_time = 0.0, gap = 0.0, jump = 0.0;
-    long gap_steps = 0;
-    double applied_jump = 0.0;          // largest applied step from the change to the blend's end
-    double own_step = 0.0;              // largest step of the new owner's own command meanwhile
-    double bound = 0.0;                 // CommandBlend::step_bound(own_step, h)
-  };
-  std::vector<OwnerChange> changes;
-  std::uint64_t owner_changes = 0;
-
-  // Bumpless transfer at owner changes (docs/failover.md "Blend").
-  supervision::CommandBlend blend;
   VectorN last_u = VectorN::Zero();     // the command integrated last (blended, or the safe action)
-  VectorN last_u_new = VectorN::Zero(); // the owner's command (before the blend) at the last tick
   bool last_was_safe = false;           // the last step applied the safe action
-  bool change_open = false;             // an owner change whose blend is running
-  long change_k = -1;                   // the step it started at
-  bool open_blended = false;            // its blend was started (not at the loop's start)
-  OwnerChange open_change;
 
   Impl(const PlantConfig& c, const sim::Scenario& s, const runtime::CommonOptions& o)
       : cfg(c),
@@ -229,7 +193,8 @@ struct PlantNode::Impl {
         switch_reader(participant, mode, nullptr, ReaderMode::kQueue),
         gate(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(c.hold_after)),
              mode == ClockMode::kRealtime),
-        blend(std::chrono::duration_cast<supervision::CommandBlend::Duration>(std::chrono::duration<double>(c.blend_time))) {
+        handover({runtime::from_seconds(c.request_window), runtime::from_seconds(c.blend_time),
+                  runtime::from_seconds(s.control_period)}) {
     if (mode == ClockMode::kRealtime && last_k < 0 && cfg.duration != 0.0) last_k = s.num_periods();
     reset_plant();
   }
@@ -248,11 +213,7 @@ struct PlantNode::Impl {
     applied_controller.clear();
     applied_age = 0.0;
     fresh_pending = false;
-    fresh_controller.clear();
-    fresh_ns = fresh_receive_ns = 0;
-    fresh_k = -1;
-    blend = supervision::CommandBlend(blend.blend_time());  // a reset starts without a blend
-    change_open = false;
+    handover.reset();
     last_was_safe = false;
   }
 
@@ -384,99 +345,40 @@ struct PlantNode::Impl {
     switch_scratch.clear();
     if (switch_reader.take_all(&switch_scratch) == 0) return;
     const msg::SwitchRequest& r = switch_scratch.back();
-    last_request.id = r.request_id();
-    last_request.controller = r.controller_id().to_string();
-    last_request.publish_wall_ns = r.header().publish_time_ns();
-    last_request.receive_ns = runtime::monotonic_ns();
-    spdlog::info("switch request {} from '{}': make '{}' the owner", last_request.id,
-                 r.header().source_id().to_string(), last_request.controller);
+    handover.request(r.request_id(), r.controller_id().to_string(),
+                     std::chrono::nanoseconds(r.header().publish_time_ns()),
+                     std::chrono::nanoseconds(runtime::monotonic_ns()));
+    spdlog::info("switch request {} from '{}': make '{}' the owner", r.request_id(),
+                 r.header().source_id().to_string(), r.controller_id().to_string());
   }
 
   /// Called at the tick that applies a fresh command (`now`: the tick's monotonic time, k: the
-  /// step it is applied over). Measures gaps, step changes and owner changes.
+  /// step it is applied over).
   void on_fresh_applied(std::int64_t now) {
     fresh_pending = false;
-    if (fresh_k >= 0) {
-      const std::int64_t gap = now - fresh_ns;
-      const long gap_steps = k - fresh_k;
-      max_gap_ns = std::max(max_gap_ns, gap);
-      max_gap_steps = std::max(max_gap_steps, gap_steps);
-      if (u_good_controller == fresh_controller) {
-        step_change.add((u_good - fresh_u).norm());
-        max_owner_gap_ns = std::max(max_owner_gap_ns, gap);
-        max_owner_gap_steps = std::max(max_owner_gap_steps, gap_steps);
-      } else {
-        OwnerChange c;
-        c.from = fresh_controller;
-        c.to = u_good_controller;
-        c.t = t_of(k);
-        c.gap = runtime::to_seconds(gap);
-        c.gap_steps = gap_steps;
-        c.jump = (u_good - fresh_u).norm();
-        const bool requested = last_request.id != msg::kNoInput && last_request.controller == c.to &&
-                               now - last_request.receive_ns <= runtime::from_seconds(cfg.request_window).count();
-        if (requested) {
-          c.request_id = last_request.id;
-          c.switch_time = runtime::to_seconds(runtime::wall_ns() - last_request.publish_wall_ns);
-          last_request = SwitchRequestSeen{};
-        } else {
-          c.switch_time = runtime::to_seconds(now - fresh_receive_ns);
-        }
-        ++owner_changes;
-        spdlog::info("owner change {}: '{}' -> '{}' at t = {:.3f} s ({}): switch time {:.3f} ms, gap {:.3f} ms "
-                     "({} steps), unblended jump {:.4g} (step change so far p50 {:.4g}, p99 {:.4g}), blend {:.0f} ms",
-                     owner_changes, c.from, c.to, c.t,
-                     requested ? "request " + std::to_string(c.request_id) : std::string("failover"),
-                     c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump, step_change.p50(), step_change.p99(),
-                     cfg.blend_time * 1e3);
-        if (change_open) close_change();  // a change inside a blend: the previous one ends here
-        // The loop's first blend_time is not blended: the loop closed on whichever controller's
-        // command arrived first, and a bias of that size (start-up commands differ by 1e6 N)
-        // would be flown for the whole blend (docs/failover.md "Blend").
-        open_blended = t_of(k) >= cfg.blend_time;
-        if (open_blended) blend.start(last_u, u_good, sim_time(k));
-        open_change = c;
-        change_open = true;
-        change_k = k;
-        fresh_controller = u_good_controller;
-      }
+    const supervision::Handover::Fresh f =
+        handover.fresh(u_good_controller, u_good, gate.good_received(), k, sim_time(k), std::chrono::nanoseconds(now),
+                       std::chrono::nanoseconds(runtime::wall_ns()), last_u);
+    if (f.opened) {
+      const supervision::OwnerChange& c = *f.opened;
+      spdlog::info("owner change {}: '{}' -> '{}' at t = {:.3f} s ({}): switch time {:.3f} ms, gap {:.3f} ms "
+                   "({} steps), unblended jump {:.4g} (step change so far p50 {:.4g}, p99 {:.4g}), blend {:.0f} ms",
+                   handover.count(), c.from, c.to, c.t,
+                   c.requested() ? "request " + std::to_string(c.request_id) : std::string("failover"),
+                   c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.jump, handover.step_change().p50(),
+                   handover.step_change().p99(), cfg.blend_time * 1e3);
     }
-    fresh_controller = u_good_controller;
-    fresh_u = u_good;
-    fresh_ns = now;
-    fresh_receive_ns = gate.good_received().count();
-    fresh_k = k;
+    if (f.closed) on_change_closed(*f.closed);
   }
 
-  supervision::CommandBlend::Duration sim_time(long step) const {
-    return std::chrono::duration_cast<supervision::CommandBlend::Duration>(std::chrono::duration<double>(t_of(step)));
-  }
+  supervision::CommandBlend::Duration sim_time(long step) const { return runtime::from_seconds(t_of(step)); }
 
-  /// The command to integrate at step k when the owner's command is `u_new` (the blend after an
-  /// owner change or after the safe action); measures the applied steps of an open change.
-  VectorN blended(const VectorN& u_new) {
-    if (last_was_safe && k > 0) blend.start(last_u, u_new, sim_time(k));  // leaving the safe action
-    const VectorN u = blend.apply(u_new, sim_time(k));
-    if (change_open) {
-      open_change.applied_jump = std::max(open_change.applied_jump, (u - last_u).norm());
-      if (k > change_k) open_change.own_step = std::max(open_change.own_step, (u_new - last_u_new).norm());
-    }
-    last_u_new = u_new;
-    return u;
-  }
-
-  /// The blend of the open owner change is over (or a new change starts, or the run ends): the
-  /// change is recorded and published with its largest applied step as last_switch_jump.
-  void close_change() {
-    change_open = false;
-    OwnerChange& c = open_change;
-    c.bound = open_blended ? blend.step_bound(c.own_step, std::chrono::duration_cast<supervision::CommandBlend::Duration>(
-                                                              std::chrono::duration<double>(h)))
-                           : c.jump + c.own_step;
+  /// A change whose blend is over (or a new change started, or the run ended): published with its
+  /// largest applied step as last_switch_jump.
+  void on_change_closed(const supervision::OwnerChange& c) {
     spdlog::info("owner change '{}' -> '{}' at t = {:.3f} s blended: largest applied step {:.4g} (unblended jump "
                  "{:.4g}; bound {:.4g} = new owner's step {:.4g} + h / blend time x jump)",
                  c.from, c.to, c.t, c.applied_jump, c.jump, c.bound, c.own_step);
-    if (changes.size() < 1000) changes.push_back(c);
     status_msg.last_switch_from(c.from);
     status_msg.last_switch_to(c.to);
     status_msg.last_switch_request_id(c.request_id);
@@ -532,11 +434,11 @@ struct PlantNode::Impl {
     status_msg.loop_latency_p99(loop_latency.p99());
     status_msg.loop_latency_max(loop_latency.max());
     status_msg.owner(applied_controller);
-    status_msg.owner_changes(owner_changes);
+    status_msg.owner_changes(handover.count());
     status_msg.commands_rejected_stale(rejected_stale);
-    status_msg.step_change_p50(step_change.p50());
-    status_msg.step_change_p99(step_change.p99());
-    status_msg.max_command_gap(runtime::to_seconds(max_gap_ns));
+    status_msg.step_change_p50(handover.step_change().p50());
+    status_msg.step_change_p99(handover.step_change().p99());
+    status_msg.max_command_gap(std::chrono::duration<double>(handover.max_gap()).count());
     status_writer.write(status_msg);
     last_status_ns = runtime::monotonic_ns();
   }
@@ -771,9 +673,9 @@ struct PlantNode::Impl {
         command_age.add(age);
         ++applied;
         if (fresh_pending) on_fresh_applied(now);
-        u = blended(u);
+        u = handover.apply(u, k, sim_time(k), last_u, last_was_safe);
         integrate(u, u_good_seq, u_good_controller, age);
-        if (change_open && !blend.active(sim_time(k))) close_change();
+        if (const auto closed = handover.close(sim_time(k))) on_change_closed(*closed);
       } else {
         integrate(u, msg::kNoInput, "safe_action", 0.0);
       }
@@ -781,7 +683,7 @@ struct PlantNode::Impl {
       maybe_status();
       if (last_k >= 0 && k >= last_k) break;
     }
-    if (change_open) close_change();
+    if (const auto closed = handover.close(sim_time(k), true)) on_change_closed(*closed);
     run_end_ns = runtime::monotonic_ns();
     command_misses_in_run = command_reader.deadline_missed();
     timer_skipped = timer.skipped_ticks();
@@ -836,20 +738,21 @@ std::string PlantNode::summary() const {
     s += buf;
   }
   if (m.mode == ClockMode::kRealtime) {
+    auto ms = [](std::chrono::nanoseconds d) { return std::chrono::duration<double, std::milli>(d).count(); };
     std::snprintf(buf, sizeof buf,
                   "; owner changes %llu, longest command gap %.3f ms (%ld steps; between one owner's "
                   "commands %.3f ms (%ld steps)), command step change p50 %.4g p99 %.4g max %.4g",
-                  static_cast<unsigned long long>(m.owner_changes), m.max_gap_ns * 1e-6, m.max_gap_steps,
-                  m.max_owner_gap_ns * 1e-6, m.max_owner_gap_steps,
-                  m.step_change.p50(), m.step_change.p99(), m.step_change.max());
+                  static_cast<unsigned long long>(m.handover.count()), ms(m.handover.max_gap()),
+                  m.handover.max_gap_steps(), ms(m.handover.max_owner_gap()), m.handover.max_owner_gap_steps(),
+                  m.handover.step_change().p50(), m.handover.step_change().p99(), m.handover.step_change().max());
     s += buf;
-    for (std::size_t i = 0; i < m.changes.size(); ++i) {
-      const auto& c = m.changes[i];
+    for (std::size_t i = 0; i < m.handover.changes().size(); ++i) {
+      const auto& c = m.handover.changes()[i];
       std::snprintf(buf, sizeof buf,
                     "; switch %zu '%s' -> '%s' at t = %.3f s (%s): time %.3f ms, gap %.3f ms (%ld steps), jump %.4g "
                     "(unblended %.4g, bound %.4g)",
                     i + 1, c.from.c_str(), c.to.c_str(), c.t,
-                    c.request_id == msg::kNoInput ? "failover"
+                    !c.requested() ? "failover"
                                                   : ("request " + std::to_string(c.request_id)).c_str(),
                     c.switch_time * 1e3, c.gap * 1e3, c.gap_steps, c.applied_jump, c.jump, c.bound);
       s += buf;

@@ -53,7 +53,8 @@
 /// state_seq = k received (a ring of publish times indexed by seq). The applied command's age
 /// (tick time - publish time of the state it was computed from) is in every state message.
 ///
-/// Owner changes (hot swap, realtime; docs/failover.md). Several controllers write the command topic; EXCLUSIVE
+/// Owner changes (hot swap, realtime; docs/failover.md; measured by supervision::Handover,
+/// common/supervision/handover.h). Several controllers write the command topic; EXCLUSIVE
 /// ownership (strength, deadline, MANUAL_BY_TOPIC liveliness, KEEP_LAST 1: the QoS profile)
 /// delivers only the strongest live writer's commands, so the plant applies whatever arrives and
 /// watches whose it is. A *fresh applied command* is a newly taken good command at the tick that
