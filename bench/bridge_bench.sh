@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # What the Foxglove bridge costs the 1 kHz loop, one command:
 #
-#   bench/bridge_bench.sh [--seconds S] [--rounds N] [--build DIR] [--domain D]
-#                         [--conditions "none idle client [client-shm]"]
+#   bench/bridge_bench.sh [--seconds S] [--rounds N] [--build DIR] [--domain D] [--rt]
+#                         [--conditions "none idle client [client-all] [client-shm]"]
 #
 # Runs the realtime loop of bench/launch/loop.yaml (plant, reference, observer, PT-AFTSMC
 # controller, default transports) for S simulated seconds (default 20), N rounds (default 2)
@@ -10,17 +10,22 @@
 #   none        no bridge
 #   idle        the bridge running, no client (it reads DDS on demand: no reader then), on
 #               the UDPv4-only participant like the launch files
-#   client      the same bridge with a client subscribed to every channel (every relayed topic
-#               at its rate, the 3D at 50 Hz, the tracking series at 100 Hz, so a reader of
-#               every topic): tests/interop/bridge's `client.mjs sink` over the real
-#               @foxglove/ws-protocol client; the loop starts once the client is subscribed
+#   client      the same bridge with a client subscribed to every channel (the per-step topics
+#               at the default relay_rate, 100 Hz, every tenth sample filtered out by the
+#               writers; the others at their rate; the 3D at 50 Hz, the tracking series at
+#               100 Hz, so a reader of every topic): tests/interop/bridge's `client.mjs sink`
+#               over the real @foxglove/ws-protocol client; the loop starts once the client is
+#               subscribed
+#   client-all  as client, every sample relayed (--relay-rate 0); not in the default list
 #   client-shm  as client, the bridge on the default participant (shared memory + UDPv4);
 #               not in the default list
 # and reports, per condition, the plant's own loop latency (its end-of-run summary: state k
 # published -> command from state k received, monotonic clock) p50 and p99, and for the
 # bridge its CPU over the run (utime + stime from /proc/PID/stat, in % of one core) and the
-# messages it sent and dropped. Writes bench/results/bridge_bench.md with the load average
-# before and after. Needs the build's plant, observer, controller, reference, bridge, skyarm
+# messages it sent and dropped. Writes bench/results/bridge_bench.md (with --rt:
+# bridge_bench_rt.md) with the load average before and after. With --rt the loop runs in
+# realtime execution (docs/realtime.md: SCHED_FIFO, locked memory; needs root), the bridge and
+# the client at normal priority, as the demo runs them. Needs the build's plant, observer, controller, reference, bridge, skyarm
 # and bench_loop_pingpong, and node/npm (the client's packages are installed into
 # DIR/interop/bridge with npm ci if missing).
 set -euo pipefail
@@ -31,8 +36,9 @@ seconds=20
 rounds=2
 domain=195
 conditions="none idle client"
+rt=()
 
-usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --seconds) seconds="$2"; shift 2 ;;
@@ -40,6 +46,7 @@ while [ $# -gt 0 ]; do
     --build) build="$2"; shift 2 ;;
     --domain) domain="$2"; shift 2 ;;
     --conditions) conditions="$2"; shift 2 ;;
+    --rt) rt=(--set sched_policy=fifo --set lock_memory=true); shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "bridge_bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -48,7 +55,7 @@ for v in "$seconds" "$rounds" "$domain"; do
   case "$v" in ''|*[!0-9]*) echo "bridge_bench.sh: --seconds, --rounds and --domain take positive integers, got '$v'" >&2; exit 2 ;; esac
 done
 for c in $conditions; do
-  case "$c" in none|idle|client|client-shm) ;; *) echo "bridge_bench.sh: unknown condition '$c' (none, idle, client, client-shm)" >&2; exit 2 ;; esac
+  case "$c" in none|idle|client|client-all|client-shm) ;; *) echo "bridge_bench.sh: unknown condition '$c' (none, idle, client, client-all, client-shm)" >&2; exit 2 ;; esac
 done
 case " $conditions " in *" none "*) ;; *) echo "bridge_bench.sh: --conditions must include none (the ratios' baseline)" >&2; exit 2 ;; esac
 [ "$seconds" -ge 2 ] && [ "$rounds" -ge 1 ] || { echo "bridge_bench.sh: --seconds >= 2 and --rounds >= 1" >&2; exit 2; }
@@ -82,7 +89,9 @@ run_one() {  # condition round
   if [ "$cond" != none ]; then
     local profile=skyarm_participant_udp
     [ "$cond" = client-shm ] && profile=skyarm_participant
-    "$build/bin/bridge" --domain "$domain" --port 0 --participant-profile "$profile" \
+    local relay=()
+    [ "$cond" = client-all ] && relay=(--relay-rate 0)
+    "$build/bin/bridge" --domain "$domain" --port 0 --participant-profile "$profile" "${relay[@]}" \
       --log-level info > "$dir/bridge.log" 2>&1 &
     bridge_pid=$!
     local port=""
@@ -109,7 +118,7 @@ run_one() {  # condition round
   fi
   t0="$(date +%s.%N)"
   "$build/bin/skyarm" launch "$root/bench/launch/loop.yaml" -q --domain "$domain" --out "$dir" \
-    --set seconds="$seconds" > "$dir/loop.log" 2>&1 || {
+    --set seconds="$seconds" "${rt[@]}" > "$dir/loop.log" 2>&1 || {
       echo "bridge_bench.sh: $cond round $r: the loop failed" >&2; tail -20 "$dir/loop.log" >&2; exit 1; }
   t1="$(date +%s.%N)"
   local line p50 p99 cpu="-" sent="-" dropped="-" received="-"
@@ -140,10 +149,10 @@ for r in $(seq 1 "$rounds"); do
 done
 load_after="$(uptime)"
 
-out="$root/bench/results/bridge_bench.md"
+out="$root/bench/results/bridge_bench${rt:+_rt}.md"
 mkdir -p "$(dirname "$out")"
 {
-  echo "# Bridge cost (bench/bridge_bench.sh --seconds $seconds --rounds $rounds --conditions \"$conditions\")"
+  echo "# Bridge cost (bench/bridge_bench.sh --seconds $seconds --rounds $rounds --conditions \"$conditions\"${rt:+ --rt})"
   echo
   echo "$(date -u '+%Y-%m-%d %H:%M UTC'), $(nproc) cores. Load before: ${load_before#*load average: }; after: ${load_after#*load average: }."
   echo

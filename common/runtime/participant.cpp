@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/netem/latency_injection.h"
+#include "common/runtime/decimate_filter.h"
 #include "common/runtime/security.h"
 
 namespace skyarm::runtime {
@@ -248,6 +249,10 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
       throw;
     }
   }
+  // Before any writer: a writer evaluates a reader's decimation filter only if it knows the class.
+  if (!register_decimate_filter(participant_)) {
+    spdlog::warn("content filter {} not registered: readers that decimate filter on arrival", kDecimateFilter);
+  }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT, nullptr,
                                               dds::StatusMask::none());
   if (!publisher_) {
@@ -268,6 +273,9 @@ Participant::~Participant() {
   bool leaked = false;
   if (subscriber_ && participant_->delete_subscriber(subscriber_) != ReturnCode_t::RETCODE_OK) leaked = true;
   if (publisher_ && participant_->delete_publisher(publisher_) != ReturnCode_t::RETCODE_OK) leaked = true;
+  for (auto it = filtered_topics_.rbegin(); it != filtered_topics_.rend(); ++it) {
+    if (participant_->delete_contentfilteredtopic(*it) != ReturnCode_t::RETCODE_OK) leaked = true;
+  }
   for (auto it = topics_.rbegin(); it != topics_.rend(); ++it) {
     if (participant_->delete_topic(*it) != ReturnCode_t::RETCODE_OK) leaked = true;
   }
@@ -291,6 +299,18 @@ dds::Topic* Participant::topic(const char* name, dds::TypeSupport type) {
   dds::Topic* t = participant_->create_topic(name, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
   if (!t) throw DdsError(std::string("create_topic failed: ") + name);
   topics_.push_back(t);
+  return t;
+}
+
+dds::ContentFilteredTopic* Participant::decimated_topic(const char* name, dds::TypeSupport type, std::uint32_t every) {
+  const std::string filtered = std::string(name) + "/every_" + std::to_string(every);
+  for (dds::ContentFilteredTopic* t : filtered_topics_) {
+    if (t->get_name() == filtered) return t;
+  }
+  dds::ContentFilteredTopic* t = participant_->create_contentfilteredtopic(
+      filtered, topic(name, type), decimate_expression(every), {}, kDecimateFilter);
+  if (!t) throw DdsError("create_contentfilteredtopic failed: " + filtered);
+  filtered_topics_.push_back(t);
   return t;
 }
 
@@ -421,10 +441,12 @@ dds::DataWriter* create_writer(Participant& participant, const char* topic_name,
 }
 
 dds::DataReader* create_reader(Participant& participant, const char* topic_name, dds::TypeSupport type,
-                               const std::string& profile, dds::DataReaderListener* listener) {
+                               const std::string& profile, dds::DataReaderListener* listener, std::uint32_t every) {
   dds::DataReaderQos qos = participant.reader_qos(profile);
   if (participant.options().netem || !participant.options().shared_memory) qos.data_sharing().off();
-  dds::Topic* topic = participant.topic(topic_name, type);
+  dds::TopicDescription* topic = every > 1 ? static_cast<dds::TopicDescription*>(
+                                                 participant.decimated_topic(topic_name, type, every))
+                                           : participant.topic(topic_name, type);
   dds::DataReader* r =
       participant.subscriber()->create_datareader(topic, qos, listener, dds::StatusMask::all());
   if (!r) {

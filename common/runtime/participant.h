@@ -39,6 +39,7 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/topic/ContentFilteredTopic.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
@@ -158,6 +159,11 @@ class Participant {
 
   /// Registers the type and creates (or reuses) the topic. Throws DdsError.
   eprosima::fastdds::dds::Topic* topic(const char* name, eprosima::fastdds::dds::TypeSupport type);
+  /// The topic filtered to every `every`-th sample of each writer (runtime::kDecimateFilter),
+  /// created or reused. Throws DdsError.
+  eprosima::fastdds::dds::ContentFilteredTopic* decimated_topic(const char* name,
+                                                                eprosima::fastdds::dds::TypeSupport type,
+                                                                std::uint32_t every);
 
   /// QoS of a writer / reader profile, with a clear ProfileError if the profile is missing.
   eprosima::fastdds::dds::DataWriterQos writer_qos(const std::string& profile_name) const;
@@ -206,6 +212,7 @@ class Participant {
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   std::vector<eprosima::fastdds::dds::Topic*> topics_;
+  std::vector<eprosima::fastdds::dds::ContentFilteredTopic*> filtered_topics_;
   std::unique_ptr<DiscoveryListener> listener_;
   Waker discovery_waker_;
   mutable std::mutex discovered_mutex_;
@@ -253,10 +260,13 @@ eprosima::fastdds::dds::DataWriter* create_writer(Participant& participant, cons
                                                   eprosima::fastdds::dds::TypeSupport type,
                                                   const std::string& profile, int strength,
                                                   eprosima::fastdds::dds::DataWriterListener* l);
+/// `every` > 1: the reader gets every `every`-th sample of each writer (runtime::kDecimateFilter,
+/// decimate_filter.h), filtered by the writer where it can.
 eprosima::fastdds::dds::DataReader* create_reader(Participant& participant, const char* topic_name,
                                                   eprosima::fastdds::dds::TypeSupport type,
                                                   const std::string& profile,
-                                                  eprosima::fastdds::dds::DataReaderListener* l);
+                                                  eprosima::fastdds::dds::DataReaderListener* l,
+                                                  std::uint32_t every = 1);
 void delete_writer(Participant& participant, eprosima::fastdds::dds::DataWriter* w);
 void delete_reader(Participant& participant, eprosima::fastdds::dds::DataReader* r);
 

@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   using namespace skyarm;
   static std::string address;
   static int port = -1;
-  static double scene_rate = 0.0, series_rate = 0.0;
+  static double scene_rate = 0.0, series_rate = 0.0, relay_rate = 0.0;
   static long long max_client_buffer = 0;
   return runtime::run_component(
       argc, argv, "bridge",
@@ -23,14 +23,18 @@ int main(int argc, char** argv) {
         app.add_option("--port", port, "TCP port (default: bridge.port, 8765; 0: any free port, logged)");
         app.add_option("--scene-rate", scene_rate, "Hz, at most, of skyarm/bridge/tf and skyarm/bridge/scene");
         app.add_option("--series-rate", series_rate, "Hz, at most, of skyarm/bridge/tracking");
+        CLI::Option* relay_flag = app.add_option("--relay-rate", relay_rate,
+                       "Hz, about, of the relayed per-step topics (state, truth, estimate, reference, commands, "
+                       "controller status; default: bridge.relay_rate, 100); 0: every sample");
         app.add_option("--max-client-buffer", max_client_buffer,
                        "bytes that may wait for one client before its new messages are dropped");
-        return [&common]() -> int {
+        return [&common, relay_flag]() -> int {
           components::BridgeConfig cfg = components::BridgeConfig::load(common.config);
           if (!address.empty()) cfg.address = address;
           if (port >= 0 || port < -1) cfg.port = port;
           if (scene_rate != 0.0) cfg.scene_rate = scene_rate;
           if (series_rate != 0.0) cfg.series_rate = series_rate;
+          if (relay_flag->count() > 0) cfg.relay_rate = relay_rate;
           if (max_client_buffer != 0) cfg.max_client_buffer = max_client_buffer;
           cfg.validate("(command line)");
           const sim::Scenario scenario = config::load_scenario(common.scenario);

@@ -2,6 +2,7 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -36,9 +37,12 @@ namespace {
 /// One DDS reader of a relayed topic, alive while some client needs the topic.
 class RelayReader : public dds::DataReaderListener {
  public:
-  RelayReader(runtime::Participant& participant, const runtime::TopicDescription& topic)
-      : participant_(participant), profile_(recording::recorder_profile(topic, runtime::ClockMode::kRealtime)) {
-    reader_ = runtime::detail::create_reader(participant_, topic.name, recording::make_raw_type(topic), profile_, this);
+  /// `every` > 1: every `every`-th sample of each writer (runtime::kDecimateFilter).
+  RelayReader(runtime::Participant& participant, const runtime::TopicDescription& topic, std::uint32_t every)
+      : participant_(participant), profile_(recording::recorder_profile(topic, runtime::ClockMode::kRealtime)),
+        decimated_(every > 1) {
+    reader_ = runtime::detail::create_reader(participant_, topic.name, recording::make_raw_type(topic), profile_, this,
+                                             every);
   }
   ~RelayReader() override { runtime::detail::delete_reader(participant_, reader_); }
   RelayReader(const RelayReader&) = delete;
@@ -58,7 +62,8 @@ class RelayReader : public dds::DataReaderListener {
     return n;
   }
 
-  std::uint64_t dds_lost() const { return counters_.samples_lost.load(); }
+  /// Samples DDS reports lost; a decimated reader's are the samples filtered out, not losses.
+  std::uint64_t dds_lost() const { return decimated_ ? 0 : counters_.samples_lost.load(); }
 
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
     runtime::detail::on_reader_matched(&counters_, s);
@@ -70,6 +75,7 @@ class RelayReader : public dds::DataReaderListener {
  private:
   runtime::Participant& participant_;
   std::string profile_;
+  bool decimated_;
   runtime::ReaderCounters counters_;
   dds::DataReader* reader_ = nullptr;
   recording::RawSample sample_;
@@ -78,8 +84,9 @@ class RelayReader : public dds::DataReaderListener {
 /// A SkyArm topic as the bridge sees it: its channel (advertised while the topic has a
 /// writer, known from discovery) and its reader (only while a client needs the topic).
 struct Relay {
-  explicit Relay(const runtime::TopicDescription& t) : topic(t) {}
+  Relay(const runtime::TopicDescription& t, std::uint32_t e) : topic(t), every(e) {}
   const runtime::TopicDescription& topic;
+  std::uint32_t every;        ///< read every n-th sample of each writer (1: all)
   std::uint32_t channel = 0;  ///< 0: not advertised
   std::unique_ptr<RelayReader> reader;
   std::uint64_t taken = 0;          ///< over every reader this topic had
@@ -114,6 +121,7 @@ BridgeConfig BridgeConfig::load(const std::string& path) {
   s.integer("port", &c.port, 0, 65535);
   s.number("scene_rate", &c.scene_rate, config::YamlReader::in_range(0.1, 1000.0));
   s.number("series_rate", &c.series_rate, config::YamlReader::in_range(0.1, 1000.0));
+  s.number("relay_rate", &c.relay_rate, config::YamlReader::in_range(0.0, 100000.0));
   s.integer("max_client_buffer", &c.max_client_buffer, 4096, 1ll << 32);
   s.number("poll_period", &c.poll_period, config::YamlReader::in_range(0.0001, 0.1));
   s.string("source_id", &c.source_id);
@@ -132,6 +140,7 @@ void BridgeConfig::validate(const std::string& source) const {
   }
   if (!(scene_rate >= 0.1 && scene_rate <= 1000.0)) bad("--scene-rate", "must be in [0.1, 1000] Hz");
   if (!(series_rate >= 0.1 && series_rate <= 1000.0)) bad("--series-rate", "must be in [0.1, 1000] Hz");
+  if (!(relay_rate >= 0.0 && relay_rate <= 100000.0)) bad("--relay-rate", "must be in [0, 100000] Hz (0: every sample)");
   if (max_client_buffer < 4096) bad("--max-client-buffer", "must be >= 4096 bytes");
 }
 
@@ -152,7 +161,8 @@ struct BridgeNode::Impl {
   Impl(const BridgeConfig& c, const sim::Scenario& scenario, const runtime::CommonOptions& common)
       : cfg(c), server(open_server(c)), participant(common.participant(c.source_id)),
         views(scenario.true_model_params(), scenario.metrics) {
-    for (const auto& t : runtime::kAllTopics) relays.push_back(std::make_unique<Relay>(t));
+    const std::uint32_t every = relay_every(cfg.relay_rate, scenario.control_period);
+    for (const auto& t : runtime::kAllTopics) relays.push_back(std::make_unique<Relay>(t, per_step(t) ? every : 1));
     tf_channel = server->add_channel({"skyarm/bridge/tf", "json", "foxglove.FrameTransforms",
                                       bridge::frame_transforms_schema(), "jsonschema"});
     scene_channel = server->add_channel({"skyarm/bridge/scene", "json", "foxglove.SceneUpdate",
@@ -161,8 +171,24 @@ struct BridgeNode::Impl {
                                             bridge::tracking_schema(), "jsonschema"});
     alarm_channel = server->add_channel({"skyarm/bridge/alarms", "json", "foxglove.Log", bridge::log_schema(),
                                          "jsonschema"});
-    spdlog::info("bridge: serving foxglove.websocket.v1 on ws://{}:{} (3D at most {} Hz, tracking at most {} Hz)",
-                 cfg.address, server->port(), cfg.scene_rate, cfg.series_rate);
+    spdlog::info("bridge: serving foxglove.websocket.v1 on ws://{}:{} (3D at most {} Hz, tracking at most {} Hz, "
+                 "per-step topics {})",
+                 cfg.address, server->port(), cfg.scene_rate, cfg.series_rate,
+                 every > 1 ? fmt::format("every {}th sample ({:.4g} Hz at h = {} s)", every,
+                                         1.0 / (every * scenario.control_period), scenario.control_period)
+                           : std::string("every sample"));
+  }
+
+  /// A topic written once per control step (the loop's own rate).
+  static bool per_step(const runtime::TopicDescription& t) {
+    namespace p = runtime::profile;
+    const std::string w = t.realtime_writer;
+    return w == p::kPeriodicWriter || w == p::kReferenceWriter || w == p::kCommandWriter || w == p::kTelemetryWriter;
+  }
+  /// Every how many steps a per-step topic is relayed for `rate` Hz (0: every step).
+  static std::uint32_t relay_every(double rate, double h) {
+    if (rate <= 0.0) return 1;
+    return static_cast<std::uint32_t>(std::clamp<long long>(std::llround(1.0 / (h * rate)), 1, 1'000'000));
   }
 
   /// The DDS topics the computed channels are made from.
@@ -188,7 +214,7 @@ struct BridgeNode::Impl {
       const bool needed = relayed || (want_3d && feeds_3d(name)) || (want_series && feeds_tracking(name)) ||
                           (want_alarms && name == runtime::topic::kMonitorAlarm);
       if (needed && !r->reader) {
-        r->reader = std::make_unique<RelayReader>(participant, r->topic);
+        r->reader = std::make_unique<RelayReader>(participant, r->topic, r->every);
         ++r->readers_created;
         spdlog::info("bridge: reading {} on DDS (a client wants it{})", name,
                      relayed ? "" : ": a computed channel is made from it");

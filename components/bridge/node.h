@@ -26,7 +26,10 @@
 ///           views.h (encoding "json", schemaEncoding "jsonschema"), always advertised. Each
 ///           message carries the bridge's receive time.
 ///
-/// Rates: relayed topics at their own rate (every sample taken is sent to each subscriber);
+/// Rates: the per-step topics (one sample per control step: state, truth, estimate, reference,
+/// commands, controller status) at about relay_rate (default 100 Hz; every n-th sample of each
+/// writer, the writer filtering it out for the bridge, docs/bridge.md "Cost"; 0: every sample);
+/// the other topics at their own rate (every sample taken is sent to each subscriber);
 /// skyarm/bridge/tf and skyarm/bridge/scene at most scene_rate (default 50 Hz), and
 /// skyarm/bridge/tracking at most series_rate (default 100 Hz), from the newest state (a state
 /// that is not drawn is skipped, never queued). Nothing is computed for a channel nobody
@@ -37,8 +40,8 @@
 /// prints a summary: samples taken per topic, DDS readers created, messages sent and dropped,
 /// clients.
 ///
-/// Parameters: --address, --port, --scene-rate, --series-rate, --max-client-buffer;
-/// deploy/config/bridge.yaml (address, port, scene_rate, series_rate, max_client_buffer,
+/// Parameters: --address, --port, --scene-rate, --series-rate, --relay-rate, --max-client-buffer;
+/// deploy/config/bridge.yaml (address, port, scene_rate, series_rate, relay_rate, max_client_buffer,
 /// poll_period, source_id).
 
 #include <cstdint>
@@ -55,6 +58,10 @@ struct BridgeConfig {
   int port = 8765;
   double scene_rate = 50.0;            ///< Hz, at most, for skyarm/bridge/tf and scene
   double series_rate = 100.0;          ///< Hz, at most, for skyarm/bridge/tracking
+  /// Hz, about, at which the per-step topics (state, truth, estimate, reference, commands,
+  /// controller status) are read and relayed: every round(1 / (h relay_rate))-th sample of each
+  /// writer, filtered by the writer (runtime::kDecimateFilter). 0: every sample.
+  double relay_rate = 100.0;
   long long max_client_buffer = 2 << 20;  ///< bytes waiting per client before dropping
   double poll_period = 0.002;          ///< s between takes from the readers
   std::string source_id = "bridge";    ///< participant name (DDS Security identity)

@@ -206,12 +206,13 @@ TEST(BridgeOnDemand, NoClientNoReaderASubscriptionCreatesOneAndDataFlows) {
   std::this_thread::sleep_for(1000ms);
   EXPECT_EQ(writer->matched(), 0) << "a client that subscribes to nothing made the bridge read the state";
 
-  // Subscribing creates the reader; what is written reaches the client byte for byte.
+  // Subscribing creates the reader; what is written reaches the client byte for byte, every
+  // tenth write (bridge.relay_rate 100 Hz at h = 1 ms; the writer filters for the bridge).
   client.subscribe(1, state_channel);
   ASSERT_TRUE(wait_until([&] { return writer->matched() == 1; }, 15s))
       << "matched " << writer->matched() << "\n" << slurp(log);
   std::map<std::uint64_t, std::string> written;  // seq -> CDR bytes as a DataWriter writes them
-  for (std::uint64_t seq = 1000; seq < 1100; ++seq) {
+  for (std::uint64_t seq = 1000; seq < 1300; ++seq) {  // RTPS sequence numbers 1..300
     msg::PlantState s;
     s.header().seq(seq);
     s.header().source_id("plant");
@@ -220,12 +221,15 @@ TEST(BridgeOnDemand, NoClientNoReaderASubscriptionCreatesOneAndDataFlows) {
     written[seq] = recording::encode(s);
     std::this_thread::sleep_for(5ms);
   }
-  ASSERT_TRUE(wait_until([&] { return client.payloads(1).size() >= 50; }, 10s))
-      << client.payloads(1).size() << " of 100 states relayed\n" << slurp(log);
+  ASSERT_TRUE(wait_until([&] { return client.payloads(1).size() >= 20; }, 10s))
+      << client.payloads(1).size() << " of 30 states relayed\n" << slurp(log);
+  std::this_thread::sleep_for(200ms);
+  EXPECT_LE(client.payloads(1).size(), 30u) << "more than every tenth state relayed";
   for (const std::string& p : client.payloads(1)) {
     msg::PlantState s;
     ASSERT_TRUE(recording::decode(p, &s)) << p.size() << " bytes";
     ASSERT_TRUE(written.count(s.header().seq())) << "seq " << s.header().seq() << " was never written";
+    EXPECT_EQ((s.header().seq() - 999) % 10, 0u) << "seq " << s.header().seq() << " is not a tenth write";
     // The DataWriter pads its payload to a multiple of 4 bytes; encode() does not.
     const std::string& w = written[s.header().seq()];
     EXPECT_EQ(p.substr(0, w.size()), w) << "seq " << s.header().seq() << ": bytes differ";

@@ -42,7 +42,7 @@ std::pair<int, std::string> run_bridge(const std::vector<std::string>& args) {
 TEST(BridgeFlags, BadFlagsExit2NamingTheFlagAndABusyPortExits1NamingIt) {
   for (const auto& [flag, value] : std::vector<std::pair<std::string, std::string>>{
            {"--address", "not-an-address"}, {"--port", "70000"}, {"--scene-rate", "-1"},
-           {"--series-rate", "5000"}, {"--max-client-buffer", "10"}}) {
+           {"--series-rate", "5000"}, {"--relay-rate", "-1"}, {"--max-client-buffer", "10"}}) {
     const auto [status, log] = run_bridge({flag, value, "--check"});
     EXPECT_EQ(status, 2) << flag << " " << value << ":\n" << log;
     EXPECT_NE(log.find(flag), std::string::npos) << log;

@@ -7,8 +7,10 @@
 #include <thread>
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 
+#include "common/runtime/decimate_filter.h"
 #include "common/runtime/participant.h"
 #include "tests/integration/test_domain.h"
 
@@ -255,6 +257,76 @@ TEST(Deadline, TheWriterCountsMissesAndTheReaderCountsTheOfferedPeriodsMissedBet
 // THEN every endpoint of the first has data sharing off, its only transport is UDPv4, and
 // samples still pass both ways (in one process possibly by intraprocess delivery; the e2e
 // hot-swap tests run it across processes).
+/// Writes 200 states (RTPS sequence numbers 1..200) to a reader of every tenth sample
+/// (runtime::kDecimateFilter, as the bridge reads the per-step topics). Returns the header
+/// seq of what arrived and what the reader's DDS counted lost.
+struct DecimatedRun {
+  std::vector<std::uint64_t> seqs;
+  std::int32_t lost = 0;
+};
+DecimatedRun decimated_run(bool over_udp) {
+  const int domain = testing::unique_domain();
+  runtime::ParticipantOptions po = testing::test_participant(domain, "pub"), so = testing::test_participant(domain, "sub");
+  po.shared_memory = so.shared_memory = !over_udp;
+  Participant pub(po);
+  Participant sub(so);
+  Waker waker;
+  Writer<msg::PlantState> writer(pub, ClockMode::kRealtime, {}, -1, &waker);
+  using Tp = runtime::Topic<msg::PlantState>;
+  namespace dds = eprosima::fastdds::dds;
+  dds::DataReader* reader = runtime::detail::create_reader(sub, Tp::kName, dds::TypeSupport(new Tp::PubSubType()),
+                                                           runtime::profile::kRecorderReader, nullptr, 10);
+  EXPECT_EQ(reader->get_topicdescription()->get_name(), std::string(Tp::kName) + "/every_10");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (writer.matched() < 1 && std::chrono::steady_clock::now() < deadline) {
+    waker.wait_for_change(waker.generation(), std::chrono::milliseconds(10));
+  }
+  EXPECT_GE(writer.matched(), 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the reader's side matches too
+  msg::PlantState m;
+  fill(m, 0);
+  for (std::uint64_t i = 0; i < 200; ++i) {
+    m.header().seq(i);
+    EXPECT_TRUE(writer.write(m));
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  DecimatedRun out;
+  dds::SampleInfo info;
+  while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) out.seqs.push_back(m.header().seq());
+  }
+  dds::SampleLostStatus lost;
+  reader->get_sample_lost_status(lost);
+  out.lost = lost.total_count;
+  runtime::detail::delete_reader(sub, reader);
+  return out;
+}
+
+// Between processes (here: UDP between two participants, intraprocess delivery off) the writer
+// evaluates the filter and sends only what passes; in one process Fast DDS 2.9.1 delivers every
+// sample and the reader passes every tenth arrival. Either way each writer's tenth writes.
+TEST(Decimation, AReaderOfEveryTenthSampleGetsEachWritersTenthWritesAndNothingElse) {
+  EXPECT_TRUE(runtime::decimate_passes(30, 10));
+  EXPECT_FALSE(runtime::decimate_passes(31, 10));
+  EXPECT_TRUE(runtime::decimate_passes(31, 1));
+  const DecimatedRun local = decimated_run(false);
+  EXPECT_EQ(local.seqs.size(), 20u);
+  for (const std::uint64_t seq : local.seqs) EXPECT_EQ((seq + 1) % 10, 0u) << "write " << seq + 1 << " passed";
+  EXPECT_EQ(local.lost, 0) << "in one process every sample reaches the reader";
+
+  auto library = eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
+  const auto saved = library;
+  library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
+  const DecimatedRun remote = decimated_run(true);
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(saved);
+  for (const std::uint64_t seq : remote.seqs) EXPECT_EQ((seq + 1) % 10, 0u) << "write " << seq + 1 << " passed";
+  EXPECT_GE(remote.seqs.size(), 15u) << "of 20 (best effort over UDP: a few may be lost on a loaded host)";
+  EXPECT_LE(remote.seqs.size(), 20u);
+  EXPECT_GE(remote.lost, 150) << remote.lost << ": the writer filtered: the reader saw the gaps of what it never sent";
+}
+
 TEST(NoSharedMemory, UdpOnlyDataSharingOffAndStillTalksToADefaultParticipant) {
   const int domain = testing::unique_domain();
   runtime::ParticipantOptions lone = testing::test_participant(domain, "test/no-shm");

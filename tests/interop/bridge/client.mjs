@@ -197,7 +197,8 @@ if (phase === "live") {
     last = m.header.seq;
   }
   log(`live: ${states.length} states decoded, last seq ${last}`);
-  if (states.length < 200) fail(`only ${states.length} states relayed (need >= 200)`);
+  // The bridge relays every tenth state here (its default relay_rate, 100 Hz): a 3 s run is ~300.
+  if (states.length < 100) fail(`only ${states.length} states relayed (need >= 100)`);
   if (failures > 0) process.exit(1);
   log("OK");
   process.exit(0);

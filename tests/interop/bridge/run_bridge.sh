@@ -80,8 +80,12 @@ case "$action" in
       export SKYARM_SECURITY="$tmp/keystore"
     fi
 
-    # 1. The bridge.
-    setsid "$bin/bridge" --domain "$domain" --port 0 --max-client-buffer 65536 \
+    # 1. The bridge. The recorded run relays every sample (--relay-rate 0): the checks then cover
+    # every state, and the slow client gets the full volume; the secured run relays the
+    # per-step topics at the default 100 Hz (every tenth sample, filtered by the writers).
+    relay=()
+    [ "$action" = run ] && relay=(--relay-rate 0)
+    setsid "$bin/bridge" --domain "$domain" --port 0 --max-client-buffer 65536 "${relay[@]}" \
       --participant-profile skyarm_participant_udp > "$tmp/bridge.log" 2>&1 &
     bridge_pid=$!; pids+=("$bridge_pid")
     port=""
