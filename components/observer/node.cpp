@@ -7,6 +7,7 @@
 #include "common/config/yaml_reader.h"
 #include "common/control/observer.h"
 #include "common/convert/convert.h"
+#include "common/runtime/clock.h"
 #include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
@@ -179,8 +180,7 @@ struct ObserverNode::Impl {
       // A state that arrived during the startup wait was latched, not computed on.
       if (state_reader.take_newer(&state_rx, &state_seen)) on_state();
     }
-    const auto status_period = std::chrono::duration_cast<std::chrono::nanoseconds>(
-        std::chrono::duration<double>(cfg.status_period));
+    const auto status_period = runtime::from_seconds(cfg.status_period);
     while (!runtime::stop_requested()) {
       const auto g = waker.generation();
       if (control_reader.take_newer(&control_rx, &control_seen) &&

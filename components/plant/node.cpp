@@ -191,7 +191,7 @@ struct PlantNode::Impl {
         command_reader(participant, mode, &waker, ReaderMode::kLatest),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         switch_reader(participant, mode, nullptr, ReaderMode::kQueue),
-        gate(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::duration<double>(c.hold_after)),
+        gate(runtime::from_seconds(c.hold_after),
              mode == ClockMode::kRealtime),
         handover({runtime::from_seconds(c.request_window), runtime::from_seconds(c.blend_time),
                   runtime::from_seconds(s.control_period)}) {
@@ -438,7 +438,7 @@ struct PlantNode::Impl {
     status_msg.commands_rejected_stale(rejected_stale);
     status_msg.step_change_p50(handover.step_change().p50());
     status_msg.step_change_p99(handover.step_change().p99());
-    status_msg.max_command_gap(std::chrono::duration<double>(handover.max_gap()).count());
+    status_msg.max_command_gap(runtime::to_seconds(handover.max_gap().count()));
     status_writer.write(status_msg);
     last_status_ns = runtime::monotonic_ns();
   }
@@ -550,10 +550,8 @@ struct PlantNode::Impl {
     for (;;) {
       publish_state();
       // Wait for the command computed from state k.
-      const auto give_up = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                              std::chrono::duration<double>(cfg.command_timeout));
-      const auto republish_every = std::chrono::duration_cast<Clock::duration>(
-          std::chrono::duration<double>(cfg.republish_after));
+      const auto give_up = Clock::now() + runtime::from_seconds(cfg.command_timeout);
+      const auto republish_every = runtime::from_seconds(cfg.republish_after);
       auto republish_at = Clock::now() + republish_every;
       bool got = false;
       bool held = false;
@@ -631,10 +629,9 @@ struct PlantNode::Impl {
     timer.start();
     run_start_ns = timer.start_ns();
     publish_status();
-    using std::chrono::duration;
     using std::chrono::nanoseconds;
-    const auto hold_after = std::chrono::duration_cast<nanoseconds>(duration<double>(cfg.hold_after));
-    const auto safe_after = std::chrono::duration_cast<nanoseconds>(duration<double>(cfg.safe_after));
+    const auto hold_after = runtime::from_seconds(cfg.hold_after);
+    const auto safe_after = runtime::from_seconds(cfg.safe_after);
     while (!runtime::stop_requested()) {
       const std::int64_t tick = timer.wait_next();
       if (tick < 0) break;
