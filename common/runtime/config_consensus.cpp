@@ -60,12 +60,22 @@ ConfigCheck::ConfigCheck(Participant& participant, ClockMode mode, std::string o
     : own_source_(std::move(own_source)),
       own_(std::move(own)),
       own_fingerprint_(own_.fingerprint()),
-      reader_(participant, mode, waker, ReaderMode::kQueue) {}
+      participant_(participant),
+      mode_(mode),
+      waker_(waker),
+      reader_(std::make_unique<Reader<msg::EffectiveConfig>>(participant, mode, waker, ReaderMode::kQueue)) {}
+
+void ConfigCheck::reread() {
+  reader_.reset();
+  reader_ = std::make_unique<Reader<msg::EffectiveConfig>>(participant_, mode_, waker_, ReaderMode::kQueue);
+  received_ = 0;
+  own_received_ = false;
+}
 
 std::vector<ConfigVerdict> ConfigCheck::poll() {
   std::vector<ConfigVerdict> fresh;
   scratch_.clear();
-  reader_.take_all(&scratch_);
+  reader_->take_all(&scratch_);
   for (const msg::EffectiveConfig& m : scratch_) {
     ++received_;
     const std::string source = m.header().source_id().to_string();
@@ -98,14 +108,14 @@ std::vector<ConfigVerdict> ConfigCheck::poll() {
   return fresh;
 }
 
-bool ConfigCheck::complete() const { return received_ >= static_cast<std::uint64_t>(reader_.matched()); }
+bool ConfigCheck::complete() const { return received_ >= static_cast<std::uint64_t>(reader_->matched()); }
 
 std::string ConfigCheck::progress() const {
   std::string heard;
   auto add = [&heard](const std::string& source) { heard += (heard.empty() ? "'" : ", '") + source + "'"; };
   if (own_received_) add(own_source_);
   for (const auto& [source, v] : verdicts_) add(source);
-  return std::to_string(received_) + " sample(s) from " + std::to_string(reader_.matched()) +
+  return std::to_string(received_) + " sample(s) from " + std::to_string(reader_->matched()) +
          " matched writer(s); heard from " + (heard.empty() ? std::string("none") : heard);
 }
 

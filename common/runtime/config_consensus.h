@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -64,11 +65,16 @@ class ConfigCheck {
 
   /// Every matched configuration writer's sample has arrived (own included).
   bool complete() const;
+  /// Deletes the reader and creates it anew: every writer's transient-local history is
+  /// delivered again (what the verdicts already hold is kept). For a wait that stays incomplete
+  /// although every other endpoint matched: a sample the middleware never delivered to the old
+  /// reader reaches the new one (docs/decisions.md, the event writers).
+  void reread();
   /// "3 sample(s) from 4 matched writer(s); heard from 'controller/x', 'observer', 'plant'":
   /// with the participants discovered, it names a process whose sample has not arrived.
   std::string progress() const;
   /// Matched configuration writers (own included) and samples received.
-  int writers() const { return reader_.matched(); }
+  int writers() const { return reader_->matched(); }
   std::uint64_t received() const { return received_; }
   std::uint64_t rejected() const { return rejected_; }
   const std::map<std::string, ConfigVerdict>& verdicts() const { return verdicts_; }
@@ -79,7 +85,10 @@ class ConfigCheck {
   std::string own_source_;
   config::EffectiveConfig own_;
   std::uint64_t own_fingerprint_;
-  Reader<msg::EffectiveConfig> reader_;
+  Participant& participant_;
+  ClockMode mode_;
+  Waker* waker_;
+  std::unique_ptr<Reader<msg::EffectiveConfig>> reader_;
   std::vector<msg::EffectiveConfig> scratch_;
   std::map<std::string, ConfigVerdict> verdicts_;
   bool own_received_ = false;

@@ -502,12 +502,26 @@ struct PlantNode::Impl {
       wait.require_readers_of(truth_writer, "logger, monitor", cfg.min_truth_readers);
       wait.require_readers_of(status_writer, "logger, monitor", cfg.min_truth_readers);
     }
-    // Every process it waited for announced its configuration before those endpoints.
+    // Every process it waited for announced its configuration before those endpoints. A
+    // matched writer's sample normally arrives within milliseconds; one missing for 3 s is read
+    // again by a new reader (ConfigCheck::reread), which gets every writer's history anew.
+    auto incomplete_since = std::chrono::steady_clock::now();
     wait.require(
         "the configuration of every process with a writer of " + std::string(runtime::topic::kConfig),
-        [this] {
+        [this, &incomplete_since] {
           poll_config();
-          return config_check.complete() ? 1 : 0;
+          const auto now = std::chrono::steady_clock::now();
+          if (config_check.complete()) {
+            incomplete_since = now;
+            return 1;
+          }
+          if (now - incomplete_since >= std::chrono::seconds(3)) {
+            spdlog::warn("configuration: {} for 3 s: reading every process's configuration again",
+                         config_check.progress());
+            config_check.reread();
+            incomplete_since = now;
+          }
+          return 0;
         },
         1, [this] { return config_check.progress(); });
     if (!wait.wait(common.startup_timeout, waker)) return false;

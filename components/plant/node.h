@@ -91,7 +91,8 @@
 /// Configuration consistency (docs/architecture.md): the plant publishes its effective
 /// configuration (skyarm/config/effective) and reads every other process's. Its start waits,
 /// after the readers and writers above, until it has the configuration of every process with a
-/// configuration writer; any that differs from its own (a controller tuned for another h, an
+/// configuration writer (one still missing after 3 s is read again by a new reader, logged as a
+/// warning naming whose it has); any that differs from its own (a controller tuned for another h, an
 /// observer with another Tc1, another clock mode) is named with the differing keys and, under
 /// plant.config_mismatch = refuse, the plant exits 2 without closing the loop. A process that
 /// joins later with another configuration is logged; a controller's commands are then rejected

@@ -84,6 +84,41 @@ TEST(ConfigCheck, AProcessAlwaysHearsItsOwnAnnouncement) {
   }
 }
 
+// ConfigCheck::reread: a new reader gets every process's configuration again (the plant's
+// remedy for a sample its first reader never got); the verdicts are kept, not reported twice.
+TEST(ConfigCheck, ReadingAgainGetsEveryConfigurationAnewAndKeepsTheVerdicts) {
+  const int domain = testing::unique_domain();
+  const config::EffectiveConfig own({{"control_period", "0.001"}, {"mode", "realtime"}});
+  const config::EffectiveConfig other({{"control_period", "0.002"}, {"mode", "realtime"}});
+  runtime::Participant p(testing::test_participant(domain, "plant"));
+  runtime::Participant q(testing::test_participant(domain, "controller/x"));
+  runtime::Waker waker;
+  runtime::ConfigAnnouncement mine(p, runtime::ClockMode::kRealtime, "plant", own);
+  runtime::ConfigAnnouncement theirs(q, runtime::ClockMode::kRealtime, "controller/x", other);
+  runtime::ConfigCheck check(p, runtime::ClockMode::kRealtime, "plant", own, &waker);
+  std::vector<runtime::ConfigVerdict> fresh;
+  auto wait_complete = [&] {
+    runtime::StartupWait wait(p);
+    wait.require("both configurations", [&] {
+      for (auto& v : check.poll()) fresh.push_back(std::move(v));
+      return check.complete() && check.received() >= 2 ? 1 : 0;
+    }, 1, [&check] { return check.progress(); });
+    return wait.wait(10.0, waker);
+  };
+  ASSERT_TRUE(wait_complete());
+  ASSERT_EQ(fresh.size(), 1u);
+  EXPECT_FALSE(fresh[0].matches);
+  EXPECT_EQ(fresh[0].source, "controller/x");
+  check.reread();
+  EXPECT_EQ(check.received(), 0u);
+  fresh.clear();
+  ASSERT_TRUE(wait_complete());
+  EXPECT_TRUE(fresh.empty()) << "a configuration heard before is not reported again";
+  ASSERT_NE(check.find("controller/x"), nullptr);
+  EXPECT_FALSE(check.find("controller/x")->matches);
+  EXPECT_EQ(check.progress(), "2 sample(s) from 2 matched writer(s); heard from 'plant', 'controller/x'");
+}
+
 TEST(Convert, WrongSizeAndNonFiniteEntriesAreRejectedWithTheFieldName) {
   msg::ControlCommand cmd;
   cmd.u(std::vector<double>(7, 1.0));
