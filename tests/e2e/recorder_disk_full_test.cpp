@@ -294,6 +294,9 @@ TEST_P(RecorderDiskFull, LoggerExitsNonZeroNamingTheCauseAndEveryClosedChunkStay
     if (topic == runtime::topic::kPlantState) {
       msg::PlantState s;
       ASSERT_TRUE(recording::decode(msg->data, &s));
+      // A state written again by the lockstep plant (its command was late: lockstep.republish_after)
+      // is recorded as sent; it is not a hole.
+      if (states > 0 && s.header().seq() + 1 == states) continue;
       ASSERT_EQ(s.header().seq(), states) << "hole in the recorded states";
       ++states;
     }

@@ -295,18 +295,24 @@ TEST(RecorderCrash, SigkillLeavesEveryClosedChunkReadableUpToTheLastSecond) {
   const auto messages = read_all(path, &summary);
   EXPECT_FALSE(summary.closed_cleanly);
   ASSERT_FALSE(messages.empty());
-  std::uint64_t last_log = 0, states = 0, next_seq = 0;
+  std::uint64_t last_log = 0, states = 0, next_seq = 0, republished = 0;
   for (const auto& r : messages) {
     last_log = std::max(last_log, r.message.log_time);
     if (r.topic != runtime::topic::kPlantState) continue;
     msg::PlantState s;
     ASSERT_TRUE(recording::decode(r.message.data, &s));
+    // The lockstep plant writes a state again when its command is late (lockstep.republish_after,
+    // seen under load in a full suite run): recorded as it was sent, and not a hole.
+    if (states > 0 && s.header().seq() + 1 == next_seq) {
+      ++republished;
+      continue;
+    }
     EXPECT_EQ(s.header().seq(), next_seq) << "hole in the recorded states";
     next_seq = s.header().seq() + 1;
     ++states;
   }
   const double lost_s = (static_cast<double>(kill_ns) - static_cast<double>(last_log)) * 1e-9;
-  std::cout << "killed after " << states << " states; the file ends " << lost_s << " s before the kill ("
+  std::cout << "killed after " << states << " states (" << republished << " republished); the file ends " << lost_s << " s before the kill ("
             << summary.statistics.chunk_count << " chunks, " << (summary.stopped.empty() ? "clean end" : summary.stopped)
             << ")\n";
   EXPECT_GT(states, 1000u);
