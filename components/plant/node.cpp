@@ -614,6 +614,14 @@ struct PlantNode::Impl {
     run_end_ns = runtime::monotonic_ns();
     command_misses_in_run = command_reader.deadline_missed();
     publish_status();
+    // Lockstep is lossless: before SIM_SHUTDOWN, every reliable reader of the states holds them
+    // all. A reader that matched late gets them from the writer's history meanwhile: seen, a
+    // secured recorder whose first handshake stalled and that re-created its participant
+    // (docs/security.md) after the plant had already flown the run.
+    const double bound_s = 10.0;
+    if (!state_writer.native()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(bound_s))) {
+      spdlog::warn("lockstep: a reader of the states did not acknowledge them all within {:.0f} s", bound_s);
+    }
     return 0;
   }
 
