@@ -181,7 +181,7 @@ struct ControllerNode::Impl {
   static supervision::Duration seconds(double s) {
     // Clamped: a non-finite or negative age from the wire is not a duration.
     if (!(s >= 0.0)) s = 0.0;
-    return std::chrono::duration_cast<supervision::Duration>(std::chrono::duration<double>(std::min(s, 3600.0)));
+    return runtime::from_seconds(std::min(s, 3600.0));
   }
   static supervision::Duration now_d() { return supervision::Duration(runtime::monotonic_ns()); }
 

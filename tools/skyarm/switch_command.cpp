@@ -35,6 +35,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/runtime/clock.h"
 #include "common/runtime/app.h"
 #include "common/runtime/participant.h"
 #include "tools/skyarm/commands.h"
@@ -58,7 +59,7 @@ struct Known {
 };
 
 Clock::time_point after(double s) {
-  return Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  return Clock::now() + runtime::from_seconds(s);
 }
 
 std::string known_list(const std::map<std::string, Known>& known) {
