@@ -21,10 +21,11 @@
 /// c + sum a cos(omega t + phase) exp(-decay t); amplitude and omega are required in a term,
 /// phase and decay default to 0, constant to 0.
 ///
-/// Rules: an omitted key takes the paper's default (sim::paper_scenario()); an unknown key,
-/// a wrong type, a vector of the wrong length, a non-finite number (.nan, .inf) or a value the
-/// params' validate() rejects is a ConfigError(file, dotted.key, problem). A present but empty
-/// (null) value is a type error, not "use the default".
+/// Rules (config::YamlReader's, as for every configuration file): an omitted key takes the
+/// paper's default (sim::paper_scenario()); an unknown key, a key given twice, a wrong type, a
+/// vector of the wrong length, a non-finite number (.nan, .inf) or a value the params' validate()
+/// rejects is a ConfigError(file, dotted.key, problem). A present but empty (null) number or list
+/// is a type error, not "use the default"; an empty section (`observer:` alone) is its defaults.
 
 #include <string>
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
@@ -67,6 +68,28 @@ std::optional<long long> parse_integer(const std::string& text) {
   return v;
 }
 
+std::optional<std::uint64_t> parse_unsigned(const std::string& text) {
+  if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(text.c_str(), &end, 10);
+  if (errno == ERANGE || end != text.c_str() + text.size()) return std::nullopt;
+  return static_cast<std::uint64_t>(v);
+}
+
+std::string shortest_number(double value) {
+  char buf[40];
+  if (value == std::floor(value) && std::abs(value) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", value);
+    return buf;
+  }
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, value);
+    if (std::strtod(buf, nullptr) == value) break;
+  }
+  return buf;
+}
+
 std::optional<bool> parse_boolean(const std::string& text) {
   if (text == "true" || text == "True" || text == "TRUE") return true;
   if (text == "false" || text == "False" || text == "FALSE") return false;
@@ -87,27 +110,88 @@ std::string node_kind(const YAML::Node& node) {
   }
 }
 
+namespace {
+
+[[noreturn]] void fail_at(const std::string& file, const std::string& key, const std::string& problem) {
+  throw ConfigError(file, key.empty() ? "(file)" : key, problem);
+}
+
+std::string child(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key : prefix + "." + key;
+}
+
+/// Every key of `map` (at dotted `prefix`) is a plain name given once.
+void check_keys(const std::string& file, const std::string& prefix, const YAML::Node& map) {
+  std::set<std::string> seen;
+  for (const auto& kv : map) {
+    if (!kv.first.IsScalar()) fail_at(file, prefix, "a key must be a plain name, got " + node_kind(kv.first));
+    const std::string name = kv.first.Scalar();
+    if (!seen.insert(name).second) fail_at(file, child(prefix, name), "duplicate key");
+  }
+}
+
+/// The text of a plain scalar, for a number or a boolean; a quoted one is a string.
+std::string unquoted(const std::string& file, const std::string& key, const YAML::Node& n,
+                     const std::string& expected) {
+  if (!n.IsScalar()) fail_at(file, key, "expected " + expected + ", got " + node_kind(n));
+  // "!" is the tag of a quoted scalar: "0.5" in quotes is the string 0.5.
+  if (n.Tag() == "!") fail_at(file, key, "expected " + expected + ", got the quoted string \"" + n.Scalar() + "\"");
+  return n.Scalar();
+}
+
+double read_number(const std::string& file, const std::string& key, const YAML::Node& n,
+                   const YamlReader::NumberRule& rule) {
+  const std::string text = unquoted(file, key, n, "a number");
+  const std::optional<double> v = parse_number(text);
+  if (!v) fail_at(file, key, "expected a number, got '" + text + "'");
+  if (!std::isfinite(*v)) fail_at(file, key, "= " + text + ": must be finite");
+  if (rule) {
+    const std::string broken = rule(*v);
+    if (!broken.empty()) fail_at(file, key, "= " + fmt(*v) + ": " + broken);
+  }
+  return *v;
+}
+
+std::vector<double> read_numbers(const std::string& file, const std::string& key, const YAML::Node& n,
+                                 std::size_t size, const YamlReader::NumberRule& rule) {
+  if (!n.IsSequence()) fail_at(file, key, "expected a list of " + std::to_string(size) + " numbers, got " + node_kind(n));
+  if (n.size() != size) {
+    fail_at(file, key, "expected " + std::to_string(size) + " numbers, got " + std::to_string(n.size()));
+  }
+  std::vector<double> v(size);
+  for (std::size_t i = 0; i < size; ++i) v[i] = read_number(file, key + "[" + std::to_string(i) + "]", n[i], rule);
+  return v;
+}
+
+}  // namespace
+
 YamlReader::YamlReader(const std::string& path, const std::string& what)
     : file_(path), consumed_(std::make_shared<std::set<std::string>>()) {
   // config_file.h: missing, directory, empty, cut-off and unparsable files are ConfigErrors
   // naming the file.
   node_ = config::load_yaml_file(path, what);
   if (!node_.IsMap()) throw ConfigError(path, "(file)", "the document must be a map of keys");
+  check_keys(file_, prefix_, node_);
 }
 
 YamlReader::YamlReader(std::string origin, std::string prefix, YAML::Node map)
     : file_(std::move(origin)), prefix_(std::move(prefix)), node_(std::move(map)),
       consumed_(std::make_shared<std::set<std::string>>()) {
-  if (!node_.IsMap()) {
-    throw ConfigError(file_, prefix_.empty() ? "(file)" : prefix_, "expected a mapping, got " + node_kind(node_));
-  }
+  if (!node_.IsMap()) fail_at(file_, prefix_, "expected a mapping, got " + node_kind(node_));
+  check_keys(file_, prefix_, node_);
 }
 
 void YamlReader::fail(const std::string& key, const std::string& problem) const {
-  throw ConfigError(file_, path_of(key), problem);
+  fail_at(file_, path_of(key), problem);
 }
 
 bool YamlReader::has(const std::string& key) const { return static_cast<bool>(node_[key]); }
+
+std::vector<std::string> YamlReader::keys() const {
+  std::vector<std::string> names;
+  for (const auto& kv : node_) names.push_back(kv.first.Scalar());
+  return names;
+}
 
 YAML::Node YamlReader::get(const std::string& key) {
   consumed_->insert(key);
@@ -116,14 +200,6 @@ YAML::Node YamlReader::get(const std::string& key) {
 
 YAML::Node YamlReader::raw(const std::string& key) { return get(key); }
 
-std::string YamlReader::unquoted(const std::string& key, const YAML::Node& n,
-                                 const std::string& expected) const {
-  if (!n.IsScalar()) fail(key, "expected " + expected + ", got " + node_kind(n));
-  // "!" is the tag of a quoted scalar: "0.5" in quotes is the string 0.5.
-  if (n.Tag() == "!") fail(key, "expected " + expected + ", got the quoted string \"" + n.Scalar() + "\"");
-  return n.Scalar();
-}
-
 YamlReader YamlReader::section(const std::string& key) {
   YAML::Node n = get(key);
   if (!n || n.IsNull()) return YamlReader(file_, path_of(key), YAML::Node(YAML::NodeType::Map));
@@ -131,30 +207,18 @@ YamlReader YamlReader::section(const std::string& key) {
   return YamlReader(file_, path_of(key), n);
 }
 
-double YamlReader::checked_number(const std::string& key, const YAML::Node& n, const NumberRule& rule) const {
-  const std::string text = unquoted(key, n, "a number");
-  const std::optional<double> v = parse_number(text);
-  if (!v) fail(key, "'" + text + "' is not a number");
-  if (!std::isfinite(*v)) fail(key, "= " + text + ": must be finite");
-  if (rule) {
-    const std::string broken = rule(*v);
-    if (!broken.empty()) fail(key, "= " + fmt(*v) + ": " + broken);
-  }
-  return *v;
-}
-
 void YamlReader::number(const std::string& key, double* out, const NumberRule& rule) {
   YAML::Node n = get(key);
   if (!n) return;
-  *out = checked_number(key, n, rule);
+  *out = read_number(file_, path_of(key), n, rule);
 }
 
 void YamlReader::integer(const std::string& key, long long* out, long long min, long long max) {
   YAML::Node n = get(key);
   if (!n) return;
-  const std::string text = unquoted(key, n, "an integer");
+  const std::string text = unquoted(file_, path_of(key), n, "an integer");
   const std::optional<long long> v = parse_integer(text);
-  if (!v) fail(key, "'" + text + "' is not an integer");
+  if (!v) fail(key, "expected an integer, got '" + text + "'");
   if (*v < min || *v > max) {
     fail(key, "= " + std::to_string(*v) + ": must be in [" + std::to_string(min) + ", " +
                   std::to_string(max) + "]");
@@ -168,10 +232,19 @@ void YamlReader::integer(const std::string& key, int* out, int min, int max) {
   *out = static_cast<int>(v);
 }
 
+void YamlReader::unsigned_integer(const std::string& key, std::uint64_t* out) {
+  YAML::Node n = get(key);
+  if (!n) return;
+  const std::string text = unquoted(file_, path_of(key), n, "a whole number >= 0");
+  const std::optional<std::uint64_t> v = parse_unsigned(text);
+  if (!v) fail(key, "expected a whole number in [0, 2^64 - 1], got '" + text + "'");
+  *out = *v;
+}
+
 void YamlReader::boolean(const std::string& key, bool* out) {
   YAML::Node n = get(key);
   if (!n) return;
-  const std::string text = unquoted(key, n, "true or false");
+  const std::string text = unquoted(file_, path_of(key), n, "true or false");
   const std::optional<bool> v = parse_boolean(text);
   if (!v) fail(key, boolean_problem(text));
   *out = *v;
@@ -199,13 +272,7 @@ void YamlReader::vector(const std::string& key, std::vector<double>* out, std::s
                         const NumberRule& rule) {
   YAML::Node n = get(key);
   if (!n) return;
-  if (!n.IsSequence()) fail(key, "must be a list of " + std::to_string(size) + " numbers");
-  if (n.size() != size) {
-    fail(key, "has " + std::to_string(n.size()) + " entries: must have " + std::to_string(size));
-  }
-  std::vector<double> v(size);
-  for (std::size_t i = 0; i < size; ++i) v[i] = checked_number(key + "[" + std::to_string(i) + "]", n[i], rule);
-  *out = std::move(v);
+  *out = read_numbers(file_, path_of(key), n, size, rule);
 }
 
 void YamlReader::integers(const std::string& key, std::vector<int>* out, int min, int max) {
@@ -224,6 +291,44 @@ void YamlReader::integers(const std::string& key, std::vector<int>* out, int min
   *out = std::move(v);
 }
 
+std::vector<YamlValue> YamlReader::list(const std::string& key, std::size_t size, const std::string& what) {
+  YAML::Node n = get(key);
+  if (!n) return {};
+  const std::string sized = size > 0 ? std::to_string(size) + " " + what : what;
+  if (!n.IsSequence()) fail(key, "expected a list of " + sized + ", got " + node_kind(n));
+  if (size > 0 && n.size() != size) fail(key, "expected " + sized + ", got " + std::to_string(n.size()));
+  std::vector<YamlValue> entries;
+  entries.reserve(n.size());
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    entries.emplace_back(file_, path_of(key) + "[" + std::to_string(i) + "]", n[i]);
+  }
+  return entries;
+}
+
+YamlValue::YamlValue(std::string file, std::string key, YAML::Node node)
+    : file_(std::move(file)), key_(std::move(key)), node_(std::move(node)) {}
+
+double YamlValue::number(const YamlReader::NumberRule& rule) const { return read_number(file_, key_, node_, rule); }
+
+std::string YamlValue::kind() const { return node_kind(node_); }
+
+std::string YamlValue::string() const {
+  if (!node_.IsScalar()) fail("expected a string, got " + node_kind(node_));
+  return node_.Scalar();
+}
+
+std::vector<double> YamlValue::numbers(std::size_t size, const YamlReader::NumberRule& rule) const {
+  return read_numbers(file_, key_, node_, size, rule);
+}
+
+YamlReader YamlValue::map(const std::vector<std::string>& allowed) const {
+  YamlReader r(file_, key_, node_);
+  r.allow_only(allowed);
+  return r;
+}
+
+void YamlValue::fail(const std::string& problem) const { fail_at(file_, key_, problem); }
+
 const std::vector<std::string>& YamlReader::common_sections() {
   static const std::vector<std::string> sections{"scheduling"};
   return sections;
@@ -232,7 +337,7 @@ const std::vector<std::string>& YamlReader::common_sections() {
 void YamlReader::allow_only(const std::vector<std::string>& keys) const {
   const std::set<std::string> allowed(keys.begin(), keys.end());
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = kv.first.Scalar();
     if (!allowed.count(key)) fail(key, "unknown key (allowed: " + join(allowed) + ")");
   }
 }
@@ -240,7 +345,7 @@ void YamlReader::allow_only(const std::vector<std::string>& keys) const {
 void YamlReader::finish() const {
   const auto& common = common_sections();
   for (const auto& kv : node_) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = kv.first.Scalar();
     if (consumed_->count(key)) continue;
     if (prefix_.empty() && std::find(common.begin(), common.end(), key) != common.end()) continue;
     fail(key, "unknown key");

@@ -45,20 +45,13 @@ MonitorConfig parse_section(config::YamlReader m) {
   m.boolean("check_deadlines", &c.check_deadlines);
   m.number("max_reference_gap_s", &c.max_reference_gap_s, YamlReader::positive());
   m.number("max_rate_dt_s", &c.max_rate_dt_s, YamlReader::positive());
-  if (const YAML::Node r = m.raw("required_topics")) {
-    const std::string key = m.path_of("required_topics");
-    if (!r.IsSequence()) {
-      throw config::ConfigError(m.file(), key, "expected a list of topics (state, truth, estimate, reference, command)");
-    }
+  if (m.has("required_topics")) {
     c.required_topics.clear();
-    for (std::size_t i = 0; i < r.size(); ++i) {
-      const std::string entry = key + "[" + std::to_string(i) + "]";
-      if (!r[i].IsScalar()) throw config::ConfigError(m.file(), entry, "expected a topic name");
-      const std::string t = topic_of(r[i].Scalar());
-      if (t.empty()) {
-        throw config::ConfigError(m.file(), entry,
-                                  "'" + r[i].Scalar() + "' is not one of state, truth, estimate, reference, command");
-      }
+    for (const config::YamlValue& entry :
+         m.list("required_topics", 0, "topics (state, truth, estimate, reference, command)")) {
+      const std::string name = entry.string();
+      const std::string t = topic_of(name);
+      if (t.empty()) entry.fail("'" + name + "' is not one of state, truth, estimate, reference, command");
       c.required_topics.push_back(t);
     }
   }

@@ -1,17 +1,14 @@
 #include "common/verify/config.h"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <initializer_list>
+#include <limits>
 #include <optional>
 #include <set>
-#include <sstream>
 #include <stdexcept>
 
 #include <yaml-cpp/yaml.h>
@@ -29,92 +26,6 @@ using dynamics::ValidationError;
 namespace {
 
 constexpr const char* kCoord[kDof] = {"x", "y", "z", "phi", "theta", "psi", "q1", "q2"};
-
-std::string shortest(double value) {
-  char buf[40];
-  if (value == std::floor(value) && std::abs(value) < 1e15) {
-    std::snprintf(buf, sizeof buf, "%.0f", value);
-    return buf;
-  }
-  for (int precision = 1; precision <= 17; ++precision) {
-    std::snprintf(buf, sizeof buf, "%.*g", precision, value);
-    if (std::strtod(buf, nullptr) == value) break;
-  }
-  return buf;
-}
-
-std::string join(std::initializer_list<const char*> keys) {
-  std::string out;
-  for (const char* k : keys) out += (out.empty() ? "" : ", ") + std::string(k);
-  return out;
-}
-
-/// Strict reading of one document; every failure is a ConfigError naming file and key.
-class Reader {
- public:
-  explicit Reader(std::string file) : file_(std::move(file)) {}
-  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
-    throw config::ConfigError(file_, key.empty() ? "<document>" : key, problem);
-  }
-  void expect_map(const YAML::Node& node, const std::string& key,
-                  std::initializer_list<const char*> allowed) const {
-    if (!node.IsMap()) fail(key, "expected a mapping with keys {" + join(allowed) + "}");
-    std::set<std::string> seen;
-    for (const auto& entry : node) {
-      const std::string name = entry.first.Scalar();
-      if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return name == a; }) ==
-          allowed.end()) {
-        fail(key.empty() ? name : key + "." + name, "unknown key; valid keys here: " + join(allowed));
-      }
-      if (!seen.insert(name).second) fail(key.empty() ? name : key + "." + name, "duplicate key");
-    }
-  }
-  double number(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar() || node.Tag() == "!") fail(key, "expected a number");
-    const std::string& text = node.Scalar();
-    errno = 0;
-    char* end = nullptr;
-    const double v = std::strtod(text.c_str(), &end);
-    if (text.empty() || end != text.c_str() + text.size()) fail(key, "expected a number, got '" + text + "'");
-    if (!std::isfinite(v) || errno == ERANGE) fail(key, "'" + text + "' is not a finite number");
-    return v;
-  }
-  long long integer(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar() || node.Tag() == "!") fail(key, "expected an integer");
-    const std::string& text = node.Scalar();
-    errno = 0;
-    char* end = nullptr;
-    const long long v = std::strtoll(text.c_str(), &end, 10);
-    if (text.empty() || end != text.c_str() + text.size()) fail(key, "expected an integer, got '" + text + "'");
-    if (errno == ERANGE) fail(key, "integer '" + text + "' out of range");
-    return v;
-  }
-  std::uint64_t unsigned64(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar() || node.Tag() == "!") fail(key, "expected a non-negative integer");
-    const std::string& text = node.Scalar();
-    if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos) {
-      fail(key, "expected a non-negative integer, got '" + text + "'");
-    }
-    errno = 0;
-    const unsigned long long v = std::strtoull(text.c_str(), nullptr, 10);
-    if (errno == ERANGE) fail(key, "integer '" + text + "' out of range (max 2^64 - 1)");
-    return v;
-  }
-  std::string string(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar()) fail(key, "expected a string");
-    return node.Scalar();
-  }
-  bool boolean(const YAML::Node& node, const std::string& key) const {
-    if (!node.IsScalar() || node.Tag() == "!") fail(key, "expected true or false");
-    const std::optional<bool> v = config::parse_boolean(node.Scalar());
-    if (!v) fail(key, config::boolean_problem(node.Scalar()));
-    return *v;
-  }
-  const std::string& file() const { return file_; }
-
- private:
-  std::string file_;
-};
 
 /// Name -> ids (a coordinate or a group).
 std::vector<int> ids_of(const std::string& name) {
@@ -138,54 +49,49 @@ std::vector<int> ids_of(const std::string& name) {
   return {};
 }
 
-Dimension read_dimension(const Reader& r, const YAML::Node& node, const std::string& key) {
+Dimension read_dimension(config::YamlReader m) {
   Dimension d;
-  if (!node.IsMap() || !node["distribution"].IsDefined()) {
-    r.fail(key, "expected a mapping {distribution: fixed | uniform | normal | grid, ...}");
-  }
-  const std::string kind = r.string(node["distribution"], key + ".distribution");
+  if (!m.has("distribution")) m.fail("distribution", "required: fixed, uniform, normal or grid");
+  std::string kind;
+  m.string("distribution", &kind);
+  auto require = [&](std::initializer_list<const char*> keys) {
+    for (const char* k : keys) {
+      if (!m.has(k)) m.fail(k, "required for a " + kind + " distribution");
+    }
+  };
   if (kind == "fixed") {
-    r.expect_map(node, key, {"distribution", "value"});
-    if (!node["value"].IsDefined()) r.fail(key + ".value", "required for a fixed distribution");
+    m.allow_only({"distribution", "value"});
+    require({"value"});
     d.distribution = Distribution::kFixed;
-    d.value = r.number(node["value"], key + ".value");
+    m.number("value", &d.value);
   } else if (kind == "uniform" || kind == "grid") {
     if (kind == "uniform") {
-      r.expect_map(node, key, {"distribution", "min", "max"});
+      m.allow_only({"distribution", "min", "max"});
+      require({"min", "max"});
     } else {
-      r.expect_map(node, key, {"distribution", "min", "max", "points"});
+      m.allow_only({"distribution", "min", "max", "points"});
+      require({"min", "max", "points"});
     }
     d.distribution = kind == "uniform" ? Distribution::kUniform : Distribution::kGrid;
-    for (const char* k : {"min", "max"}) {
-      if (!node[k].IsDefined()) r.fail(key + "." + k, "required for a " + kind + " distribution");
-    }
-    d.min = r.number(node["min"], key + ".min");
-    d.max = r.number(node["max"], key + ".max");
-    if (kind == "grid") {
-      if (!node["points"].IsDefined()) r.fail(key + ".points", "required for a grid");
-      const long long p = r.integer(node["points"], key + ".points");
-      if (p < 2 || p > 100000) r.fail(key + ".points", "must be in [2, 100000], got " + std::to_string(p));
-      d.points = static_cast<int>(p);
-    }
+    m.number("min", &d.min);
+    m.number("max", &d.max);
+    if (kind == "grid") m.integer("points", &d.points, 2, 100000);
   } else if (kind == "normal") {
-    r.expect_map(node, key, {"distribution", "mean", "stddev", "min", "max"});
+    m.allow_only({"distribution", "mean", "stddev", "min", "max"});
+    require({"mean", "stddev"});
     d.distribution = Distribution::kNormal;
-    for (const char* k : {"mean", "stddev"}) {
-      if (!node[k].IsDefined()) r.fail(key + "." + k, "required for a normal distribution");
+    m.number("mean", &d.mean);
+    m.number("stddev", &d.stddev);
+    if (m.has("min") != m.has("max")) {
+      m.fail("", "a normal distribution takes both min and max (the clamp range) or neither");
     }
-    d.mean = r.number(node["mean"], key + ".mean");
-    d.stddev = r.number(node["stddev"], key + ".stddev");
-    if (node["min"].IsDefined() != node["max"].IsDefined()) {
-      r.fail(key, "a normal distribution takes both min and max (the clamp range) or neither");
-    }
-    if (node["min"].IsDefined()) {
-      d.has_bounds = true;
-      d.min = r.number(node["min"], key + ".min");
-      d.max = r.number(node["max"], key + ".max");
-    }
+    d.has_bounds = m.has("min");
+    m.number("min", &d.min);
+    m.number("max", &d.max);
   } else {
-    r.fail(key + ".distribution", "unknown distribution '" + kind + "'; valid: fixed, uniform, normal, grid");
+    m.fail("distribution", "unknown distribution '" + kind + "'; valid: fixed, uniform, normal, grid");
   }
+  m.finish();
   return d;
 }
 
@@ -276,12 +182,12 @@ void VerifyConfig::validate() const {
     throw ValidationError("search.iterations", std::to_string(search.iterations), "must be in [0, 100000]");
   }
   if (!(search.initial_step > 0.0 && search.initial_step <= 1.0)) {
-    throw ValidationError("search.initial_step", shortest(search.initial_step), "must be in (0, 1]");
+    throw ValidationError("search.initial_step", config::shortest_number(search.initial_step), "must be in (0, 1]");
   }
   int grid_cells_log = 0;
   for (const Dimension& d : dimensions) {
     const std::string key = "dimensions." + dimension_name(d.id);
-    auto num = [](double v) { return shortest(v); };
+    auto num = [](double v) { return config::shortest_number(v); };
     if ((d.distribution == Distribution::kUniform || d.distribution == Distribution::kGrid ||
          (d.distribution == Distribution::kNormal && d.has_bounds)) && d.min > d.max) {
       throw ValidationError(key, "[" + num(d.min) + ", " + num(d.max) + "]", "min > max");
@@ -322,84 +228,87 @@ VerifyConfig load_verify_config_from_string(const std::string& text, const std::
                                             const std::string& base_dir,
                                             std::optional<long> runs_override,
                                             std::optional<std::uint64_t> seed_override) {
-  const Reader r(origin);
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    r.fail("<document>", "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
-  r.expect_map(root, "", {"name", "scenario", "duration", "law", "runs", "seed", "dimensions",
-                          "actuator_limit_base", "compensation", "observer_delayed", "objective",
-                          "search", "worst", "histogram_bins"});
+  config::YamlReader r(origin, "", config::parse_yaml_text(text, origin));
+  r.allow_only({"name", "scenario", "duration", "law", "runs", "seed", "dimensions", "actuator_limit_base",
+                "compensation", "observer_delayed", "objective", "search", "worst", "histogram_bins"});
   VerifyConfig c;
-  if (root["name"].IsDefined()) {
-    c.name = r.string(root["name"], "name");
+  if (r.has("name")) {
+    r.string("name", &c.name);
     if (c.name.empty()) r.fail("name", "must not be empty");
   }
-  if (!root["scenario"].IsDefined()) r.fail("scenario", "required: the base scenario file");
-  c.scenario_file = r.string(root["scenario"], "scenario");
+  if (!r.has("scenario")) r.fail("scenario", "required: the base scenario file");
+  r.string("scenario", &c.scenario_file);
   {
     std::filesystem::path p(c.scenario_file);
     if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
     c.base = config::load_scenario(p.string());  // its own ConfigError names that file
   }
-  if (root["duration"].IsDefined()) {
-    c.base.duration = r.number(root["duration"], "duration");
+  if (r.has("duration")) {
+    r.number("duration", &c.base.duration);
     try {
       c.base.validate();
     } catch (const std::invalid_argument& e) {
       r.fail("duration", e.what());
     }
   }
-  if (root["runs"].IsDefined()) {
-    const long long n = r.integer(root["runs"], "runs");
+  if (r.has("runs")) {
+    long long n = 0;
+    r.integer("runs", &n, std::numeric_limits<long long>::min(), std::numeric_limits<long long>::max());
     if (n < 1) r.fail("runs", "must be >= 1, got " + std::to_string(n));
     c.runs = static_cast<long>(n);
   } else if (!runs_override) {
     r.fail("runs", "required: the number of runs (>= 1)");
   }
-  if (root["seed"].IsDefined()) c.seed = r.unsigned64(root["seed"], "seed");
-  if (const YAML::Node law = root["law"]; law.IsDefined()) {
-    if (law.IsScalar()) {
-      const auto l = control::parse_law(law.Scalar());
-      if (!l) r.fail("law", "'" + law.Scalar() + "' is not one of: ftsmc, aftsmc, pt-aftsmc");
-      c.law = *l;
+  r.unsigned_integer("seed", &c.seed);
+  if (r.has("law")) {
+    const auto law_of = [](config::YamlReader& where, const std::string& key, const std::string& text) {
+      const auto l = control::parse_law(text);
+      if (!l) where.fail(key, "'" + text + "' is not one of: ftsmc, aftsmc, pt-aftsmc");
+      return *l;
+    };
+    if (r.raw("law").IsScalar()) {
+      std::string text;
+      r.string("law", &text);
+      c.law = law_of(r, "law", text);
     } else {
-      r.expect_map(law, "law", {"distribution", "values"});
-      const std::string kind = law["distribution"].IsDefined() ? r.string(law["distribution"], "law.distribution") : "";
-      if (kind != "choice") r.fail("law.distribution", "unknown distribution '" + kind + "' for law; valid: choice (or a plain law name)");
-      const YAML::Node values = law["values"];
-      if (!values.IsSequence() || values.size() == 0) r.fail("law.values", "expected a non-empty list of laws");
+      config::YamlReader law = r.section("law");
+      law.allow_only({"distribution", "values"});
+      std::string kind;
+      law.string("distribution", &kind);
+      if (kind != "choice") law.fail("distribution", "unknown distribution '" + kind + "' for law; valid: choice (or a plain law name)");
+      const std::vector<config::YamlValue> values = law.list("values", 0, "laws");
+      if (values.empty()) law.fail("values", "expected a non-empty list of laws");
       Dimension d;
       d.id = kLaw;
       d.distribution = Distribution::kChoice;
-      for (std::size_t i = 0; i < values.size(); ++i) {
-        const std::string key = "law.values[" + std::to_string(i) + "]";
-        const auto l = control::parse_law(r.string(values[i], key));
-        if (!l) r.fail(key, "'" + values[i].Scalar() + "' is not one of: ftsmc, aftsmc, pt-aftsmc");
+      for (const config::YamlValue& v : values) {
+        const std::string text = v.string();
+        const auto l = control::parse_law(text);
+        if (!l) v.fail("'" + text + "' is not one of: ftsmc, aftsmc, pt-aftsmc");
         d.laws.push_back(*l);
       }
       c.law = d.laws.front();
       c.dimensions.push_back(d);
     }
   }
-  if (const YAML::Node dims = root["dimensions"]; dims.IsDefined()) {
-    if (!dims.IsMap()) r.fail("dimensions", "expected a mapping of dimension name -> distribution");
+  if (r.has("dimensions")) {
+    if (!r.raw("dimensions").IsMap()) r.fail("dimensions", "expected a mapping of dimension name -> distribution");
+    config::YamlReader dims = r.section("dimensions");
     std::set<int> seen;
-    for (const auto& entry : dims) {
-      const std::string name = entry.first.Scalar();
-      const std::string key = "dimensions." + name;
+    for (const std::string& name : dims.keys()) {
       const std::vector<int> ids = ids_of(name);
       if (ids.empty()) {
-        r.fail(key, "unknown dimension; valid: eta.<c>, eta_dot.<c> (c = x y z phi theta psi q1 q2), "
-                    "eta.position, eta.angles, eta_dot.all, eta_dot.position, eta_dot.angles, "
-                    "disturbance.amplitude_scale, disturbance.rate_scale, model.mass_scale, "
-                    "model.inertia_scale, delay.state, delay.command, actuator.limit_scale");
+        dims.fail(name, "unknown dimension; valid: eta.<c>, eta_dot.<c> (c = x y z phi theta psi q1 q2), "
+                        "eta.position, eta.angles, eta_dot.all, eta_dot.position, eta_dot.angles, "
+                        "disturbance.amplitude_scale, disturbance.rate_scale, model.mass_scale, "
+                        "model.inertia_scale, delay.state, delay.command, actuator.limit_scale");
       }
-      const Dimension proto = read_dimension(r, entry.second, key);
+      if (!dims.raw(name).IsMap()) {
+        dims.fail(name, "expected a mapping {distribution: fixed | uniform | normal | grid, ...}");
+      }
+      const Dimension proto = read_dimension(dims.section(name));
       for (int id : ids) {
-        if (!seen.insert(id).second) r.fail(key, dimension_name(id) + " is declared twice");
+        if (!seen.insert(id).second) dims.fail(name, dimension_name(id) + " is declared twice");
         Dimension d = proto;
         d.id = id;
         c.dimensions.push_back(d);
@@ -408,18 +317,16 @@ VerifyConfig load_verify_config_from_string(const std::string& text, const std::
   }
   std::sort(c.dimensions.begin(), c.dimensions.end(),
             [](const Dimension& a, const Dimension& b) { return a.id < b.id; });
-  if (const YAML::Node lim = root["actuator_limit_base"]; lim.IsDefined()) {
-    if (!lim.IsSequence() || lim.size() != static_cast<std::size_t>(kDof)) {
-      r.fail("actuator_limit_base", "expected 8 numbers (x y z phi theta psi q1 q2)");
-    }
-    for (int i = 0; i < kDof; ++i) {
-      c.actuator_limit_base[i] = r.number(lim[static_cast<std::size_t>(i)], "actuator_limit_base[" + std::to_string(i) + "]");
-    }
+  if (r.has("actuator_limit_base")) {
+    std::vector<double> lim;
+    r.vector("actuator_limit_base", &lim, kDof);
+    for (int i = 0; i < kDof; ++i) c.actuator_limit_base[i] = lim[static_cast<std::size_t>(i)];
   }
-  if (root["compensation"].IsDefined()) c.compensation = r.boolean(root["compensation"], "compensation");
-  if (root["observer_delayed"].IsDefined()) c.observer_delayed = r.boolean(root["observer_delayed"], "observer_delayed");
-  if (root["objective"].IsDefined()) {
-    const std::string o = r.string(root["objective"], "objective");
+  r.boolean("compensation", &c.compensation);
+  r.boolean("observer_delayed", &c.observer_delayed);
+  if (r.has("objective")) {
+    std::string o;
+    r.string("objective", &o);
     if (o == "residual") {
       c.objective = Objective::kResidual;
     } else if (o == "settling_time") {
@@ -430,16 +337,22 @@ VerifyConfig load_verify_config_from_string(const std::string& text, const std::
       r.fail("objective", "'" + o + "' is not one of: residual, settling_time, observer");
     }
   }
-  if (const YAML::Node s = root["search"]; s.IsDefined()) {
-    r.expect_map(s, "search", {"restarts", "iterations", "initial_step"});
-    if (s["restarts"].IsDefined()) c.search.restarts = static_cast<int>(std::clamp<long long>(r.integer(s["restarts"], "search.restarts"), -1, 1000000));
-    if (s["iterations"].IsDefined()) c.search.iterations = static_cast<int>(std::clamp<long long>(r.integer(s["iterations"], "search.iterations"), -1, 1000000));
-    if (s["initial_step"].IsDefined()) c.search.initial_step = r.number(s["initial_step"], "search.initial_step");
+  // Counts are read whole and clamped, so that validate() states their ranges.
+  const auto count = [](config::YamlReader& where, const char* key, int* out) {
+    long long v = *out;
+    where.integer(key, &v, std::numeric_limits<long long>::min(), std::numeric_limits<long long>::max());
+    *out = static_cast<int>(std::clamp<long long>(v, -1, 1000000));
+  };
+  if (r.has("search")) {
+    config::YamlReader s = r.section("search");
+    s.allow_only({"restarts", "iterations", "initial_step"});
+    count(s, "restarts", &c.search.restarts);
+    count(s, "iterations", &c.search.iterations);
+    s.number("initial_step", &c.search.initial_step);
   }
-  if (root["worst"].IsDefined()) c.worst = static_cast<int>(std::clamp<long long>(r.integer(root["worst"], "worst"), -1, 1000000));
-  if (root["histogram_bins"].IsDefined()) {
-    c.histogram_bins = static_cast<int>(std::clamp<long long>(r.integer(root["histogram_bins"], "histogram_bins"), -1, 1000000));
-  }
+  count(r, "worst", &c.worst);
+  count(r, "histogram_bins", &c.histogram_bins);
+  r.finish();
   if (runs_override) c.runs = *runs_override;
   if (seed_override) c.seed = *seed_override;
   try {
@@ -483,19 +396,19 @@ std::string emit_verify_yaml(const VerifyConfig& c) {
     out << YAML::Key << "distribution" << YAML::Value << to_string(d.distribution);
     switch (d.distribution) {
       case Distribution::kFixed:
-        out << YAML::Key << "value" << YAML::Value << shortest(d.value);
+        out << YAML::Key << "value" << YAML::Value << config::shortest_number(d.value);
         break;
       case Distribution::kUniform:
-        out << YAML::Key << "min" << YAML::Value << shortest(d.min) << YAML::Key << "max" << YAML::Value << shortest(d.max);
+        out << YAML::Key << "min" << YAML::Value << config::shortest_number(d.min) << YAML::Key << "max" << YAML::Value << config::shortest_number(d.max);
         break;
       case Distribution::kGrid:
-        out << YAML::Key << "min" << YAML::Value << shortest(d.min) << YAML::Key << "max" << YAML::Value
-            << shortest(d.max) << YAML::Key << "points" << YAML::Value << d.points;
+        out << YAML::Key << "min" << YAML::Value << config::shortest_number(d.min) << YAML::Key << "max" << YAML::Value
+            << config::shortest_number(d.max) << YAML::Key << "points" << YAML::Value << d.points;
         break;
       case Distribution::kNormal:
-        out << YAML::Key << "mean" << YAML::Value << shortest(d.mean) << YAML::Key << "stddev" << YAML::Value << shortest(d.stddev);
+        out << YAML::Key << "mean" << YAML::Value << config::shortest_number(d.mean) << YAML::Key << "stddev" << YAML::Value << config::shortest_number(d.stddev);
         if (d.has_bounds) {
-          out << YAML::Key << "min" << YAML::Value << shortest(d.min) << YAML::Key << "max" << YAML::Value << shortest(d.max);
+          out << YAML::Key << "min" << YAML::Value << config::shortest_number(d.min) << YAML::Key << "max" << YAML::Value << config::shortest_number(d.max);
         }
         break;
       case Distribution::kChoice: break;
@@ -505,7 +418,7 @@ std::string emit_verify_yaml(const VerifyConfig& c) {
   out << YAML::EndMap;
   if (c.actuator_limit_base.allFinite()) {
     out << YAML::Key << "actuator_limit_base" << YAML::Value << YAML::Flow << YAML::BeginSeq;
-    for (int i = 0; i < kDof; ++i) out << shortest(c.actuator_limit_base[i]);
+    for (int i = 0; i < kDof; ++i) out << config::shortest_number(c.actuator_limit_base[i]);
     out << YAML::EndSeq;
   }
   out << YAML::Key << "compensation" << YAML::Value << (c.compensation ? "true" : "false");
@@ -514,7 +427,7 @@ std::string emit_verify_yaml(const VerifyConfig& c) {
   out << YAML::Key << "search" << YAML::Value << YAML::Flow << YAML::BeginMap
       << YAML::Key << "restarts" << YAML::Value << c.search.restarts
       << YAML::Key << "iterations" << YAML::Value << c.search.iterations
-      << YAML::Key << "initial_step" << YAML::Value << shortest(c.search.initial_step) << YAML::EndMap;
+      << YAML::Key << "initial_step" << YAML::Value << config::shortest_number(c.search.initial_step) << YAML::EndMap;
   out << YAML::Key << "worst" << YAML::Value << c.worst;
   out << YAML::Key << "histogram_bins" << YAML::Value << c.histogram_bins;
   out << YAML::EndMap;

@@ -402,6 +402,10 @@ INSTANTIATE_TEST_SUITE_P(
                 "processes[0].others_exit_within: = -2: must be >= 0 s"},
         BadFile{"args_not_a_list", "processes:\n  - {name: a, executable: sh, args: x}\n",
                 "processes[0].args: expected a list"},
+        BadFile{"key_twice", "processes:\n  - {name: a, executable: sh, stop_grace: 1, stop_grace: 2}\n",
+                "processes[0].stop_grace: duplicate key"},
+        BadFile{"env_not_a_map", "processes:\n  - {name: a, executable: sh, env: [X]}\n",
+                "processes[0].env: expected a map NAME: value"},
         BadFile{"syntax", "processes: [\n", "<file>: not valid YAML at line"}),
     [](const auto& info) { return std::string(info.param.name); });
 

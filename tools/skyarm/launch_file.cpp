@@ -176,52 +176,44 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
   vars["domain"] = "0";
   vars["launch_dir"] = fs::absolute(path).parent_path().lexically_normal().string();
   for (const auto& kv : command_line_vars) vars[kv.first] = kv.second;
-  const YAML::Node file_vars = r.raw("vars");
-  if (file_vars) {
-    if (!file_vars.IsMap()) {
-      throw ConfigError(path, "vars", "expected a map of name: value, got " + node_kind(file_vars));
+  if (r.has("vars") && !r.raw("vars").IsMap() && !r.raw("vars").IsNull()) {
+    r.fail("vars", "expected a map of name: value, got " + node_kind(r.raw("vars")));
+  }
+  YamlReader file_vars = r.section("vars");
+  for (const std::string& name : file_vars.keys()) {
+    const std::string key = "vars." + name;
+    if (!valid_name(name)) throw ConfigError(path, key, "invalid variable name");
+    if (name == "bin" || name == "launch_dir") {
+      throw ConfigError(path, key, "'" + name + "' is built in and cannot be redefined");
     }
-    for (const auto& kv : file_vars) {
-      const std::string name = kv.first.as<std::string>();
-      const std::string key = "vars." + name;
-      if (!valid_name(name)) throw ConfigError(path, key, "invalid variable name");
-      if (name == "bin" || name == "launch_dir") {
-        throw ConfigError(path, key, "'" + name + "' is built in and cannot be redefined");
-      }
-      const std::string raw = scalar(kv.second, path, key);
-      if (command_line_vars.count(name) != 0) continue;  // the command line wins
-      vars[name] = substitute_variables(raw, vars, path, key);
-    }
+    const std::string raw = scalar(file_vars.raw(name), path, key);
+    if (command_line_vars.count(name) != 0) continue;  // the command line wins
+    vars[name] = substitute_variables(raw, vars, path, key);
   }
   // A value given for a variable the file neither declares nor uses would be silently unused
   // (a typo).
   for (const auto& kv : command_line_vars) {
     const std::string& name = kv.first;
     if (name == "bin" || name == "launch_dir" || name == "domain" || name == "out") continue;
-    if ((file_vars && file_vars[name]) || text.find("${" + name + "}") != std::string::npos) continue;
+    if (file_vars.has(name) || text.find("${" + name + "}") != std::string::npos) continue;
     std::string declared;
-    if (file_vars) {
-      for (const auto& d : file_vars) declared += (declared.empty() ? "" : ", ") + d.first.as<std::string>();
-    }
+    for (const std::string& d : file_vars.keys()) declared += (declared.empty() ? "" : ", ") + d;
     throw ConfigError("(command line)", "--set " + name,
                       "the launch file " + path + " neither declares nor uses a variable '" + name + "' (its variables: " +
                           (declared.empty() ? "none" : declared) + ")");
   }
 
-  const YAML::Node processes = r.raw("processes");
-  if (!processes) throw ConfigError(path, "processes", "missing (a list of processes to start)");
-  if (!processes.IsSequence() || processes.size() == 0) {
-    throw ConfigError(path, "processes", "expected a non-empty list, got " + node_kind(processes));
+  if (!r.has("processes")) throw ConfigError(path, "processes", "missing (a list of processes to start)");
+  if (!r.raw("processes").IsSequence() || r.raw("processes").size() == 0) {
+    throw ConfigError(path, "processes", "expected a non-empty list, got " + node_kind(r.raw("processes")));
   }
   const std::string bin_dir = vars.count("bin") != 0 ? vars.at("bin") : std::string{};
   std::set<std::string> names;
-  for (std::size_t i = 0; i < processes.size(); ++i) {
-    const YAML::Node node = processes[i];
-    const std::string where = "processes[" + std::to_string(i) + "]";
-    if (!node.IsMap()) throw ConfigError(path, where, "expected a map, got " + node_kind(node));
-    YamlReader p(path, where, node);
-    p.allow_only({"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "enabled", "stop_grace",
-                  "others_exit_within"});
+  for (const config::YamlValue& entry : r.list("processes")) {
+    const std::string& where = entry.key();
+    if (!entry.is_map()) entry.fail("expected a map, got " + entry.kind());
+    YamlReader p = entry.map({"name", "executable", "args", "env", "exit_ends_launch", "start_delay", "enabled",
+                              "stop_grace", "others_exit_within"});
     LaunchProcess process;
     if (!p.has("name")) throw ConfigError(path, where + ".name", "missing");
     p.string("name", &process.name);
@@ -257,28 +249,19 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
                                        " or PATH"
                                  : std::string{}));
     }
-    if (const YAML::Node args = p.raw("args")) {
-      if (!args.IsSequence()) {
-        throw ConfigError(path, where + ".args", "expected a list, got " + node_kind(args));
-      }
-      for (std::size_t a = 0; a < args.size(); ++a) {
-        const std::string key = where + ".args[" + std::to_string(a) + "]";
-        process.args.push_back(substitute_variables(scalar(args[a], path, key), vars, path, key));
-      }
+    for (const config::YamlValue& arg : p.list("args", 0, "arguments")) {
+      process.args.push_back(substitute_variables(arg.string(), vars, path, arg.key()));
     }
-    if (const YAML::Node env = p.raw("env")) {
-      if (!env.IsMap()) {
-        throw ConfigError(path, where + ".env", "expected a map NAME: value, got " + node_kind(env));
+    if (p.has("env") && !p.raw("env").IsMap()) {
+      p.fail("env", "expected a map NAME: value, got " + node_kind(p.raw("env")));
+    }
+    YamlReader env = p.section("env");
+    for (const std::string& name : env.keys()) {
+      const std::string key = where + ".env." + name;
+      if (name.empty() || name.find('=') != std::string::npos) {
+        throw ConfigError(path, key, "invalid environment variable name");
       }
-      for (const auto& kv : env) {
-        const std::string name = kv.first.as<std::string>();
-        const std::string key = where + ".env." + name;
-        if (name.empty() || name.find('=') != std::string::npos) {
-          throw ConfigError(path, key, "invalid environment variable name");
-        }
-        process.env.emplace_back(name,
-                                 substitute_variables(scalar(kv.second, path, key), vars, path, key));
-      }
+      process.env.emplace_back(name, substitute_variables(scalar(env.raw(name), path, key), vars, path, key));
     }
     check_input_files(process, path, where, vars.at("launch_dir"));
     p.boolean("exit_ends_launch", &process.exit_ends_launch);

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <string>
@@ -206,6 +207,66 @@ TEST(ValueRules, NumbersAreDecimalTextAsAWhole) {
   EXPECT_EQ(parse_integer("-0"), 0);
   for (const char* bad : {"", "+", "1.0", "0x1", "1e3", " 1", "99999999999999999999"}) {
     EXPECT_FALSE(parse_integer(bad).has_value()) << "'" << bad << "'";
+  }
+}
+
+TEST(YamlReader, AKeyGivenTwiceInAnyMapIsAnErrorNamingIt) {
+  EXPECT_EQ(error_of("a: 1\na: 2\n", [](YamlReader&) {}).key(), "a");
+  const ConfigError nested = error_of("plant:\n  period: 1\n  period: 2\n", [](YamlReader& r) { r.section("plant"); });
+  EXPECT_EQ(nested.key(), "plant.period");
+  EXPECT_EQ(nested.problem(), "duplicate key");
+  const ConfigError entry = error_of("l: [{x: 1, x: 2}]\n", [](YamlReader& r) { r.list("l")[0].map({"x"}); });
+  EXPECT_EQ(entry.key(), "l[0].x");
+}
+
+TEST(YamlReader, ListEntriesAreReadUnderTheirOwnKeysByTheSameRules) {
+  const std::string path = write_temp("l: [1.5, [1, 2, 3], {a: 2}, word]\nseed: 18446744073709551615\n");
+  YamlReader r(path);
+  const std::vector<YamlValue> l = r.list("l", 4, "things");
+  ASSERT_EQ(l.size(), 4u);
+  EXPECT_EQ(l[0].key(), "l[0]");
+  EXPECT_TRUE(l[0].is_scalar());
+  EXPECT_EQ(l[0].number(), 1.5);
+  EXPECT_EQ(l[1].numbers(3), (std::vector<double>{1, 2, 3}));
+  double a = 0;
+  YamlReader m = l[2].map({"a"});
+  m.number("a", &a);
+  EXPECT_EQ(a, 2.0);
+  EXPECT_EQ(l[3].string(), "word");
+  std::uint64_t seed = 0;
+  r.unsigned_integer("seed", &seed);
+  EXPECT_EQ(seed, 18446744073709551615ULL);
+  EXPECT_EQ(r.keys(), (std::vector<std::string>{"l", "seed"}));
+  r.finish();
+  std::remove(path.c_str());
+
+  const auto problem = [](const std::string& text, const auto& read) { return error_of(text, read); };
+  EXPECT_EQ(problem("l: [1, 2]\n", [](YamlReader& r) { r.list("l", 3, "things"); }).problem(), "expected 3 things, got 2");
+  EXPECT_EQ(problem("l: 3\n", [](YamlReader& r) { r.list("l", 3, "things"); }).problem(),
+            "expected a list of 3 things, got a scalar");
+  const ConfigError word = problem("l: [x]\n", [](YamlReader& r) { r.list("l")[0].number(); });
+  EXPECT_EQ(word.key(), "l[0]");
+  EXPECT_EQ(word.problem(), "expected a number, got 'x'");
+  EXPECT_EQ(problem("l: [{b: 1}]\n", [](YamlReader& r) { r.list("l")[0].map({"a"}); }).key(), "l[0].b");
+  EXPECT_EQ(problem("l: [[1, 2]]\n", [](YamlReader& r) { r.list("l")[0].numbers(3); }).problem(),
+            "expected 3 numbers, got 2");
+  EXPECT_EQ(problem("seed: -1\n", [](YamlReader& r) {
+              std::uint64_t s = 0;
+              r.unsigned_integer("seed", &s);
+            }).problem(),
+            "expected a whole number in [0, 2^64 - 1], got '-1'");
+}
+
+TEST(ValueRules, TheShortestNumberTextReadsBackExactly) {
+  EXPECT_EQ(shortest_number(9.81), "9.81");
+  EXPECT_EQ(shortest_number(20), "20");
+  EXPECT_EQ(shortest_number(0.1 + 0.2), "0.30000000000000004");
+  for (double v : {1e-300, 1.0 / 3.0, -2.5e17, 6.02214076e23}) {
+    EXPECT_EQ(std::strtod(shortest_number(v).c_str(), nullptr), v) << v;
+  }
+  EXPECT_EQ(parse_unsigned("0"), 0u);
+  for (const char* bad : {"", "-1", "+1", "1.0", "18446744073709551616", "0x1"}) {
+    EXPECT_FALSE(parse_unsigned(bad).has_value()) << "'" << bad << "'";
   }
 }
 

@@ -186,6 +186,8 @@ TEST(ScenarioConfig, OmittedKeysTakeThePaperDefaults) {
   EXPECT_EQ(s.observer.Tc1, 5.0);
   EXPECT_EQ(s.observer.sigma, 2.0);
   EXPECT_EQ(s.controller.Tc2, 8.0);
+  // An empty section is its defaults, as in every configuration file.
+  EXPECT_EQ(load_scenario_from_string("observer:\ncontroller:\n", kOrigin).controller.Tc2, 8.0);
 }
 
 TEST(ScenarioConfig, UnknownTopLevelKeyListsTheValidKeys) {

@@ -168,6 +168,11 @@ TEST_F(VerifyTest, BadConfigurationsNameTheKey) {
   expect("runs: 4\nlaw: {distribution: pick, values: [ftsmc]}\n", "law.distribution", "unknown distribution 'pick'");
   expect("runs: 4\nsurprise: 1\n", "surprise", "unknown key");
   expect("runs: 4\nobjective: fun\n", "objective", "not one of");
+  // The value rules of every configuration file (config::YamlReader): no hexadecimal, no key twice.
+  expect("runs: 4\nduration: 0x10\n", "duration", "expected a number, got '0x10'");
+  expect("runs: 4\ndimensions:\n  eta.x: {distribution: fixed, value: 1, value: 2}\n", "dimensions.eta.x.value",
+         "duplicate key");
+  expect("runs: 4\nseed: -3\n", "seed", "expected a whole number");
   EXPECT_THROW(load_verify_config_from_string("runs: 3\n", "t.yaml", dir_.string()), config::ConfigError);  // no scenario
   EXPECT_THROW(load_verify_config((dir_ / "missing.yaml").string()), config::ConfigError);
   // A bad base scenario: its own error, naming its file.
