@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "common/config/duration.h"
+
 namespace skyarm::monitor {
 
 namespace {
@@ -23,8 +25,6 @@ bool is_periodic(const std::string& topic) {
     if (topic == t) return true;
   return false;
 }
-
-double s_of(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
 
 std::string fmt(const char* format, double a, double b = 0.0, double c = 0.0) {
   char buf[256];
@@ -163,7 +163,7 @@ std::vector<Alarm> Monitor::take_new_alarms() {
 void Monitor::add_latency(const std::string& link, double seconds, std::int64_t publish_ns) {
   latency_[link].add(seconds);
   const auto w = latency_window_.find(link);
-  if (w != latency_window_.end()) w->second.push(s_of(publish_ns), seconds);
+  if (w != latency_window_.end()) w->second.push(config::to_seconds(publish_ns), seconds);
 }
 
 void Monitor::clear_episode(const std::string& topic, const std::string& writer, WriterAccount& wa,
@@ -204,7 +204,7 @@ void Monitor::add_miss(TopicAccount& ta, const std::string& topic, const std::st
     a.cause = Cause::kNone;  // decided when the writer's next sample arrives (end_gap)
     a.subject = topic;
     a.writer = writer;
-    a.value = s_of(wall_ns - ta.last_sample_ns);
+    a.value = config::to_seconds(wall_ns - ta.last_sample_ns);
     a.bound = config_.deadline_period_s;
     a.t_check = latest_sim_time_;
     a.wall_ns = wall_ns;
@@ -218,7 +218,7 @@ void Monitor::add_miss(TopicAccount& ta, const std::string& topic, const std::st
 
 void Monitor::end_gap(TopicAccount& ta, const std::string& topic, std::int64_t wall_ns, std::int64_t publish_ns,
                       bool resumed) {
-  const double gap = s_of(wall_ns - ta.last_sample_ns);
+  const double gap = config::to_seconds(wall_ns - ta.last_sample_ns);
   const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
   if (resumed && k > ta.gap_misses_counted) add_miss(ta, topic, ta.last_writer, k - ta.gap_misses_counted, wall_ns);
   const std::uint64_t misses = resumed ? std::max(k, ta.gap_misses_counted) : ta.gap_misses_counted;
@@ -240,7 +240,7 @@ void Monitor::end_gap(TopicAccount& ta, const std::string& topic, std::int64_t w
     unresolved_misses_[topic] += misses;
     why = "; the writer had not resumed when monitoring ended";
   } else {
-    e.publish_gap_s = s_of(publish_ns - ta.last_publish_ns);
+    e.publish_gap_s = config::to_seconds(publish_ns - ta.last_publish_ns);
     const bool host = e.publish_gap_s > config_.deadline_period_s;
     e.cause = host ? Cause::kHostTiming : Cause::kNetwork;
     (host ? ta.host_misses : ta.network_misses) += misses;
@@ -277,14 +277,14 @@ void Monitor::sample_seen(const std::string& topic, const Meta& m) {
     if (config_.check_deadlines && is_periodic(topic) && wa.last_seq && m.seq > *wa.last_seq) {
       // Samples this receiver lost (a jump in seq) were published on time as far as it knows.
       const double lost = static_cast<double>(m.seq - *wa.last_seq - 1) * control_period_s_;
-      const double gap = s_of(m.publish_ns - wa.last_publish_ns) - lost;
+      const double gap = config::to_seconds(m.publish_ns - wa.last_publish_ns) - lost;
       const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
       if (k > 0) {
         wa.late_sender_misses += k;
         ta.late_sender_misses += k;
         // Dated when the first miss fell due, so a silence that began before a broken check
         // counts for it.
-        late_sender_window_.push(s_of(wa.last_publish_ns) + config_.deadline_period_s, static_cast<double>(k));
+        late_sender_window_.push(config::to_seconds(wa.last_publish_ns) + config_.deadline_period_s, static_cast<double>(k));
       }
     }
     wa.last_seq = m.seq;
@@ -311,7 +311,7 @@ void Monitor::sample_seen(const std::string& topic, const Meta& m) {
     a.alarm_id = *ta.start_alarm;
     a.subject = topic;
     a.writer = m.source_id;
-    a.value = s_of(wall - start_ns_);
+    a.value = config::to_seconds(wall - start_ns_);
     a.bound = config_.start_timeout_s;
     a.t_check = m.sim_time;
     a.wall_ns = wall;
@@ -326,7 +326,7 @@ void Monitor::sample_seen(const std::string& topic, const Meta& m) {
 void Monitor::tick(std::int64_t wall_ns) {
   last_wall_ns_ = std::max(last_wall_ns_, wall_ns);
   const std::int64_t now = last_wall_ns_;
-  if (!watchdog_fired_ && s_of(now - start_ns_) >= config_.start_timeout_s) {
+  if (!watchdog_fired_ && config::to_seconds(now - start_ns_) >= config_.start_timeout_s) {
     watchdog_fired_ = true;
     for (const auto& topic : config_.required_topics) {
       TopicAccount& ta = topics_[topic];
@@ -336,7 +336,7 @@ void Monitor::tick(std::int64_t wall_ns) {
       a.kind = AlarmKind::kStartTimeout;
       a.cause = Cause::kNotStarted;
       a.subject = topic;
-      a.value = s_of(now - start_ns_);
+      a.value = config::to_seconds(now - start_ns_);
       a.bound = config_.start_timeout_s;
       a.t_check = latest_sim_time_;
       a.wall_ns = now;
@@ -349,7 +349,7 @@ void Monitor::tick(std::int64_t wall_ns) {
   for (auto& [topic, ta] : topics_) {
     if (config_.check_deadlines && is_periodic(topic) && ta.last_sample_ns != 0 && !finished_) {
       // An ongoing silence: its misses count (and alarm) now; its cause when it ends.
-      const double gap = s_of(now - ta.last_sample_ns);
+      const double gap = config::to_seconds(now - ta.last_sample_ns);
       const auto k = static_cast<std::uint64_t>(std::max(0.0, std::floor(gap / config_.deadline_period_s)));
       if (k > ta.gap_misses_counted) {
         add_miss(ta, topic, ta.last_writer, k - ta.gap_misses_counted, now);
@@ -358,7 +358,7 @@ void Monitor::tick(std::int64_t wall_ns) {
     }
     for (auto& [writer, wa] : ta.writers) {
       if (!wa.open_alarm || !wa.recovering) continue;
-      if (s_of(now - wa.recovering_since_ns) < config_.clear_after_s) continue;
+      if (config::to_seconds(now - wa.recovering_since_ns) < config_.clear_after_s) continue;
       clear_episode(topic, writer, wa, now, "flowing again");
     }
   }
@@ -530,10 +530,10 @@ void Monitor::check(Open& open, double t, double value, std::int64_t publish_ns,
 }
 
 bool Monitor::evidence_complete(std::int64_t publish_ns) const {
-  if (newest_publish_ns_ - publish_ns >= static_cast<std::int64_t>(kCauseSettle_s * 1e9)) return true;
+  if (newest_publish_ns_ - publish_ns >= config::from_seconds(kCauseSettle_s).count()) return true;
   // Every writer of a loop topic heard from lately has sent a sample published after it: its
   // earlier samples are all in (a writer's samples arrive in order).
-  const std::int64_t recent = publish_ns - static_cast<std::int64_t>(2 * kCauseSettle_s * 1e9);
+  const std::int64_t recent = publish_ns - config::from_seconds(2 * kCauseSettle_s).count();
   for (const auto& [topic, ta] : topics_) {
     if (!is_periodic(topic)) continue;
     for (const auto& [writer, wa] : ta.writers) {
@@ -572,7 +572,7 @@ void Monitor::settle(const PendingCause& pc) {
 Cause Monitor::attribute(double t, std::int64_t publish_ns, double persistence, std::string* out) const {
   // A loop that stopped applying commands (the plant's safe action) is explained by what
   // happened when it stopped, not by the silence since.
-  if (last_applied_ && publish_ns - last_applied_->first > static_cast<std::int64_t>(config_.deadline_period_s * 1e9)) {
+  if (last_applied_ && publish_ns - last_applied_->first > config::from_seconds(config_.deadline_period_s).count()) {
     const std::string stopped = "the plant has applied no command since t = " + fmt("%.3f", last_applied_->second) +
                                 " s; then, ";
     if (loop_stop_ && loop_stop_->settled) {
@@ -589,7 +589,7 @@ Cause Monitor::attribute(double t, std::int64_t publish_ns, double persistence, 
 
 Cause Monitor::attribute_window(double t, std::int64_t publish_ns, double persistence, std::string* why) const {
   const double span = config_.window_s + persistence;
-  const double at = s_of(publish_ns);
+  const double at = config::to_seconds(publish_ns);
   for (const char* link : kCauseLinks) {
     const auto s = latency_window_.at(link).summarize(at - span, at, config_.latency_quantile);
     if (s.count > 0 && s.quantile > config_.latency_budget_s) {
@@ -685,14 +685,14 @@ void Monitor::on_state(const StateSample& s) {
   }
   sample_seen(kStateTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  if (s.meta.receive_ns != 0) add_latency("state", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
+  if (s.meta.receive_ns != 0) add_latency("state", config::to_seconds(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   const std::size_t slot = static_cast<std::size_t>(s.meta.seq % kRing);
   state_publish_ns_[slot] = s.meta.publish_ns;
   state_publish_seq_[slot] = s.meta.seq;
   if (!pending_links_.empty()) {
     std::vector<PendingLink> still;
     for (const auto& l : pending_links_) {
-      if (l.state_seq == s.meta.seq) add_latency(l.link, s_of(l.publish_ns - s.meta.publish_ns), l.publish_ns);
+      if (l.state_seq == s.meta.seq) add_latency(l.link, config::to_seconds(l.publish_ns - s.meta.publish_ns), l.publish_ns);
       else if (l.state_seq > s.meta.seq) still.push_back(l);  // (older: that state was lost)
     }
     pending_links_.swap(still);
@@ -705,7 +705,7 @@ void Monitor::on_state(const StateSample& s) {
   last_state_ = {s.meta.seq, s.meta.sim_time};
   if (config_.check_deadlines) {
     // The loop as the plant lived it: how old the command it applied was (its own clock).
-    const double at = s_of(s.meta.publish_ns);
+    const double at = config::to_seconds(s.meta.publish_ns);
     if (s.applied_command_seq != kNoInput && s.applied_command_age >= 0.0) {
       if (!last_applied_ || s.meta.publish_ns > last_applied_->first) last_applied_ = {s.meta.publish_ns, s.meta.sim_time};
       loop_stop_.reset();
@@ -754,7 +754,7 @@ void Monitor::on_truth(const TruthSample& s) {
   const SettleAfter settle_after{this};
   sample_seen(kTruthTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  if (s.meta.receive_ns != 0) add_latency("truth", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
+  if (s.meta.receive_ns != 0) add_latency("truth", config::to_seconds(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   const std::size_t slot = static_cast<std::size_t>(s.meta.seq % kRing);
   truth_delta_[slot] = s.delta;
   truth_seq_[slot] = s.meta.seq;
@@ -796,7 +796,7 @@ void Monitor::on_estimate(const EstimateSample& s) {
   const SettleAfter settle_after{this};
   sample_seen(kEstimateTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  if (s.meta.receive_ns != 0) add_latency("estimate", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
+  if (s.meta.receive_ns != 0) add_latency("estimate", config::to_seconds(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   state_link("state_to_estimate", s.meta.state_seq, s.meta.publish_ns);
   observer_writer_ = s.meta.source_id;
   if (!observer_.index) return;
@@ -825,7 +825,7 @@ void Monitor::on_reference(const ReferenceSample& s) {
   const SettleAfter settle_after{this};
   sample_seen(kReferenceTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  if (s.meta.receive_ns != 0) add_latency("reference", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
+  if (s.meta.receive_ns != 0) add_latency("reference", config::to_seconds(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   if (!references_.empty() && s.meta.sim_time < references_.back().meta.sim_time) return;  // out of order
   references_.push_back(s);
   while (!references_.empty() && references_.front().meta.sim_time < s.meta.sim_time - kReferenceKeep_s)
@@ -836,7 +836,7 @@ void Monitor::on_command(const CommandSample& s) {
   const SettleAfter settle_after{this};
   sample_seen(kCommandTopic, s.meta);
   if (!accept_epoch(s.meta.epoch)) return;
-  if (s.meta.receive_ns != 0) add_latency("command", s_of(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
+  if (s.meta.receive_ns != 0) add_latency("command", config::to_seconds(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
   state_link("state_to_command", s.meta.state_seq, s.meta.publish_ns);
 }
 
@@ -844,7 +844,7 @@ void Monitor::state_link(const char* link, std::uint64_t state_seq, std::int64_t
   if (state_seq == kNoInput) return;
   const std::size_t slot = static_cast<std::size_t>(state_seq % kRing);
   if (state_publish_seq_[slot] == state_seq) {
-    add_latency(link, s_of(publish_ns - state_publish_ns_[slot]), publish_ns);
+    add_latency(link, config::to_seconds(publish_ns - state_publish_ns_[slot]), publish_ns);
   } else if (pending_links_.size() < kMaxPending) {
     pending_links_.push_back({link, state_seq, publish_ns});  // it came before its state
   }
@@ -907,7 +907,7 @@ void Monitor::on_plant_loop(const PlantLoopReport& r) {
   plant_loop_ = r;
   ++plant_loop_reports_;
   plant_loop_max_ = std::max(plant_loop_max_, r.max);
-  latency_window_["plant_loop"].push(s_of(wall_of(r.meta)), r.p99);
+  latency_window_["plant_loop"].push(config::to_seconds(wall_of(r.meta)), r.p99);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -990,7 +990,7 @@ nlohmann::json Monitor::report(std::int64_t wall_ns) const {
   const std::int64_t end = std::max(last_wall_ns_, wall_ns);
   json r;
   r["schema"] = "docs/monitor.md#the-report";
-  r["duration_s"] = s_of(end - start_ns_);
+  r["duration_s"] = config::to_seconds(end - start_ns_);
   r["config"] = config_.to_json();
   r["verdicts"] = {
       {"paper_band_all_held", all_held()},
@@ -1043,7 +1043,7 @@ nlohmann::json Monitor::report(std::int64_t wall_ns) const {
                    {"arrival_gap_ms", e.arrival_gap_s * 1e3},
                    {"publish_gap_ms", e.publish_gap_s < 0 ? json(nullptr) : json(e.publish_gap_s * 1e3)},
                    {"cause", e.cause == Cause::kNone ? "unresolved" : to_string(e.cause)},
-                   {"start_wall_time_s", s_of(e.start_ns)}});
+                   {"start_wall_time_s", config::to_seconds(e.start_ns)}});
   }
   r["deadline_miss_episodes"] = eps;
   json latency = json::object();
@@ -1099,7 +1099,7 @@ nlohmann::json Monitor::report(std::int64_t wall_ns) const {
   for (const auto& a : alarms_) {
     alarms.push_back({{"alarm_id", a.alarm_id}, {"kind", to_string(a.kind)}, {"cause", to_string(a.cause)},
                       {"subject", a.subject}, {"writer", a.writer}, {"value", a.value}, {"bound", a.bound},
-                      {"t_check_s", a.t_check}, {"wall_time_s", s_of(a.wall_ns)}, {"detail", a.detail}});
+                      {"t_check_s", a.t_check}, {"wall_time_s", config::to_seconds(a.wall_ns)}, {"detail", a.detail}});
     alarm_counts[to_string(a.kind)] = alarm_counts.value(to_string(a.kind), 0) + 1;
   }
   r["alarms"] = alarms;

@@ -64,7 +64,7 @@ std::int64_t PeriodicTimer::wait_next() {
     now = monotonic_ns();
   }
   if (stop_requested()) return -1;
-  const double late = static_cast<double>(now - due) * 1e-9;
+  const double late = to_seconds(now - due);
   lateness_.add(late);
   if (now - due > period_ns_) ++late_;
   return next_++;

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 
+#include "common/config/duration.h"
 #include "common/stats/latency_histogram.h"
 
 namespace skyarm::runtime {
@@ -18,13 +19,9 @@ std::int64_t monotonic_ns();
 /// CLOCK_REALTIME in ns since 1970 (header.publish_time_ns).
 std::int64_t wall_ns();
 
-/// A duration configured in seconds (a YAML double) as nanoseconds, rounded to the nearest: the
-/// one conversion from configured seconds to the clocks above.
-inline std::chrono::nanoseconds from_seconds(double seconds) {
-  return std::chrono::round<std::chrono::nanoseconds>(std::chrono::duration<double>(seconds));
-}
-/// A nanosecond interval (a difference of monotonic_ns() or of wall_ns() values) in seconds.
-inline double to_seconds(std::int64_t ns) { return std::chrono::duration<double>(std::chrono::nanoseconds(ns)).count(); }
+/// Configured seconds <-> the clocks' nanoseconds (common/config/duration.h).
+using config::from_seconds;
+using config::to_seconds;
 
 /// A periodic timer on absolute deadlines: tick i is due at start + i * period, slept to with
 /// clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME), so lateness never accumulates into drift.

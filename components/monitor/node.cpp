@@ -48,6 +48,9 @@ MonitorNodeConfig MonitorNodeConfig::load(const std::string& path) {
 
 namespace {
 
+/// The console prints at most one line per topic per interval (docs/monitor.md).
+constexpr std::chrono::nanoseconds kConsoleLineInterval = std::chrono::seconds(1);
+
 /// A reader whose listener copies every sample (with its wall-clock arrival time) and every
 /// deadline-miss count into a queue for the loop: post, don't work, on Fast DDS's thread.
 template <class T>
@@ -369,7 +372,7 @@ struct MonitorNode::Impl {
   void flush_console(std::int64_t now, bool all) {
     for (auto& [topic, c] : console) {
       if (c.alarms + c.cleared == 0) continue;
-      if (all || now - c.last_line_ns >= 1'000'000'000) console_line(topic, c, now);
+      if (all || now - c.last_line_ns >= kConsoleLineInterval.count()) console_line(topic, c, now);
     }
   }
 
@@ -387,7 +390,7 @@ struct MonitorNode::Impl {
         ConsoleTopic& c = console[a.subject];
         (a.kind == monitor::AlarmKind::kCleared ? c.cleared : c.alarms) += 1;
         c.latest = std::string(monitor::to_string(a.kind)) + " #" + std::to_string(a.alarm_id) + ": " + a.detail;
-        if (now - c.last_line_ns >= 1'000'000'000) console_line(a.subject, c, now);
+        if (now - c.last_line_ns >= kConsoleLineInterval.count()) console_line(a.subject, c, now);
       }
       auto& h = alarm_msg.header();
       h.seq(published + publish_failed);

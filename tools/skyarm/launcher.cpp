@@ -31,6 +31,9 @@
 #include <string>
 #include <vector>
 
+#include "common/config/duration.h"
+#include "common/runtime/clock.h"
+
 extern char** environ;
 
 namespace skyarm::tools {
@@ -39,11 +42,7 @@ namespace {
 constexpr std::size_t kMaxLineBytes = 16 * 1024;
 constexpr double kDrainAfterExitS = 2.0;  // pipes held open by strays after every child is gone
 
-double monotonic_s() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+double monotonic_s() { return config::to_seconds(runtime::monotonic_ns()); }
 
 /// write() all of `data`, retrying on EINTR; output errors (closed terminal, EPIPE) are
 /// dropped: the launch goes on supervising even when nobody reads its output.

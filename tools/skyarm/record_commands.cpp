@@ -54,6 +54,7 @@
 #include <vector>
 
 #include "common/config/config_error.h"
+#include "common/config/duration.h"
 #include "common/config/scenario_loader.h"
 #include "common/control/controllers.h"
 #include "common/convert/convert.h"
@@ -230,7 +231,7 @@ int play(const PlayOptions& o) {
       std::optional<mcap::Message> m = reader->next();
       if (!m) break;
       if (!t_first) t_first = m->log_time;
-      const double t_rec = static_cast<double>(m->log_time - std::min(m->log_time, *t_first)) * 1e-9;
+      const double t_rec = config::to_seconds(static_cast<std::int64_t>(m->log_time - std::min(m->log_time, *t_first)));
       if (t_rec < o.start) continue;
       if (o.duration > 0.0 && t_rec - o.start > o.duration) break;
       auto it = writers.find(m->channel_id);
