@@ -361,6 +361,10 @@ class Reader {
   /// Runs on the Fast DDS thread that delivered a sample, after it is latched: the event-driven
   /// hot path (the observer and the controller compute and publish there).
   using DataHook = std::function<void()>;
+  /// Runs on the listener thread for every sample taken (kLatest), before it is latched, with its
+  /// arrival time: for a topic several writers share, where the newest sample alone would lose
+  /// the others (the controllers' peer statuses). Must be quick; no lock of this Reader is held.
+  using SampleHook = std::function<void(const T& sample, std::int64_t receive_ns)>;
 
   /// `profile` empty = Topic<T>::reader_profile(mode). `waker` is notified on match/liveliness
   /// changes and, unless `on_data` is set, on every sample; it may be shared by several readers.
@@ -368,11 +372,12 @@ class Reader {
   /// the listener thread, with no lock of this Reader held: it may take_newer() and write to
   /// other writers, and must be quick (it delays the next delivery on that thread).
   Reader(Participant& participant, ClockMode mode, Waker* waker, ReaderMode reader_mode,
-         std::string profile = {}, DataHook on_data = {})
+         std::string profile = {}, DataHook on_data = {}, SampleHook on_sample = {})
       : participant_(participant),
         profile_(profile.empty() ? Topic<T>::reader_profile(mode) : std::move(profile)),
         mode_(reader_mode),
         on_data_(std::move(on_data)),
+        on_sample_(std::move(on_sample)),
         listener_(this, waker) {
     // Before the reader exists: its listener reads it from the first sample on.
     arrival_deadline_ns_ = detail::arrival_deadline_ns(participant_, participant_.reader_qos(profile_),
@@ -451,6 +456,7 @@ class Reader {
           if (!info.valid_data) continue;
           ++taken;
           const std::int64_t now = monotonic_ns();
+          if (owner_->on_sample_) owner_->on_sample_(owner_->scratch_listener_, now);
           std::lock_guard<std::mutex> lock(owner_->latch_mutex_);
           std::swap(owner_->latch_.sample, owner_->scratch_listener_);
           owner_->latch_.receive_ns = now;
@@ -505,6 +511,7 @@ class Reader {
   std::string profile_;
   ReaderMode mode_;
   DataHook on_data_;
+  SampleHook on_sample_;
   ReaderCounters counters_;
   mutable std::mutex latch_mutex_;
   Received<T> latch_;

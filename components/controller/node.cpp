@@ -3,6 +3,8 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <string>
+#include <string_view>
 
 #include <spdlog/spdlog.h>
 
@@ -79,6 +81,17 @@ struct ControllerNode::Impl {
   // loop and after it ends.
   std::mutex step_mutex;
   bool live = false;
+  // Every peer's newest status, as the peer reader's listener took them (peer_hook): several
+  // controllers share the status topic, and the reader's latch keeps only the newest sample of
+  // any of them, which is most often this controller's own. Declared before the reader.
+  struct PeerSeen {
+    std::string law;
+    int strength = 0;
+    std::int64_t receive_ns = 0;
+    bool fresh = false;  // not yet given to the policy
+  };
+  std::mutex peer_mutex;
+  std::map<std::string, PeerSeen, std::less<>> peer_inbox;
   runtime::Participant participant;
   runtime::ConfigAnnouncement config_announcement;  // first: see config_consensus.h
   Reader<msg::PlantState> state_reader;
@@ -93,9 +106,8 @@ struct ControllerNode::Impl {
   Received<msg::PlantState> state_rx;
   Received<msg::DisturbanceEstimate> estimate_rx;
   Received<msg::Reference> reference_rx;
-  Received<msg::ControllerStatus> peer_rx;
   Received<msg::SimControl> control_rx;
-  std::uint64_t state_seen = 0, estimate_seen = 0, reference_seen = 0, peer_seen = 0, control_seen = 0;
+  std::uint64_t state_seen = 0, estimate_seen = 0, reference_seen = 0, control_seen = 0;
   bool have_state = false, have_estimate = false, have_reference = false;
 
   convert::PlantStateData state;
@@ -131,7 +143,7 @@ struct ControllerNode::Impl {
         state_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         estimate_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         reference_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
-        peer_reader(participant, mode, &waker, ReaderMode::kLatest),
+        peer_reader(participant, mode, &waker, ReaderMode::kLatest, {}, {}, peer_hook()),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         switch_reader(participant, mode, &waker, ReaderMode::kQueue),
         command_writer(participant, mode, {}, c.strength, &waker),
@@ -222,10 +234,26 @@ struct ControllerNode::Impl {
         reject("reference", error);
       }
     }
-    while (peer_reader.take_newer(&peer_rx, &peer_seen)) {
-      policy.on_peer(peer_rx.sample.controller_id().to_string(), peer_rx.sample.law().to_string(),
-                     peer_rx.sample.strength(), supervision::Duration(peer_rx.receive_ns));
+    std::lock_guard<std::mutex> lock(peer_mutex);
+    for (auto& [id, p] : peer_inbox) {
+      if (!p.fresh) continue;
+      p.fresh = false;
+      policy.on_peer(id, p.law, p.strength, supervision::Duration(p.receive_ns));
     }
+  }
+
+  /// Listener thread: notes a peer status in peer_inbox (allocates only for a new controller).
+  Reader<msg::ControllerStatus>::SampleHook peer_hook() {
+    return [this](const msg::ControllerStatus& status, std::int64_t receive_ns) {
+      const std::string_view id(status.controller_id().c_str());
+      std::lock_guard<std::mutex> lock(peer_mutex);
+      auto it = peer_inbox.find(id);
+      if (it == peer_inbox.end()) it = peer_inbox.emplace(std::string(id), PeerSeen{}).first;
+      it->second.law.assign(status.law().c_str());
+      it->second.strength = status.strength();
+      it->second.receive_ns = std::max(it->second.receive_ns, receive_ns);
+      it->second.fresh = true;
+    };
   }
 
   /// No controller with a higher strength published a status within peer_timeout (+ `extra_ns`).

@@ -373,6 +373,18 @@ const OwnerChange* find_change(const PlantSummary& s, const std::string& from, c
   return nullptr;
 }
 
+/// The failover after a SIGKILL of `from`: its last hand-over to `to` (a killed owner never
+/// writes again). Changes before it are the brief deadline hand-backs of a loaded host, which
+/// happen before the kill too and which expect_owner_after() would count against the new owner.
+const OwnerChange* last_change(const PlantSummary& s, const std::string& from, const std::string& to,
+                               double t_min) {
+  const OwnerChange* last = nullptr;
+  for (const auto& c : s.changes) {
+    if (c.from == from && c.to == to && c.t >= t_min) last = &c;
+  }
+  return last;
+}
+
 TEST(HotSwap, SwitchFtsmcToPtAftsmcMidRunAppliesOnlyTheNewOwnerAndKeepsThePromise) {
   const ControllerSpec ftsmc{"ftsmc", 30, {}, ""}, pt{"pt-aftsmc", 10, {}, ""};
   Loop loop({ftsmc, pt}, 16.0);
@@ -441,7 +453,7 @@ TEST(HotSwap, SigkillOfTheActiveControllerFailsOverWithinTheDeadlineAndARestartA
     EXPECT_EQ(p.status, p.name == "ftsmc" ? 128 + SIGKILL : 0) << p.name << "\n" << loop.report();
   }
   const PlantSummary plant = parse_plant(loop.log_text("plant"));
-  const OwnerChange* c = find_change(plant, ftsmc.id(), pt.id(), t_kill - 0.1);
+  const OwnerChange* c = last_change(plant, ftsmc.id(), pt.id(), t_kill - 0.1);
   ASSERT_NE(c, nullptr) << loop.log_text("plant");
   EXPECT_FALSE(c->requested);
   // Another law: the standby waits for the confirmation time, then the plant blends.
@@ -517,11 +529,9 @@ TEST(HotSwap, SigstoppedOwnerLosesTheStreamAndNeverTakesItBackWithStaleState) {
   EXPECT_NE(log.find("stale owner: strength 30 -> 19"), std::string::npos) << log;
 }
 
-// Disabled: failed 1 of 3 runs at load average ~8 (a change from pt-b to FTSMC timed below the
-// confirmation time, cause not yet found: FTSMC's peer reader keeps only the newest status of
-// any peer, so its view of who outranks it can be incomplete). Run it with
-// --gtest_also_run_disabled_tests; docs/failover.md "Known limits".
-TEST(HotSwap, DISABLED_SigkillOfTheOwnerHandsTheStreamToItsSameLawHotStandbyAtTheDeadlineNotToAnotherLaw) {
+// The policy's view of its peers must be every controller's newest status, not the newest of
+// any (docs/failover.md "Every peer's status, not the newest of any").
+TEST(HotSwap, SigkillOfTheOwnerHandsTheStreamToItsSameLawHotStandbyAtTheDeadlineNotToAnotherLaw) {
   // pt-a owns; pt-b (same law) is its hot standby; FTSMC (another law) sits between them by
   // strength and must not take over while pt-b is live.
   const ControllerSpec pt_a{"pt-aftsmc", 30, kNoSharedMemory, "pt-a"}, ftsmc{"ftsmc", 20, {}, ""},
@@ -537,7 +547,7 @@ TEST(HotSwap, DISABLED_SigkillOfTheOwnerHandsTheStreamToItsSameLawHotStandbyAtTh
     EXPECT_EQ(p.status, p.name == "pt-a" ? 128 + SIGKILL : 0) << p.name << "\n" << loop.report();
   }
   const PlantSummary plant = parse_plant(loop.log_text("plant"));
-  const OwnerChange* c = find_change(plant, pt_a.id(), pt_b.id(), t_kill - 0.1);
+  const OwnerChange* c = last_change(plant, pt_a.id(), pt_b.id(), t_kill - 0.1);
   ASSERT_NE(c, nullptr) << loop.log_text("plant");
   const double bound_ms = (kDeadline + kPeriod + kSchedulingMargin) * 1e3;
   std::cout << "SIGKILL of pt-a at t ~ " << t_kill << " s: pt-b took over at t = " << c->t << " s, time "

@@ -3,6 +3,10 @@
 
 #include <cmath>
 #include <limits>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -117,6 +121,50 @@ TEST(ConfigCheck, ReadingAgainGetsEveryConfigurationAnewAndKeepsTheVerdicts) {
   ASSERT_NE(check.find("controller/x"), nullptr);
   EXPECT_FALSE(check.find("controller/x")->matches);
   EXPECT_EQ(check.progress(), "2 sample(s) from 2 matched writer(s); heard from 'plant', 'controller/x'");
+}
+
+// Two writers share a topic (the controllers' statuses): the reader's latch keeps only the
+// newest sample, most often the one written last, while the per-sample hook sees every writer's.
+TEST(ReaderSampleHook, SeesEveryWritersSamplesWhereTheLatchKeepsOnlyTheNewest) {
+  const int domain = testing::unique_domain();
+  runtime::Participant p(testing::test_participant(domain, "controller/own"));
+  runtime::Participant q(testing::test_participant(domain, "controller/peer"));
+  runtime::Waker waker;
+  std::mutex m;
+  std::map<std::string, int> hooked;
+  runtime::Reader<msg::ControllerStatus> reader(
+      p, runtime::ClockMode::kRealtime, &waker, runtime::ReaderMode::kLatest, {}, {},
+      [&](const msg::ControllerStatus& s, std::int64_t receive_ns) {
+        EXPECT_GT(receive_ns, 0);
+        std::lock_guard<std::mutex> lock(m);
+        ++hooked[s.controller_id().to_string()];
+      });
+  runtime::Writer<msg::ControllerStatus> own(p, runtime::ClockMode::kRealtime);
+  runtime::Writer<msg::ControllerStatus> peer(q, runtime::ClockMode::kRealtime);
+  runtime::StartupWait wait(p);
+  wait.require_writer_for(reader, "both controllers", 2);
+  wait.require_readers_of(peer, "the reader");
+  ASSERT_TRUE(wait.wait(10.0, waker));
+  msg::ControllerStatus a, b;
+  a.controller_id("controller/own");
+  b.controller_id("controller/peer");
+  constexpr int kRounds = 200;
+  int latched_peer = 0;
+  runtime::Received<msg::ControllerStatus> rx;
+  std::uint64_t seen = 0;
+  for (int i = 0; i < kRounds; ++i) {
+    peer.write(b);
+    std::this_thread::sleep_for(std::chrono::microseconds(300));
+    own.write(a);
+    std::this_thread::sleep_for(std::chrono::microseconds(700));
+    if (reader.take_newer(&rx, &seen) && rx.sample.controller_id().to_string() == "controller/peer") ++latched_peer;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::lock_guard<std::mutex> lock(m);
+  std::cout << "hook: own " << hooked["controller/own"] << ", peer " << hooked["controller/peer"]
+            << "; the latch showed the peer " << latched_peer << " times in " << kRounds << " rounds\n";
+  EXPECT_EQ(hooked["controller/own"], kRounds);  // intraprocess: synchronous, never lost
+  EXPECT_GE(hooked["controller/peer"], kRounds * 9 / 10);  // best-effort across participants
 }
 
 TEST(Convert, WrongSizeAndNonFiniteEntriesAreRejectedWithTheFieldName) {
