@@ -131,7 +131,7 @@ def main():
     ap.add_argument("--duration", type=float, default=3.5, help="plant duration, s of sim time")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench/results/failover"))
     ap.add_argument("--blend-time", type=float, default=None,
-                    help="s, the plant's hotswap.blend_time (default: deploy/config/plant.yaml's)")
+                    help="s, the plant's hotswap.blend_time (default: the plant's own, as in deploy/config/plant.yaml)")
     ap.add_argument("--keep-logs", default="", help="copy each run's process logs to DIR/<case>-<run>/")
     a = ap.parse_args()
     cases = [c for c in a.cases.split(",") if c]

@@ -76,7 +76,7 @@
 /// Blend (realtime; common/supervision/command_blend.h, docs/failover.md): at every owner change
 /// the plant does not step to the new owner's command; it applies the new owner's command plus
 /// the difference (last applied - new owner's first), decaying linearly to zero over
-/// hotswap.blend_time (20 ms; 0 turns it off). So no applied step exceeds the new owner's own
+/// hotswap.blend_time (40 ms; 0 turns it off). So no applied step exceeds the new owner's own
 /// step change + (h / blend_time) x the unblended jump. The same blend follows the safe action.
 /// Owner changes in the loop's first blend_time are not blended (start-up settles on the
 /// strongest controller; the first command was whichever arrived first).
@@ -128,7 +128,7 @@ struct PlantConfig {
   double republish_after = 0.25;  ///< lockstep.republish_after, s of wall time (< command_timeout)
   std::string source_id = "plant";
   double request_window = 5.0;    ///< hotswap.request_window, s: a SwitchRequest explains an owner change this long
-  double blend_time = 0.02;       ///< hotswap.blend_time, s (>= 0; 0: off): bumpless transfer at owner changes
+  double blend_time = 0.04;       ///< hotswap.blend_time, s (>= 0; 0: off): bumpless transfer at owner changes
   /// plant.config_mismatch: "refuse" (default): a process whose configuration differs from the
   /// plant's stops the start (exit 2) and a controller's commands are rejected if it appears
   /// later; "warn": logged at error level only (the monitor alarms either way).

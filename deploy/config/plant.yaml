@@ -17,4 +17,4 @@ lockstep:
   republish_after: 0.25      # s without that command -> state k is sent again (a reader missed it); < command_timeout
 hotswap:
   request_window: 5          # s: an owner change to the controller a SwitchRequest named within this time is timed from the request
-  blend_time: 0.02           # s: at an owner change the plant moves from the last applied command to the new owner's over this time (0 = off; docs/failover.md)
+  blend_time: 0.04           # s: at an owner change the plant moves from the last applied command to the new owner's over this time (0 = off; docs/failover.md)

@@ -4,7 +4,7 @@
 # PT-AFTSMC (10) run in shadow mode (computing and adapting on the same inputs). They run other
 # laws than the owner, so they withhold their commands until the owner has been silent for
 # realtime.takeover_confirm (20 ms) or a switch makes one the strongest; the plant blends every
-# owner change over hotswap.blend_time (20 ms). docs/failover.md. While it runs:
+# owner change over hotswap.blend_time (40 ms). docs/failover.md. While it runs:
 #
 #   build/bin/skyarm launch deploy/launch/hotswap.yaml --out out/hotswap [--domain N]
 #   build/bin/skyarm switch controller/pt-aftsmc [--domain N]    # bumpless switch, measured

@@ -18,7 +18,7 @@
 /// Failover policy (docs/failover.md): a hot standby of the owner's law takes over at the
 /// command DEADLINE; a controller of another law only after the owner stayed silent for the
 /// controller's realtime.takeover_confirm (20 ms), or on `skyarm switch`; the plant blends every
-/// owner change over hotswap.blend_time (20 ms).
+/// owner change over hotswap.blend_time (40 ms).
 ///
 /// Timing bounds. The nominal bounds: failover within the command DEADLINE (5 ms) plus one
 /// period (1 ms) for the same law, the confirmation time (20 ms) plus one period for another
