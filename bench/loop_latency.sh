@@ -187,7 +187,7 @@ def summary_figures(summary):
     m = re.search(r"command \(reader\) (\d+)", summary)
     if m:
         f["command_misses"] = int(m.group(1))
-    m = re.search(r"scheduling ([^;]*)$", summary)
+    m = re.search(r"; scheduling ([^;]*)", summary)
     f["scheduling"] = m.group(1).strip() if m else "?"
     return f
 
