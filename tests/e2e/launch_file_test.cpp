@@ -67,6 +67,15 @@ processes:
   EXPECT_EQ(overridden.processes[0].stop_grace_s, 30.0);
 }
 
+// An empty section means none, as in every configuration file (config::YamlReader::section).
+TEST(LoadLaunchFile, EmptyVarsAndEnvSectionsMeanNone) {
+  test::TempDir dir;
+  const std::string file = dir.file("l.yaml", "vars:\nprocesses:\n  - name: p\n    executable: sh\n    env:\n");
+  const LaunchSpec spec = load_launch_file(file, {});
+  ASSERT_EQ(spec.processes.size(), 1u);
+  EXPECT_TRUE(spec.processes[0].env.empty());
+}
+
 TEST(LoadLaunchFile, BareExecutableResolvesInBinBeforePath) {
   test::TempDir dir;
   const std::string tool = dir.file("sh", "#!/bin/sh\n");

@@ -252,7 +252,7 @@ LaunchSpec load_launch_file(const std::string& path, const LaunchVariables& comm
     for (const config::YamlValue& arg : p.list("args", 0, "arguments")) {
       process.args.push_back(substitute_variables(arg.string(), vars, path, arg.key()));
     }
-    if (p.has("env") && !p.raw("env").IsMap()) {
+    if (p.has("env") && !p.raw("env").IsMap() && !p.raw("env").IsNull()) {
       p.fail("env", "expected a map NAME: value, got " + node_kind(p.raw("env")));
     }
     YamlReader env = p.section("env");
