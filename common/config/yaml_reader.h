@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// Strict YAML reading for every configuration file SkyArm reads (scenarios, component configs, the
-/// monitor's config, launch files, verify configs): every key must be known, every value typed and checked, and
-/// every problem throws config::ConfigError(file, key, problem) (exit code 2).
+/// Strict YAML reading for every configuration file SkyArm reads (scenarios, component configs,
+/// the monitor's config, launch files, verify configs): every key must be known, every value
+/// typed and checked, and every problem throws config::ConfigError(file, key, problem) (exit
+/// code 2).
 ///
 ///     YamlReader r(path);                 // throws ConfigError if unreadable / not a map
 ///     auto plant = r.section("plant");    // optional section (absent = defaults)
@@ -81,8 +82,8 @@ class YamlReader {
   /// that many entries. `what` names the entries in messages ("coordinates (x y z ...)").
   std::vector<YamlValue> list(const std::string& key, std::size_t size = 0, const std::string& what = "entries");
 
-  /// The node of `key` as it is (undefined when absent), for structures the accessors above do
-  /// not cover (a map of free names, a list of maps); `key` counts as consumed.
+  /// The node of `key` as it is (undefined when absent), for what the accessors do not decide
+  /// (a value that may be a word or a list: `actuator_limit: none`); `key` counts as consumed.
   YAML::Node raw(const std::string& key);
 
   bool has(const std::string& key) const;
