@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <utility>
 
+#include "common/config/duration.h"
+
 namespace skyarm::supervision {
 namespace {
 
-double seconds(Handover::Duration d) { return std::chrono::duration<double>(d).count(); }
+double seconds(Handover::Duration d) { return config::to_seconds(d.count()); }
 
 }  // namespace
 
