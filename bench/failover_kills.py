@@ -71,7 +71,7 @@ def one_run(case, domain, kill_at, duration, tmp, blend_time):
 
     plant_cfg = os.path.join(tmp, "plant.yaml")
     with open(plant_cfg, "w") as f:
-        f.write("plant:\n  min_state_readers: 4\n")
+        f.write("plant:\n  min_state_readers: 3\n")
         if blend_time is not None:
             f.write(f"hotswap:\n  blend_time: {blend_time}\n")
     try:

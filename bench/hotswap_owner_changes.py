@@ -43,7 +43,7 @@ def main():
                                            start_new_session=True)
         plant_cfg = os.path.join(tmp, "plant.yaml")
         with open(plant_cfg, "w") as f:
-            f.write(f"plant:\n  min_state_readers: {2 + len(CONTROLLERS)}\n")
+            f.write(f"plant:\n  min_state_readers: {1 + len(CONTROLLERS)}\n")
         try:
             start("observer", common_args("observer", a.domain))
             start("reference", common_args("reference", a.domain))

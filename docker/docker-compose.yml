@@ -250,7 +250,7 @@ services:
               --participant-profile, skyarm_participant_udp,
               --config, /opt/skyarm/deploy/config/plant.yaml, --startup-timeout, "60",
               --duration, "${SKYARM_DURATION:-20}",
-              --min-state-readers, "${SKYARM_MIN_STATE_READERS:-5}",
+              --min-state-readers, "${SKYARM_MIN_STATE_READERS:-4}",
               --min-truth-readers, "${SKYARM_MIN_TRUTH_READERS:-1}"]
     depends_on: [router, logger, reference, observer, controller, controller-standby]
     networks:

@@ -70,12 +70,12 @@ compose=(docker-compose -f "$root/docker/docker-compose.yml" -p "$project")
 # cgroup v1 with realtime group scheduling: the loop's containers need their realtime shares.
 [ -e /sys/fs/cgroup/cpu/cpu.rt_runtime_us ] && compose+=(-f "$root/docker/docker-compose.rt.yml")
 export SKYARM_NETEM="$netem" SKYARM_TC_NETEM="$tc_netem"
-# The plant's first step waits for every reader of the state (observer, reference, both
-# controllers, logger, and the monitor) and of the truth (logger, monitor).
-export SKYARM_MIN_STATE_READERS=5 SKYARM_MIN_TRUTH_READERS=1
+# The plant's first step waits for every reader of the state (observer, both controllers,
+# logger, and the monitor) and of the truth (logger, monitor).
+export SKYARM_MIN_STATE_READERS=4 SKYARM_MIN_TRUTH_READERS=1
 if [ "$monitor" = 1 ]; then
   compose+=(--profile monitor)
-  SKYARM_MIN_STATE_READERS=6 SKYARM_MIN_TRUTH_READERS=2
+  SKYARM_MIN_STATE_READERS=5 SKYARM_MIN_TRUTH_READERS=2
 fi
 export SKYARM_IMAGE SKYARM_DOMAIN="$domain"
 [ -n "$duration" ] && export SKYARM_DURATION="$duration"

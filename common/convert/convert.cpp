@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <utility>
 
 namespace skyarm::convert {
 
@@ -94,17 +95,56 @@ bool from_msg(const msg::PlantState& m, PlantStateData* d, std::string* error) {
   return from_msg(m.u_applied(), "PlantState.u_applied", &d->u_applied, error);
 }
 
-void to_msg(const ReferenceData& d, msg::Reference* m) {
-  to_msg(d.eta_d, &m->eta_d());
-  to_msg(d.eta_dot_d, &m->eta_dot_d());
-  to_msg(d.eta_ddot_d, &m->eta_ddot_d());
+void to_msg(double t_start, const sim::Signal& signal, msg::ReferenceSegment* m) {
+  m->t_start(t_start);
+  to_msg(signal.constant_part(), &m->constant());
+  m->terms().clear();
+  for (int i = 0; i < dynamics::kDof; ++i) {
+    for (const sim::SignalTerm& t : signal.terms()[static_cast<std::size_t>(i)]) {
+      msg::ReferenceTerm term;
+      term.coordinate(static_cast<std::uint16_t>(i));
+      term.amplitude(t.amplitude);
+      term.omega(t.omega);
+      term.phase(t.phase);
+      term.decay(t.decay);
+      m->terms().push_back(term);
+    }
+  }
 }
 
-bool from_msg(const msg::Reference& m, ReferenceData* d, std::string* error) {
-  return check_header(m.header(), "Reference", error) &&
-         from_msg(m.eta_d(), "Reference.eta_d", &d->eta_d, error) &&
-         from_msg(m.eta_dot_d(), "Reference.eta_dot_d", &d->eta_dot_d, error) &&
-         from_msg(m.eta_ddot_d(), "Reference.eta_ddot_d", &d->eta_ddot_d, error);
+bool from_msg(const msg::ReferenceSegment& m, sim::ReferenceSegment* d, std::string* error) {
+  if (!check_header(m.header(), "ReferenceSegment", error)) return false;
+  if (!(std::isfinite(m.t_start()) && m.t_start() >= 0.0)) {
+    *error = "ReferenceSegment.t_start is " + describe(m.t_start()) + ", expected a finite time >= 0";
+    return false;
+  }
+  VectorN constant;
+  if (!from_msg(m.constant(), "ReferenceSegment.constant", &constant, error)) return false;
+  sim::Signal::Terms terms;
+  for (std::size_t j = 0; j < m.terms().size(); ++j) {
+    const msg::ReferenceTerm& t = m.terms()[j];
+    const std::string at = "ReferenceSegment.terms[" + std::to_string(j) + "]";
+    if (t.coordinate() >= dynamics::kDof) {
+      *error = at + ".coordinate is " + std::to_string(t.coordinate()) + ", expected < " + std::to_string(dynamics::kDof);
+      return false;
+    }
+    for (const auto& [name, v] : {std::pair{"amplitude", t.amplitude()}, std::pair{"omega", t.omega()},
+                                  std::pair{"phase", t.phase()}, std::pair{"decay", t.decay()}}) {
+      if (!std::isfinite(v)) {
+        *error = at + "." + name + " is not finite (" + describe(v) + ")";
+        return false;
+      }
+    }
+    if (t.decay() < 0.0) {
+      *error = at + ".decay is " + describe(t.decay()) + ", expected >= 0 (a bounded reference)";
+      return false;
+    }
+    terms[t.coordinate()].push_back({t.amplitude(), t.omega(), t.phase(), t.decay()});
+  }
+  d->t_start = m.t_start();
+  d->signal = sim::Signal(constant, std::move(terms));
+  d->seq = m.header().seq();
+  return true;
 }
 
 void to_msg(const EstimateData& d, msg::DisturbanceEstimate* m) {
@@ -132,7 +172,7 @@ bool from_msg(const msg::PlantTruth& m, VectorN* delta, std::string* error) {
          from_msg(m.delta(), "PlantTruth.delta", delta, error);
 }
 
-control::ControlInputs control_inputs(const PlantStateData& state, const ReferenceData& reference,
+control::ControlInputs control_inputs(const PlantStateData& state, const sim::ReferencePoint& reference,
                                       const EstimateData& estimate) {
   control::ControlInputs in;
   in.eta = state.eta;

@@ -17,6 +17,7 @@
 
 #include "common/control/controllers.h"
 #include "common/dynamics/types.h"
+#include "common/sim/reference_track.h"
 #include "idl/skyarm.h"
 
 namespace skyarm::convert {
@@ -70,13 +71,12 @@ struct PlantStateData {
 void to_msg(const PlantStateData& d, msg::PlantState* m);
 [[nodiscard]] bool from_msg(const msg::PlantState& m, PlantStateData* d, std::string* error);
 
-struct ReferenceData {
-  VectorN eta_d = VectorN::Zero();
-  VectorN eta_dot_d = VectorN::Zero();
-  VectorN eta_ddot_d = VectorN::Zero();
-};
-void to_msg(const ReferenceData& d, msg::Reference* m);
-[[nodiscard]] bool from_msg(const msg::Reference& m, ReferenceData* d, std::string* error);
+/// A trajectory segment: t_start and the closed form (constant and terms, coordinate by
+/// coordinate in term order). Decoding also checks what sim::Signal requires (every number
+/// finite, decay >= 0, t_start >= 0, coordinate < kDof, constant of kDof entries) and allocates
+/// (a segment arrives when the plan changes, not every period).
+void to_msg(double t_start, const sim::Signal& signal, msg::ReferenceSegment* m);
+[[nodiscard]] bool from_msg(const msg::ReferenceSegment& m, sim::ReferenceSegment* d, std::string* error);
 
 struct EstimateData {
   VectorN delta_hat = VectorN::Zero();
@@ -93,7 +93,7 @@ void to_msg(const VectorN& delta, msg::PlantTruth* m);
 [[nodiscard]] bool from_msg(const msg::PlantTruth& m, VectorN* delta, std::string* error);
 
 /// The controller's inputs assembled from the three decoded samples (docs/algorithm.md §6 step 3).
-control::ControlInputs control_inputs(const PlantStateData& state, const ReferenceData& reference,
+control::ControlInputs control_inputs(const PlantStateData& state, const sim::ReferencePoint& reference,
                                       const EstimateData& estimate);
 
 }  // namespace skyarm::convert

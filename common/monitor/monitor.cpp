@@ -11,10 +11,9 @@ namespace skyarm::monitor {
 
 namespace {
 
-constexpr const char* kPeriodicTopics[] = {kStateTopic, kTruthTopic, kEstimateTopic, kReferenceTopic,
-                                           kCommandTopic};
+constexpr const char* kPeriodicTopics[] = {kStateTopic, kTruthTopic, kEstimateTopic, kCommandTopic};
 /// Links always present in the report (count 0 when nothing was measured).
-constexpr const char* kReportLinks[] = {"state",     "truth",            "estimate",          "command",   "reference",
+constexpr const char* kReportLinks[] = {"state",     "truth",            "estimate",          "command",
                                         "state_to_command", "state_to_estimate", "loop", "plant_loop"};
 /// The links whose latency is cause evidence: measured in the senders' own times, so the same
 /// for every receiver (the others are this receiver's arrival latency).
@@ -116,12 +115,11 @@ void MonitorConfig::validate() const {
   need(start_timeout_s > 0, "start_timeout_s", start_timeout_s, "must be > 0");
   need(deadline_period_s > 0, "deadline_period_s", deadline_period_s, "must be > 0");
   need(clear_after_s >= 0, "clear_after_s", clear_after_s, "must be >= 0");
-  need(max_reference_gap_s > 0, "max_reference_gap_s", max_reference_gap_s, "must be > 0");
   need(max_rate_dt_s > 0, "max_rate_dt_s", max_rate_dt_s, "must be > 0");
   for (const auto& t : required_topics) {
-    if (!is_periodic(t)) {
+    if (!is_periodic(t) && t != kReferenceTopic) {
       throw std::invalid_argument("monitor config: required_topics: '" + t +
-                                  "' is not a periodic topic (state, truth, estimate, reference, command)");
+                                  "' is not a loop topic (state, truth, estimate, reference, command)");
     }
   }
 }
@@ -387,7 +385,6 @@ bool Monitor::accept_epoch(std::uint32_t epoch) {
     newest_truth_seq_ = 0;
     unmatched_estimates_ += pending_estimates_.size();
     pending_estimates_.clear();
-    references_.clear();
     rate_window_.clear();
     saturation_window_.clear();
     last_state_.reset();
@@ -441,7 +438,7 @@ void Monitor::close(Open& open, bool superseded) {
     std::string cause_why;
     p.cause = attribute(latest_sim_time_, newest_publish_ns_, 0.0, &cause_why);
     why = (p.kind == "observer" ? std::string("no matched estimate after the deadline")
-                                : std::string("no state with a reference within max_reference_gap_s after the deadline")) +
+                                : std::string("no state with a reference segment in force after the deadline")) +
           " (run until t = " + fmt("%.3f", latest_sim_time_) + " s); " + cause_why;
     Alarm a;
     a.kind = AlarmKind::kPromiseBroken;
@@ -722,29 +719,16 @@ void Monitor::on_state(const StateSample& s) {
     }
   }
   if (!controller_.index || !promises_[*controller_.index].applicable) return;
-  // Nearest reference sample by sim time, carried to t by its derivatives.
-  const ReferenceSample* best = nullptr;
-  double best_gap = config_.max_reference_gap_s;
-  for (auto it = references_.rbegin(); it != references_.rend(); ++it) {
-    const double gap = std::abs(it->meta.sim_time - s.meta.sim_time);
-    if (gap <= best_gap) {
-      best_gap = gap;
-      best = &*it;
-    } else if (it->meta.sim_time < s.meta.sim_time - config_.max_reference_gap_s) {
-      break;
-    }
-  }
-  if (!best || best->eta_d.size() != s.eta.size() || s.eta.empty()) {
+  // eta_d at the state's own sim time, from the segment in force then.
+  const sim::ReferenceSegment* segment = references_.at(s.meta.sim_time);
+  if (!segment || s.eta.size() != static_cast<std::size_t>(sim::kDof)) {
     ++unmatched_states_;
     return;
   }
-  const double dt = s.meta.sim_time - best->meta.sim_time;
+  const sim::VectorN eta_d = segment->signal.value(s.meta.sim_time);
   double worst = 0.0;  // max_i |w_i|, as the recorder's summary (non-finite: kNonFinite)
   for (std::size_t i = 0; i < s.eta.size(); ++i) {
-    double d = best->eta_d[i];
-    if (best->eta_dot_d.size() == s.eta.size()) d += best->eta_dot_d[i] * dt;
-    if (best->eta_ddot_d.size() == s.eta.size()) d += 0.5 * best->eta_ddot_d[i] * dt * dt;
-    const double w = std::abs(s.eta[i] - d);
+    const double w = std::abs(s.eta[i] - eta_d[static_cast<int>(i)]);
     worst = std::isfinite(w) ? std::max(worst, w) : std::numeric_limits<double>::infinity();
   }
   check(controller_, s.meta.sim_time, worst, s.meta.publish_ns, config_.tracking_persistence_s);
@@ -824,12 +808,8 @@ void Monitor::on_estimate(const EstimateSample& s) {
 void Monitor::on_reference(const ReferenceSample& s) {
   const SettleAfter settle_after{this};
   sample_seen(kReferenceTopic, s.meta);
-  if (!accept_epoch(s.meta.epoch)) return;
-  if (s.meta.receive_ns != 0) add_latency("reference", config::to_seconds(s.meta.receive_ns - s.meta.publish_ns), s.meta.publish_ns);
-  if (!references_.empty() && s.meta.sim_time < references_.back().meta.sim_time) return;  // out of order
-  references_.push_back(s);
-  while (!references_.empty() && references_.front().meta.sim_time < s.meta.sim_time - kReferenceKeep_s)
-    references_.pop_front();
+  // No epoch check: a segment is in sim time, and every epoch's sim time starts at 0.
+  references_.add(s.segment);
 }
 
 void Monitor::on_command(const CommandSample& s) {

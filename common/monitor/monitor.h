@@ -21,8 +21,8 @@
 ///     matched BY SEQUENCE (estimate.state_seq == truth.seq). With no truth in the epoch (a real
 ///     aircraft), ||S|| is checked instead (source "S").
 ///   PT-AFTSMC (Theorem 3): max_i |eta_i - eta_d,i(t)| after t0 + Tc2 + Tc3 of the ACTIVE
-///     controller; eta_d(t) from the reference sample nearest in sim time (within
-///     max_reference_gap_s), carried to t by its derivatives.
+///     controller; eta_d(t) evaluated at the state's sim time t from the reference segment in
+///     force at t (sim::ReferenceTrack: exact, the closed form the controllers evaluate too).
 ///
 /// Verdicts: held, broken (latched; also when the run went past the deadline with nothing
 /// checkable after it), pending (deadline not reached, or re-armed before it), not_checked (a
@@ -94,6 +94,7 @@
 
 #include "common/config/effective_config.h"
 #include "common/monitor/window_series.h"
+#include "common/sim/reference_track.h"
 #include "common/stats/latency_histogram.h"
 
 namespace skyarm::monitor {
@@ -151,9 +152,9 @@ struct EstimateSample {
   std::vector<double> delta_hat;
   std::vector<double> s;
 };
-struct ReferenceSample {
+struct ReferenceSample {  ///< ReferenceSegment: eta_d(t) from segment.t_start on
   Meta meta;
-  std::vector<double> eta_d, eta_dot_d, eta_ddot_d;
+  sim::ReferenceSegment segment;
 };
 struct CommandSample {
   Meta meta;
@@ -201,7 +202,6 @@ struct MonitorConfig {
   /// false: no deadline accounting (lockstep: a step has no wall-clock period). The monitor
   /// process sets it from --mode, recheck from the recording's mode.
   bool check_deadlines = true;
-  double max_reference_gap_s = 0.02;  ///< nearest reference sample farther away: no check
   double max_rate_dt_s = 0.02;        ///< truth pairs farther apart give no rate sample
   /// Strict YAML (deploy/config/monitor.yaml, section `monitor`): unknown keys, wrong types,
   /// out-of-range values throw config::ConfigError(file, key, problem).
@@ -422,7 +422,6 @@ class Monitor {
   static constexpr std::size_t kMaxPending = 1024;
   static constexpr std::size_t kMaxEpisodes = 10000;
   std::uint64_t episodes_dropped_ = 0;
-  static constexpr double kReferenceKeep_s = 1.0;
 
   MonitorConfig config_;
   std::int64_t start_ns_;
@@ -488,8 +487,8 @@ class Monitor {
   std::vector<PendingLink> pending_links_;
   void state_link(const char* link, std::uint64_t state_seq, std::int64_t publish_ns);
   std::uint64_t unmatched_estimates_ = 0;
-  // Reference samples of this epoch, by sim time (recent ones).
-  std::deque<ReferenceSample> references_;
+  // The reference's segments (in sim time: a new epoch keeps them).
+  sim::ReferenceTrack references_;
 
   struct ConfigAccount {
     ConfigSample sample;

@@ -43,7 +43,6 @@ MonitorConfig parse_section(config::YamlReader m) {
   m.number("deadline_period_s", &c.deadline_period_s, YamlReader::positive());
   m.number("clear_after_s", &c.clear_after_s, YamlReader::non_negative());
   m.boolean("check_deadlines", &c.check_deadlines);
-  m.number("max_reference_gap_s", &c.max_reference_gap_s, YamlReader::positive());
   m.number("max_rate_dt_s", &c.max_rate_dt_s, YamlReader::positive());
   if (m.has("required_topics")) {
     c.required_topics.clear();
@@ -89,7 +88,6 @@ nlohmann::json MonitorConfig::to_json() const {
                         {"deadline_period_s", deadline_period_s},
                         {"clear_after_s", clear_after_s},
                         {"check_deadlines", check_deadlines},
-                        {"max_reference_gap_s", max_reference_gap_s},
                         {"max_rate_dt_s", max_rate_dt_s}};
 }
 

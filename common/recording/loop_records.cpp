@@ -107,16 +107,14 @@ Fed feed(sim::RecordAssembler& a, const msg::DisturbanceEstimate& s, std::string
   return merge(gate, a.add_estimate(s.header().epoch(), s.header().state_seq(), {d.delta_hat, d.S}));
 }
 
-Fed feed(sim::RecordAssembler& a, const msg::Reference& s, std::string* error) {
-  std::uint32_t before = 0;
-  const Fed gate = epoch_gate(a, s.header().epoch(), &before);
-  if (gate == Fed::kOldEpoch) return gate;
-  convert::ReferenceData d;
-  if (!convert::from_msg(s, &d, error)) {
+Fed feed(sim::RecordAssembler& a, const msg::ReferenceSegment& s, std::string* error) {
+  sim::ReferenceSegment seg;
+  if (!convert::from_msg(s, &seg, error)) {
     a.count_rejected();
     return Fed::kRejected;
   }
-  return merge(gate, a.add_reference(s.header().epoch(), s.header().seq(), {s.header().sim_time(), d.eta_d, d.eta_dot_d}));
+  a.add_reference(std::move(seg));  // (from_msg checked t_start)
+  return Fed::kUsed;
 }
 
 Fed feed(sim::RecordAssembler& a, const msg::ControllerStatus& s, std::string* /*error*/) {
@@ -130,7 +128,7 @@ Fed feed(sim::RecordAssembler& a, const msg::ControllerStatus& s, std::string* /
   st.rho = s.rho();
   st.surface_norm = s.surface_norm();
   st.t0 = s.t0();
-  st.reference_seq = s.header().reference_seq();
+  st.reference_time = s.reference_time();
   return merge(gate, a.add_status(s.header().epoch(), s.header().state_seq(), st));
 }
 
@@ -153,7 +151,7 @@ Fed feed_raw(sim::RecordAssembler& a, const std::string& topic, const std::strin
   if (topic == t::kPlantState) return feed_bytes<msg::PlantState>(a, bytes, error);
   if (topic == t::kPlantTruth) return feed_bytes<msg::PlantTruth>(a, bytes, error);
   if (topic == t::kEstimate) return feed_bytes<msg::DisturbanceEstimate>(a, bytes, error);
-  if (topic == t::kReference) return feed_bytes<msg::Reference>(a, bytes, error);
+  if (topic == t::kReference) return feed_bytes<msg::ReferenceSegment>(a, bytes, error);
   if (topic == t::kControllerStatus) return feed_bytes<msg::ControllerStatus>(a, bytes, error);
   if (topic == t::kCommand) return feed_bytes<msg::ControlCommand>(a, bytes, error);
   return Fed::kNotLoopTopic;

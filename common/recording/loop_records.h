@@ -5,7 +5,7 @@
 /// samples read back from the recording): library skyarm_loop_records.
 ///
 ///   feed(...)          one decoded sample (PlantState, PlantTruth, DisturbanceEstimate,
-///                      Reference, ControllerStatus, ControlCommand) -> convert::from_msg
+///                      ReferenceSegment, ControllerStatus, ControlCommand) -> convert::from_msg
 ///                      (size/finiteness checks) -> sim::RecordAssembler (common/sim/
 ///                      record_assembly.h: the slots, the epoch rule, build()). Samples with
 ///                      state_seq == kNoInput are not steps (ignored).
@@ -46,7 +46,7 @@ enum class Fed {
 Fed feed(sim::RecordAssembler& a, const msg::PlantState& s, std::string* error);
 Fed feed(sim::RecordAssembler& a, const msg::PlantTruth& s, std::string* error);
 Fed feed(sim::RecordAssembler& a, const msg::DisturbanceEstimate& s, std::string* error);
-Fed feed(sim::RecordAssembler& a, const msg::Reference& s, std::string* error);
+Fed feed(sim::RecordAssembler& a, const msg::ReferenceSegment& s, std::string* error);
 Fed feed(sim::RecordAssembler& a, const msg::ControllerStatus& s, std::string* error);
 Fed feed(sim::RecordAssembler& a, const msg::ControlCommand& s, std::string* error);
 Fed feed_raw(sim::RecordAssembler& a, const std::string& topic, const std::string& bytes, std::string* error);

@@ -56,8 +56,7 @@ std::string recorder_profile(const runtime::TopicDescription& t, runtime::ClockM
   const std::string own = mode == runtime::ClockMode::kLockstep ? t.lockstep_reader : t.realtime_reader;
   if (own == runtime::profile::kCommandReader) return runtime::profile::kRecorderCommandReader;
   if (own == runtime::profile::kLockstepCommandReader) return runtime::profile::kLockstepRecorderCommandReader;
-  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kReferenceReader ||
-      own == runtime::profile::kTelemetryReader) {
+  if (own == runtime::profile::kPeriodicReader || own == runtime::profile::kTelemetryReader) {
     return runtime::profile::kRecorderReader;
   }
   return own;

@@ -336,7 +336,7 @@ RolePermissions role_permissions(const std::string& name) {
     r = {"plant", {t::kPlantState, t::kPlantTruth, t::kPlantStatus, t::kSimControl, t::kConfig},
          {t::kCommand, t::kSimControl, t::kSwitch, t::kConfig}};  // switch: hot-swap requests
   } else if (name == "reference") {
-    r = {"reference", {t::kReference, t::kConfig}, {t::kPlantState, t::kSimControl}};
+    r = {"reference", {t::kReference, t::kConfig}, {t::kSimControl}};
   } else if (name == "observer") {
     r = {"observer", {t::kEstimate, t::kObserverStatus, t::kConfig}, {t::kPlantState, t::kSimControl}};
   } else if (first == "controller") {

@@ -11,7 +11,7 @@
 /// | skyarm/plant/state           | PlantState          | periodic                | lockstep         |
 /// | skyarm/plant/truth           | PlantTruth          | periodic                | lockstep         |
 /// | skyarm/plant/status          | PlantStatus         | status                  | status           |
-/// | skyarm/reference/trajectory  | Reference           | reference               | lockstep         |
+/// | skyarm/reference/trajectory  | ReferenceSegment    | status                  | status           |
 /// | skyarm/observer/estimate     | DisturbanceEstimate | periodic                | lockstep         |
 /// | skyarm/observer/status       | ObserverStatus      | status                  | status           |
 /// | skyarm/controller/command    | ControlCommand      | command (EXCLUSIVE)     | lockstep_command |
@@ -75,10 +75,8 @@ inline constexpr const char* kPeriodicReader = "periodic_reader";
 /// periodic + EXCLUSIVE ownership + MANUAL_BY_TOPIC liveliness (reader KEEP_LAST 1).
 inline constexpr const char* kCommandWriter = "command_writer";
 inline constexpr const char* kCommandReader = "command_reader";
-/// Reliable, keep-last 1, transient-local, 10 ms heartbeat, no deadline (1 kHz reference).
-inline constexpr const char* kReferenceWriter = "reference_writer";
-inline constexpr const char* kReferenceReader = "reference_reader";
-/// Reliable, keep-last 8, transient-local, 10 ms heartbeat: status and sim control.
+/// Reliable, keep-last 8, transient-local, 10 ms heartbeat: status, sim control and the
+/// reference's trajectory segments (sent when the plan changes, read by late joiners too).
 inline constexpr const char* kStatusWriter = "status_writer";
 inline constexpr const char* kStatusReader = "status_reader";
 /// Best-effort, keep-last 1, no deadline: per-step telemetry (controller status, published
@@ -143,7 +141,7 @@ struct Topic;
 SKYARM_TOPIC(PlantState, "skyarm/plant/state", "periodic", "lockstep");
 SKYARM_TOPIC(PlantTruth, "skyarm/plant/truth", "periodic", "lockstep");
 SKYARM_TOPIC(PlantStatus, "skyarm/plant/status", "status", "status");
-SKYARM_TOPIC(Reference, "skyarm/reference/trajectory", "reference", "lockstep");
+SKYARM_TOPIC(ReferenceSegment, "skyarm/reference/trajectory", "status", "status");
 SKYARM_TOPIC(DisturbanceEstimate, "skyarm/observer/estimate", "periodic", "lockstep");
 SKYARM_TOPIC(ObserverStatus, "skyarm/observer/status", "status", "status");
 SKYARM_TOPIC(ControlCommand, "skyarm/controller/command", "command", "lockstep_command");
@@ -185,7 +183,7 @@ constexpr TopicDescription describe() {
 
 inline constexpr TopicDescription kAllTopics[] = {
     describe<msg::PlantState>(),          describe<msg::PlantTruth>(),
-    describe<msg::PlantStatus>(),         describe<msg::Reference>(),
+    describe<msg::PlantStatus>(),         describe<msg::ReferenceSegment>(),
     describe<msg::DisturbanceEstimate>(), describe<msg::ObserverStatus>(),
     describe<msg::ControlCommand>(),      describe<msg::ControllerStatus>(),
     describe<msg::SimControl>(),          describe<msg::SwitchRequest>(),

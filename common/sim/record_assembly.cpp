@@ -2,7 +2,9 @@
 /// Record assembly from a distributed run's samples: see record_assembly.h.
 #include "common/sim/record_assembly.h"
 
+#include <cmath>
 #include <optional>
+#include <utility>
 
 namespace skyarm::sim {
 
@@ -30,7 +32,6 @@ RecordAssembler::Added RecordAssembler::check(std::uint32_t e) {
   if (e > epoch_) {
     epoch_ = e;
     slots_.clear();
-    references_.clear();
     ++restarts_;
     return Added::kRestarted;
   }
@@ -91,16 +92,13 @@ RecordAssembler::Added RecordAssembler::add_command(std::uint32_t epoch, std::ui
   return a;
 }
 
-RecordAssembler::Added RecordAssembler::add_reference(std::uint32_t epoch, std::uint64_t seq,
-                                                      const ReferenceSample& r) {
-  const Added a = check(epoch);
-  if (a == Added::kOldEpoch) return a;
-  if (seq >= references_.size()) references_.resize(static_cast<std::size_t>(seq) + 1);
-  Reference& ref = references_[static_cast<std::size_t>(seq)];
-  ref.valid = true;
-  ref.sample = r;
+bool RecordAssembler::add_reference(ReferenceSegment segment) {
+  if (!references_.add(std::move(segment))) {
+    ++rejected_;
+    return false;
+  }
   ++counts_.reference;
-  return a;
+  return true;
 }
 
 std::uint64_t RecordAssembler::states() const {
@@ -146,26 +144,15 @@ Assembly RecordAssembler::build() const {
         out.t0 = status->t0;
         t0_set = true;
       }
-      const std::uint64_t rs = status->reference_seq;
-      if (rs < references_.size() && references_[static_cast<std::size_t>(rs)].valid) {
-        const ReferenceSample& ref = references_[static_cast<std::size_t>(rs)].sample;
-        out.reference_leads.push_back(ref.t - s.state.t);
-        if (lockstep_) {
-          r.eta_d = ref.eta_d;
-          r.eta_dot_d = ref.eta_dot_d;
-        }
-      } else {
-        ++out.missing["reference"];
-      }
+      if (std::isfinite(status->reference_time)) out.reference_leads.push_back(status->reference_time - s.state.t);
     } else {
       ++out.missing["controller_status"];
     }
-    if (!lockstep_) {
-      // The plant's true tracking error at t_k: eta_d(t_k) from the scenario's reference
-      // signal (what the reference process publishes), not the possibly later reference the
-      // controller compared with (its lead is in reference_leads).
-      r.eta_d = scenario_.reference.value(r.t);
-      r.eta_dot_d = scenario_.reference.first_derivative(r.t);
+    if (const ReferenceSegment* seg = references_.at(r.t)) {
+      r.eta_d = seg->signal.value(r.t);
+      r.eta_dot_d = seg->signal.first_derivative(r.t);
+    } else {
+      ++out.missing["reference"];
     }
     if (next) {
       r.u = next->state.u_applied;

@@ -12,9 +12,9 @@
 ///   add_estimate(k)   the estimate computed from state k (its header.state_seq)
 ///   add_status(k)     a controller's status computed from state k (every controller, standby too)
 ///   add_command(k)    a command computed from state k
-///   add_reference(j)  reference sample j (header.seq; sim_time, eta_d, eta_dot_d)
-/// Each takes the sample's epoch: the first epoch seen is the recording's; a later (larger)
-/// one means the plant was reset: every slot and reference is dropped and the recording
+///   add_reference     a reference trajectory segment (in sim time, so of no epoch: kept across resets)
+/// The others take the sample's epoch: the first epoch seen is the recording's; a later (larger)
+/// one means the plant was reset: every slot is dropped and the recording
 /// restarts (restarts() counts it, the add returns kRestarted); a sample of an older epoch is
 /// ignored (kOldEpoch). A later sample for the same slot overwrites the earlier one (states,
 /// truths, estimates) or is appended (statuses, commands).
@@ -26,10 +26,11 @@
 ///   rho, surface_norm    the status for state k of the controller whose command the plant applied
 ///                        after state k (state k+1's applied_controller); without state k+1 (or
 ///                        an empty applied_controller) the first status of the step
-///   eta_d, eta_dot_d     lockstep: the reference that status names (reference_seq). Realtime:
-///                        eta_d(t_k), eta_dot_d(t_k) from the scenario's reference signal; the
-///                        lead of the reference the controller used (its sim_time - t_k) is
-///                        returned per step in Assembly::reference_leads
+///   eta_d, eta_dot_d     eta_d(t_k), eta_dot_d(t_k) from the recorded segment in force at t_k
+///                        (lockstep: exactly what the controller compared with; realtime: the
+///                        plant's true tracking error, while the controller evaluated the
+///                        reference at its own time: that lead, the status's reference_time -
+///                        t_k, is returned per step in Assembly::reference_leads)
 ///   u, saturated         state k+1's u_applied and saturated flag; for the last step the command
 ///                        for state k (the chosen controller's, else the first) through the plant's
 ///                        actuator limit (dynamics::Plant::saturate), as the simulator records it
@@ -45,6 +46,7 @@
 #include "common/dynamics/model.h"
 #include "common/dynamics/plant.h"
 #include "common/sim/closed_loop.h"
+#include "common/sim/reference_track.h"
 #include "common/sim/scenario.h"
 
 namespace skyarm::sim {
@@ -69,18 +71,12 @@ struct StatusSample {
   double rho = 0.0;
   double surface_norm = 0.0;
   double t0 = 0.0;
-  std::uint64_t reference_seq = 0;
+  double reference_time = 0.0;  ///< s, sim time at which it evaluated eta_d (NaN: it did not)
 };
 
 struct CommandSample {
   std::string controller_id;
   dynamics::VectorN u = dynamics::VectorN::Zero();
-};
-
-struct ReferenceSample {
-  double t = 0.0;  ///< the reference's sim_time
-  dynamics::VectorN eta_d = dynamics::VectorN::Zero();
-  dynamics::VectorN eta_dot_d = dynamics::VectorN::Zero();
 };
 
 /// What build() returns.
@@ -90,7 +86,7 @@ struct Assembly {
   std::string law;        ///< the law of the last status used ("" if none)
   /// Steps without a piece, by piece: state, truth, estimate, controller_status, reference, command.
   std::map<std::string, std::uint64_t> missing;
-  /// Per step with a known reference: reference sim_time - t_k (s), in step order.
+  /// Per step whose status names its reference time: that time - t_k (s), in step order.
   std::vector<double> reference_leads;
   std::uint64_t gaps() const;  ///< sum of `missing`
 };
@@ -104,8 +100,8 @@ class RecordAssembler {
  public:
   enum class Added { kUsed, kRestarted, kOldEpoch };
 
-  /// `scenario`: the run's (plant actuator limit for the last step; realtime: the reference
-  /// signal). `lockstep`: the run's clock mode (see the file comment for what differs).
+  /// `scenario`: the run's (the plant's actuator limit for the last step). `lockstep`: the run's
+  /// clock mode.
   RecordAssembler(const Scenario& scenario, bool lockstep);
   RecordAssembler(const RecordAssembler&) = delete;
   RecordAssembler& operator=(const RecordAssembler&) = delete;
@@ -115,7 +111,8 @@ class RecordAssembler {
   Added add_estimate(std::uint32_t epoch, std::uint64_t state_seq, const EstimateSample& e);
   Added add_status(std::uint32_t epoch, std::uint64_t state_seq, const StatusSample& s);
   Added add_command(std::uint32_t epoch, std::uint64_t state_seq, const CommandSample& c);
-  Added add_reference(std::uint32_t epoch, std::uint64_t seq, const ReferenceSample& r);
+  /// False (nothing filed, counted as rejected) if its t_start is not a time >= 0.
+  bool add_reference(ReferenceSegment segment);
   /// The epoch check alone (true: a sample of this epoch would be used; may restart).
   bool accept_epoch(std::uint32_t epoch);
   /// Counts a sample the caller could not convert (wrong size, not finite).
@@ -150,10 +147,6 @@ class RecordAssembler {
     std::vector<StatusSample> statuses;
     std::vector<CommandSample> commands;
   };
-  struct Reference {
-    bool valid = false;
-    ReferenceSample sample;
-  };
   Added check(std::uint32_t epoch);
   Slot& slot(std::uint64_t k);
 
@@ -162,7 +155,7 @@ class RecordAssembler {
   dynamics::Model true_model_;
   dynamics::Plant limiter_;  // only for saturate(): the plant's actuator limit
   std::vector<Slot> slots_;
-  std::vector<Reference> references_;
+  ReferenceTrack references_;
   std::uint32_t epoch_ = 0;
   bool epoch_known_ = false;
   SampleCounts counts_;

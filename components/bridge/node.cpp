@@ -183,7 +183,7 @@ struct BridgeNode::Impl {
   static bool per_step(const runtime::TopicDescription& t) {
     namespace p = runtime::profile;
     const std::string w = t.realtime_writer;
-    return w == p::kPeriodicWriter || w == p::kReferenceWriter || w == p::kCommandWriter || w == p::kTelemetryWriter;
+    return w == p::kPeriodicWriter || w == p::kCommandWriter || w == p::kTelemetryWriter;
   }
   /// Every how many steps a per-step topic is relayed for `rate` Hz (0: every step).
   static std::uint32_t relay_every(double rate, double h) {
@@ -274,7 +274,7 @@ struct BridgeNode::Impl {
         if (ch != 0 && server->has_subscribers(ch)) server->publish(ch, t, std::make_shared<const std::string>(s.bytes));
         if (want_series) {
           if (name == tn::kReference) {
-            msg::Reference m;
+            msg::ReferenceSegment m;
             if (decode_or_count(s, &m, tn::kReference)) views.on_reference(m);
           } else if (name == tn::kPlantTruth) {
             msg::PlantTruth m;
@@ -287,7 +287,7 @@ struct BridgeNode::Impl {
             if (decode_or_count(s, &m, tn::kControllerStatus)) views.on_controller_status(m);
           }
         } else if (want_3d && name == tn::kReference) {
-          msg::Reference m;
+          msg::ReferenceSegment m;
           if (decode_or_count(s, &m, tn::kReference)) views.on_reference(m);
         }
         if (want_alarms && name == tn::kMonitorAlarm) {
@@ -305,8 +305,8 @@ struct BridgeNode::Impl {
       r->taken += taken;
       n += taken;
     }
-    // The reference of a state is computed from it, so the first states arrive before any
-    // reference: while a reference writer exists and none has arrived, nothing is drawn (a
+    // While a reference writer exists and its segment has not arrived yet (start-up, or the
+    // bridge joined late and the transient-local segment is on its way), nothing is drawn (a
     // scene or a tracking error without eta_d), and the next state is drawn instead.
     if (newest_state != nullptr && !views.has_reference() &&
         participant.remote_writers(runtime::topic::kReference) > 0) {

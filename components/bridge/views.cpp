@@ -16,7 +16,6 @@ using json = nlohmann::json;
 using dynamics::kDof;
 using dynamics::VectorN;
 
-constexpr std::size_t kReferenceHistory = 4000;  // samples (4 s at 1 kHz)
 constexpr std::size_t kTruthHistory = 2000;
 constexpr std::size_t kTrailPoints = 400;        // one per drawn state (8 s at 50 Hz)
 
@@ -136,7 +135,6 @@ std::string tracking_schema() {
                  {"max_abs_error", num},
                  {"band", num},
                  {"neg_band", num},
-                 {"reference_dt", num},
                  {"observer_error", num},
                  {"observer_band", num},
                  {"observer_state_seq", {{"type", "integer"}}},
@@ -160,18 +158,14 @@ std::string log_schema() {
 
 Views::Views(const dynamics::ModelParams& model, const sim::MetricTolerances& bands) : model_(model), bands_(bands) {}
 
-void Views::on_reference(const msg::Reference& r) {
-  RefSample s;
-  s.t = r.header().sim_time();
-  if (!std::isfinite(s.t) || !read_vector(r.eta_d(), &s.eta_d) || !read_vector(r.eta_dot_d(), &s.eta_dot_d)) {
+void Views::on_reference(const msg::ReferenceSegment& r) {
+  sim::ReferenceSegment s;
+  std::string error;
+  if (!convert::from_msg(r, &s, &error)) {
     ++rejected_;
     return;
   }
-  // A reset (time going back) starts the history again.
-  if (!references_.empty() && s.t < references_.back().t) references_.clear();
-  references_.push_back(s);
-  if (references_.size() > kReferenceHistory) references_.pop_front();
-  last_reference_ = s;
+  references_.add(std::move(s));
 }
 
 void Views::on_truth(const msg::PlantTruth& t) {
@@ -202,23 +196,6 @@ void Views::on_controller_status(const msg::ControllerStatus& s) {
   rho_controller_ = s.controller_id().to_string();
 }
 
-std::optional<Views::RefSample> Views::reference_at(double t, double* dt) const {
-  // Newest sample at or before t (the history is in time order).
-  for (auto it = references_.rbegin(); it != references_.rend(); ++it) {
-    if (it->t <= t + 1e-9) {
-      *dt = t - it->t;
-      if (std::abs(*dt) <= 1e-9) {
-        *dt = 0.0;
-        return *it;
-      }
-      RefSample r = *it;
-      r.eta_d += r.eta_dot_d * *dt;
-      return r;
-    }
-  }
-  return std::nullopt;
-}
-
 void Views::push_trail(std::deque<Eigen::Vector3d>* trail, const Eigen::Vector3d& p) {
   trail->push_back(p);
   if (trail->size() > kTrailPoints) trail->pop_front();
@@ -236,8 +213,9 @@ bool Views::on_state(const msg::PlantState& s, std::uint64_t stamp_ns, bool want
   out->tracking.clear();
   const std::uint64_t seq = s.header().seq();
   const double t = s.header().sim_time();
-  double ref_dt = 0.0;
-  const std::optional<RefSample> ref = reference_at(t, &ref_dt);
+  const sim::ReferenceSegment* segment = references_.at(t);
+  std::optional<VectorN> eta_d;
+  if (segment) eta_d = segment->signal.value(t);
 
   if (want_3d) {
     const auto poses = dynamics::body_poses(model_.params(), eta);
@@ -248,10 +226,9 @@ bool Views::on_state(const msg::PlantState& s, std::uint64_t stamp_ns, bool want
       tfs.push_back(transform(stamp_ns, "link" + std::to_string(j + 1), poses[1 + j].position, poses[1 + j].rotation));
     }
     // The reference pose: eta_d's position and attitude (ZYX Euler, like the airframe).
-    const RefSample* shown = ref ? &*ref : (last_reference_ ? &*last_reference_ : nullptr);
-    if (shown) {
+    if (eta_d) {
       VectorN eta_ref = eta;
-      eta_ref.head<6>() = shown->eta_d.head<6>();
+      eta_ref.head<6>() = eta_d->head<6>();
       const auto ref_poses = dynamics::body_poses(model_.params(), eta_ref);
       tfs.push_back(transform(stamp_ns, "reference", ref_poses[0].position, ref_poses[0].rotation));
     }
@@ -259,8 +236,6 @@ bool Views::on_state(const msg::PlantState& s, std::uint64_t stamp_ns, bool want
 
     json meta = json::array({{{"key", "seq"}, {"value", std::to_string(seq)}},
                              {{"key", "sim_time"}, {"value", json(t).dump()}}});
-    // How far the drawn reference was advanced from the newest sample at or before t.
-    if (ref) meta.push_back({{"key", "reference_dt"}, {"value", json(ref_dt).dump()}});
     json entities = json::array();
     json body = entity(stamp_ns, "airframe", "airframe", meta);
     body["cubes"].push_back(cube(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.5, 0.5, 0.08), color(0.2, 0.4, 0.9, 1.0)));
@@ -281,11 +256,11 @@ bool Views::on_state(const msg::PlantState& s, std::uint64_t stamp_ns, bool want
       entities.push_back(link);
     }
     push_trail(&airframe_trail_, poses[0].position);
-    if (shown) {
+    if (eta_d) {
       json target = entity(stamp_ns, "reference", "reference", meta);
       target["spheres"].push_back(cube(Eigen::Vector3d::Zero(), Eigen::Vector3d(0.15, 0.15, 0.15), color(0.1, 0.9, 0.2, 0.8)));
       entities.push_back(target);
-      push_trail(&reference_trail_, shown->eta_d.head<3>());
+      push_trail(&reference_trail_, eta_d->head<3>());
     }
     json trails = entity(stamp_ns, "world", "trails", meta);
     trails["frame_locked"] = false;
@@ -298,17 +273,16 @@ bool Views::on_state(const msg::PlantState& s, std::uint64_t stamp_ns, bool want
   if (want_tracking) {
     json m = {{"seq", seq}, {"epoch", s.header().epoch()}, {"sim_time", t}, {"band", bands_.tracking_band},
               {"neg_band", -bands_.tracking_band}, {"observer_band", bands_.observer_band}};
-    if (ref) {
+    if (eta_d) {
       json err = json::object();
       double worst = 0.0;
       for (int i = 0; i < kDof; ++i) {
-        const double w = eta(i) - ref->eta_d(i);
+        const double w = eta(i) - (*eta_d)(i);
         err[dynamics::kCoordinateNames[i]] = w;
         worst = std::max(worst, std::abs(w));
       }
       m["error"] = err;
       m["max_abs_error"] = worst;
-      m["reference_dt"] = ref_dt;
     }
     if (observer_error_) {
       m["observer_error"] = *observer_error_;

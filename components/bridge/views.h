@@ -13,9 +13,8 @@
 ///   skyarm/bridge/alarms    foxglove.Log              the monitor's alarms as log lines
 ///
 /// Poses come from dynamics::Model::body_poses (the model's own kinematics). eta_d for state k
-/// is the reference sample with the same sim_time when it is in the recent history (lockstep:
-/// always), else the newest earlier one advanced by eta_dot_d dt (reference_dt in the message
-/// says how far). ||delta - delta_hat|| pairs each estimate with the truth of the state it was
+/// is the reference segment in force at the state's sim time, evaluated there (exact: the
+/// closed form the controllers and the monitor evaluate). ||delta - delta_hat|| pairs each estimate with the truth of the state it was
 /// computed from (header.state_seq), like the monitor. No DDS here: inputs are decoded messages.
 
 #include <cstdint>
@@ -25,6 +24,7 @@
 #include <string>
 
 #include "common/dynamics/model.h"
+#include "common/sim/reference_track.h"
 #include "common/sim/scenario.h"
 #include "idl/skyarm.h"
 
@@ -41,7 +41,7 @@ class Views {
   /// `model`: the plant's parameters (geometry of the drawing); bands from the scenario.
   Views(const dynamics::ModelParams& model, const sim::MetricTolerances& bands);
 
-  void on_reference(const msg::Reference& r);
+  void on_reference(const msg::ReferenceSegment& r);
   void on_truth(const msg::PlantTruth& t);
   void on_estimate(const msg::DisturbanceEstimate& e);
   void on_controller_status(const msg::ControllerStatus& s);
@@ -60,27 +60,21 @@ class Views {
   static std::string alarm_log(const msg::MonitorAlarm& a, std::uint64_t stamp_ns);
 
   std::uint64_t rejected() const { return rejected_; }
-  /// True once a reference sample has been received (a state drawn before has no eta_d).
-  bool has_reference() const { return last_reference_.has_value(); }
+  /// True once a reference segment has been received (a state drawn before has no eta_d).
+  bool has_reference() const { return !references_.empty(); }
 
  private:
-  struct RefSample {
-    double t;
-    dynamics::VectorN eta_d, eta_dot_d;
-  };
-  std::optional<RefSample> reference_at(double t, double* dt) const;
   void push_trail(std::deque<Eigen::Vector3d>* trail, const Eigen::Vector3d& p);
 
   dynamics::Model model_;
   sim::MetricTolerances bands_;
-  std::deque<RefSample> references_;            // sim_time order, newest at the back
+  sim::ReferenceTrack references_;
   std::map<std::uint64_t, dynamics::VectorN> truth_;  // state seq -> delta, recent only
   std::optional<double> observer_error_;
   std::uint64_t observer_state_seq_ = 0;
   std::optional<double> rho_;
   std::string rho_controller_;
   std::deque<Eigen::Vector3d> airframe_trail_, reference_trail_;
-  std::optional<RefSample> last_reference_;
   std::uint64_t rejected_ = 0;
 };
 

@@ -54,7 +54,7 @@ void ControllerCompensation::clear() {
 
 control::ControlInputs ControllerCompensation::inputs(const convert::PlantStateData& state, std::uint64_t k,
                                                       std::uint32_t epoch, double applied_command_age,
-                                                      const convert::ReferenceData& reference,
+                                                      const sim::ReferencePoint& reference,
                                                       double reference_time,
                                                       const convert::EstimateData& estimate) {
   control::ControlInputs in = convert::control_inputs(state, reference, estimate);

@@ -59,7 +59,7 @@ class ControllerCompensation {
   /// convert::control_inputs(state, reference, estimate).
   control::ControlInputs inputs(const convert::PlantStateData& state, std::uint64_t k,
                                 std::uint32_t epoch, double applied_command_age,
-                                const convert::ReferenceData& reference, double reference_time,
+                                const sim::ReferencePoint& reference, double reference_time,
                                 const convert::EstimateData& estimate);
   /// The command computed from the state passed to the last inputs() call, as published.
   void record_sent(const dynamics::VectorN& u);

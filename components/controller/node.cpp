@@ -1,5 +1,6 @@
 #include "components/controller/node.h"
 
+#include <cmath>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -74,9 +75,9 @@ struct ControllerNode::Impl {
 
   runtime::Waker waker;
   runtime::ScopedWakerAttach attach{&waker};
-  // The event-driven hot path (realtime): the state, estimate and reference listeners run
-  // on_input(), which acts as soon as the state and the estimate computed from it are both
-  // there; the loop handles switch requests, stalls, shutdown and the estimate_wait fallback.
+  // The event-driven hot path (realtime): the state and estimate listeners run on_input(),
+  // which acts as soon as the state and the estimate computed from it are both there (and a
+  // reference segment is in force at the time it evaluates eta_d); the loop handles switch requests, stalls, shutdown and the estimate_wait fallback.
   // step_mutex guards everything below the readers; `live` is false until run() starts the
   // loop and after it ends.
   std::mutex step_mutex;
@@ -96,7 +97,7 @@ struct ControllerNode::Impl {
   runtime::ConfigAnnouncement config_announcement;  // first: see config_consensus.h
   Reader<msg::PlantState> state_reader;
   Reader<msg::DisturbanceEstimate> estimate_reader;
-  Reader<msg::Reference> reference_reader;
+  Reader<msg::ReferenceSegment> reference_reader;
   Reader<msg::ControllerStatus> peer_reader;
   Reader<msg::SimControl> control_reader;
   Reader<msg::SwitchRequest> switch_reader;
@@ -105,14 +106,20 @@ struct ControllerNode::Impl {
 
   Received<msg::PlantState> state_rx;
   Received<msg::DisturbanceEstimate> estimate_rx;
-  Received<msg::Reference> reference_rx;
   Received<msg::SimControl> control_rx;
-  std::uint64_t state_seen = 0, estimate_seen = 0, reference_seen = 0, control_seen = 0;
-  bool have_state = false, have_estimate = false, have_reference = false;
+  std::uint64_t state_seen = 0, estimate_seen = 0, control_seen = 0;
+  bool have_state = false, have_estimate = false;
 
   convert::PlantStateData state;
   convert::EstimateData estimate;
-  convert::ReferenceData reference;
+  // The reference (node.h "Reference"): the segments received, the plant's time base, and
+  // eta_d at reference_time for the step being computed.
+  std::vector<msg::ReferenceSegment> segment_rx;
+  sim::ReferenceTrack track;
+  sim::PlantTimeBase time_base;
+  sim::ReferencePoint reference;
+  double reference_time = std::nan("");
+  std::uint64_t reference_seq = msg::kNoInput;
   msg::ControlCommand command_msg;
   msg::ControllerStatus status_msg;
   supervision::LawSchedule schedule;           // when the law runs, over which interval
@@ -142,7 +149,7 @@ struct ControllerNode::Impl {
         config_announcement(participant, mode, cfg.id, config::EffectiveConfig::of(s, runtime::to_string(mode))),
         state_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         estimate_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
-        reference_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
+        reference_reader(participant, mode, &waker, ReaderMode::kQueue),
         peer_reader(participant, mode, &waker, ReaderMode::kLatest, {}, {}, peer_hook()),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         switch_reader(participant, mode, &waker, ReaderMode::kQueue),
@@ -164,7 +171,7 @@ struct ControllerNode::Impl {
     return [this] { on_input(); };
   }
 
-  /// Listener thread: a state, an estimate or a reference was latched.
+  /// Listener thread: a state or an estimate was latched.
   void on_input() {
     std::lock_guard<std::mutex> lock(step_mutex);
     if (!live) return;
@@ -213,6 +220,8 @@ struct ControllerNode::Impl {
             !have_state || schedule.acts_on(state_rx.sample.header().seq(), state_rx.sample.header().epoch());
         state = d;
         have_state = true;
+        const auto& h = state_rx.sample.header();
+        time_base.on_state(h.epoch(), h.seq(), h.publish_time_ns(), h.sim_time());
         if (newer) acted_on_newest = false;
       } else {
         reject("state", error);
@@ -226,12 +235,15 @@ struct ControllerNode::Impl {
         reject("estimate", error);
       }
     }
-    if (reference_reader.take_newer(&reference_rx, &reference_seen)) {
-      if (convert::from_msg(reference_rx.sample, &reference, &error)) {
-        have_reference = true;
+    segment_rx.clear();
+    reference_reader.take_all(&segment_rx);
+    for (const auto& m : segment_rx) {
+      sim::ReferenceSegment seg;
+      if (!convert::from_msg(m, &seg, &error) || !track.add(std::move(seg))) {
+        reject("reference segment", error);
       } else {
-        have_reference = false;
-        reject("reference", error);
+        spdlog::info("reference segment {} from '{}': in force from t = {:.3f} s", m.header().seq(),
+                     m.header().source_id().to_string(), m.t_start());
       }
     }
     std::lock_guard<std::mutex> lock(peer_mutex);
@@ -319,7 +331,7 @@ struct ControllerNode::Impl {
     stall_watch.recover_from(now);
     // Demote only if the plant said it applied our commands (not the start-up strength guess).
     const bool was_active = owner;
-    have_state = have_estimate = have_reference = false;
+    have_state = have_estimate = false;
     acted_on_newest = true;
     owner = false;
     schedule.resync();
@@ -339,14 +351,20 @@ struct ControllerNode::Impl {
     }
   }
 
+  /// The sim time at which the law compares its state with eta_d (docs/algorithm.md, "Timing
+  /// inputs"): lockstep, the state's own t_k; realtime, this process's current time on the
+  /// plant's time base.
+  double reference_now() const {
+    return mode == ClockMode::kLockstep ? state.t : time_base.now(runtime::wall_ns());
+  }
+
   /// Whether the inputs for the newest state are ready (see node.h).
   bool ready() const {
-    if (!have_state || acted_on_newest || !have_reference || !have_estimate) return false;
+    if (!have_state || acted_on_newest || !have_estimate || track.at(reference_now()) == nullptr) return false;
     const auto& sh = state_rx.sample.header();
     const std::uint64_t k = sh.seq();
     if (mode == ClockMode::kLockstep) {
-      return estimate_rx.sample.header().state_seq() == k && reference_rx.sample.header().state_seq() == k &&
-             estimate_rx.sample.header().epoch() == sh.epoch() && reference_rx.sample.header().epoch() == sh.epoch();
+      return estimate_rx.sample.header().state_seq() == k && estimate_rx.sample.header().epoch() == sh.epoch();
     }
     if (estimate_rx.sample.header().state_seq() == k && estimate_rx.sample.header().epoch() == sh.epoch()) return true;
     return runtime::monotonic_ns() - state_rx.receive_ns >= estimate_wait_ns;
@@ -388,9 +406,12 @@ struct ControllerNode::Impl {
       contract_t0 = state.t;
       spdlog::info("armed at t0 = {:.3f} s (epoch {})", state.t, schedule.epoch());
     }
-    const control::ControlInputs in =
-        compensation.inputs(state, k, sh.epoch(), state_rx.sample.applied_command_age(), reference,
-                            reference_rx.sample.header().sim_time(), estimate);
+    reference_time = reference_now();
+    const sim::ReferenceSegment* segment = track.at(reference_time);
+    if (segment == nullptr || !track.evaluate(reference_time, &reference)) return;  // (ready() checked it)
+    reference_seq = segment->seq;
+    const control::ControlInputs in = compensation.inputs(state, k, sh.epoch(), state_rx.sample.applied_command_age(),
+                                                          reference, reference_time, estimate);
     const control::ControlOutput out = controller->step(in, step.h);
     compensation.record_sent(out.u);  // the commands in flight, for the next predictions
     std::string error;
@@ -406,7 +427,7 @@ struct ControllerNode::Impl {
     hf.source_id = cfg.id;
     hf.state_seq = k;
     hf.estimate_seq = estimate_rx.sample.header().seq();
-    hf.reference_seq = reference_rx.sample.header().seq();
+    hf.reference_seq = reference_seq;
     convert::fill_header(hf, &command_msg.header());
     convert::to_msg(out.u, &command_msg);
     if (mode == ClockMode::kRealtime &&
@@ -474,7 +495,7 @@ struct ControllerNode::Impl {
     hf.source_id = cfg.id;
     hf.state_seq = sh.seq();
     hf.estimate_seq = estimate_rx.sample.header().seq();
-    hf.reference_seq = reference_rx.sample.header().seq();
+    hf.reference_seq = reference_seq;
     convert::fill_header(hf, &status_msg.header());
     status_msg.active(is_active());
     status_msg.strength(strength);
@@ -492,6 +513,7 @@ struct ControllerNode::Impl {
     status_msg.switch_request_id(switch_request_id);
     status_msg.stalls(stalls);
     status_msg.takeover_time(takeover_time);
+    status_msg.reference_time(out ? reference_time : std::nan(""));
     while (!status_writer.write(status_msg)) {
       if (mode == ClockMode::kRealtime || runtime::stop_requested()) break;
     }
@@ -528,7 +550,7 @@ struct ControllerNode::Impl {
       poll_inputs();
       if (mode == ClockMode::kRealtime && stall_watch.recovering(top)) {
         // Recovering from a stall: drain what piled up, act on nothing.
-        have_state = have_estimate = have_reference = false;
+        have_state = have_estimate = false;
         acted_on_newest = true;
       } else if (ready()) {
         act();

@@ -7,7 +7,7 @@
 /// I/O contract
 ///   reads      skyarm/plant/state           PlantState          periodic_reader  | lockstep_reader
 ///              skyarm/observer/estimate     DisturbanceEstimate periodic_reader  | lockstep_reader
-///              skyarm/reference/trajectory  Reference           reference_reader | lockstep_reader
+///              skyarm/reference/trajectory  ReferenceSegment    status_reader (every segment, queued)
 ///              skyarm/controller/status     ControllerStatus    telemetry_reader | lockstep_reader
 ///                                           (the other controllers: who is stronger)
 ///              skyarm/sim/control           SimControl          status_reader (shutdown)
@@ -18,15 +18,21 @@
 ///                                           rho, surface norm, Tc2/Tc3, t0, its u)
 ///
 /// When it acts (step k, docs/algorithm.md §6 step 3):
-///   lockstep: when it holds state k, the estimate computed from state k (header.state_seq = k)
-///     and the reference for k (header.state_seq = k), all of the state's epoch.
+///   lockstep: when it holds state k and the estimate computed from state k (header.state_seq =
+///     k) of the state's epoch; eta_d is evaluated at the state's t_k.
 ///   realtime: on each new state k, as soon as the estimate computed from it arrives, or after
-///     realtime.estimate_wait with the newest estimate it has; with the newest reference (the
-///     reference runs on its own clock: a controller not told about latency compares its state
-///     with eta_d at its own current time, docs/algorithm.md §4). A state older than
+///     realtime.estimate_wait with the newest estimate it has; eta_d is evaluated at this
+///     process's current time on the plant's time base (sim::PlantTimeBase: a controller not told
+///     about latency compares its state with eta_d at its own current time, docs/algorithm.md
+///     §4), and the status reports that time (reference_time). A state older than
 ///     realtime.max_input_age on arrival-to-use (the process itself stalled, e.g. SIGSTOP) is
 ///     not acted on: the controller stays silent until fresh state arrives.
-/// The command carries header.state_seq/estimate_seq/reference_seq = the samples used, the
+/// Reference: the reference generator's trajectory segments (sim::ReferenceTrack); the one in
+///   force at the evaluation time gives eta_d, eta_dot_d and eta_ddot_d in closed form. No step
+///   is computed before a segment covers it (the segment is transient-local: a controller that
+///   starts late gets it at match).
+/// The command carries header.state_seq/estimate_seq/reference_seq = the samples used (the
+/// reference: the segment's seq), the
 /// state's epoch and sim_time, controller_id and law. Controller::step advances rho by
 /// h * (k - k_prev). The contract re-arms (Controller::reset(t_k)) at the first state and
 /// whenever the state's epoch changes.

@@ -353,7 +353,7 @@ struct LoggerNode::Impl {
   void on_sample(const msg::PlantState& s) { file(s); }
   void on_sample(const msg::PlantTruth& s) { file(s); }
   void on_sample(const msg::DisturbanceEstimate& s) { file(s); }
-  void on_sample(const msg::Reference& s) { file(s); }
+  void on_sample(const msg::ReferenceSegment& s) { file(s); }
   void on_sample(const msg::ControlCommand& s) { file(s); }
   void on_sample(const msg::ControllerStatus& s) {
     auto& c = controllers[s.controller_id().to_string()];
@@ -403,7 +403,7 @@ struct LoggerNode::Impl {
         if (name == Topic<msg::PlantState>::kName) use<msg::PlantState>(s);
         else if (name == Topic<msg::PlantTruth>::kName) use<msg::PlantTruth>(s);
         else if (name == Topic<msg::DisturbanceEstimate>::kName) use<msg::DisturbanceEstimate>(s);
-        else if (name == Topic<msg::Reference>::kName) use<msg::Reference>(s);
+        else if (name == Topic<msg::ReferenceSegment>::kName) use<msg::ReferenceSegment>(s);
         else if (name == Topic<msg::ControllerStatus>::kName) use<msg::ControllerStatus>(s);
         else if (name == Topic<msg::ControlCommand>::kName) use<msg::ControlCommand>(s);
         else if (name == Topic<msg::SimControl>::kName) use<msg::SimControl>(s);

@@ -13,7 +13,8 @@
 ///   reads  skyarm/plant/state           PlantState          recorder_reader | lockstep_reader
 ///          skyarm/plant/truth           PlantTruth          recorder_reader | lockstep_reader
 ///          skyarm/plant/status          PlantStatus         status_reader
-///          skyarm/reference/trajectory  Reference           recorder_reader | lockstep_reader
+///          skyarm/reference/trajectory  ReferenceSegment    status_reader (transient-local: the segment
+///                                                           sent before the recorder matched too)
 ///          skyarm/observer/estimate     DisturbanceEstimate recorder_reader | lockstep_reader
 ///          skyarm/observer/status       ObserverStatus      status_reader
 ///          skyarm/controller/command    ControlCommand      recorder_command_reader (EXCLUSIVE: the
@@ -58,10 +59,10 @@
 ///   rho, surface_norm    the status, with state_seq = k, of the controller whose command the
 ///                        plant applied after state k (state k+1's applied_controller; the only
 ///                        controller in a plain run)
-///   eta_d, eta_dot_d     lockstep: the reference that status names (header.reference_seq,
-///                        the one for t_k). Realtime: eta_d(t_k) from the scenario's reference
-///                        signal, so w is the plant's true tracking error at t_k; the reference
-///                        the controller used may be later (it runs on its own clock): that
+///   eta_d, eta_dot_d     eta_d(t_k) from the recorded reference segment in force at t_k, so w is
+///                        the plant's true tracking error at t_k. In lockstep that is what the
+///                        controller compared with; in realtime the controller evaluates the
+///                        reference at its own current time (its status's reference_time): that
 ///                        lead is reported as distributed.reference_lead_s in summary.json.
 ///   u, saturated         state k+1's u_applied and saturated (what was really integrated over
 ///                        [t_k, t_(k+1)]); for the last step, the command computed from state k

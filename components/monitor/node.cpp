@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/config/yaml_reader.h"
+#include "common/convert/convert.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/config_consensus.h"
 #include "common/runtime/participant.h"
@@ -25,7 +26,7 @@ using runtime::Topic;
 static_assert(std::string_view(monitor::kStateTopic) == Topic<msg::PlantState>::kName);
 static_assert(std::string_view(monitor::kTruthTopic) == Topic<msg::PlantTruth>::kName);
 static_assert(std::string_view(monitor::kEstimateTopic) == Topic<msg::DisturbanceEstimate>::kName);
-static_assert(std::string_view(monitor::kReferenceTopic) == Topic<msg::Reference>::kName);
+static_assert(std::string_view(monitor::kReferenceTopic) == Topic<msg::ReferenceSegment>::kName);
 static_assert(std::string_view(monitor::kCommandTopic) == Topic<msg::ControlCommand>::kName);
 static_assert(monitor::kNoInput == msg::kNoInput);
 static_assert(static_cast<int>(monitor::AlarmKind::kCleared) == msg::ALARM_CLEARED);
@@ -192,7 +193,7 @@ struct MonitorNode::Impl {
   QueueReader<msg::PlantState> state_reader;
   QueueReader<msg::PlantTruth> truth_reader;
   QueueReader<msg::DisturbanceEstimate> estimate_reader;
-  QueueReader<msg::Reference> reference_reader;
+  QueueReader<msg::ReferenceSegment> reference_reader;
   QueueReader<msg::ControlCommand> command_reader;
   QueueReader<msg::ObserverStatus> observer_status_reader;
   QueueReader<msg::ControllerStatus> controller_status_reader;
@@ -227,7 +228,7 @@ struct MonitorNode::Impl {
         state_reader(participant, periodic_profile(mode), &waker),
         truth_reader(participant, periodic_profile(mode), &waker),
         estimate_reader(participant, periodic_profile(mode), &waker),
-        reference_reader(participant, lockstep ? "lockstep_reader" : "monitor_reference_reader", &waker),
+        reference_reader(participant, Topic<msg::ReferenceSegment>::reader_profile(mode), &waker),
         command_reader(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
                        &waker),
         observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
@@ -248,7 +249,7 @@ struct MonitorNode::Impl {
   std::vector<QueueReader<msg::PlantState>::Item> state_buf;
   std::vector<QueueReader<msg::PlantTruth>::Item> truth_buf;
   std::vector<QueueReader<msg::DisturbanceEstimate>::Item> estimate_buf;
-  std::vector<QueueReader<msg::Reference>::Item> reference_buf;
+  std::vector<QueueReader<msg::ReferenceSegment>::Item> reference_buf;
   std::vector<QueueReader<msg::ControlCommand>::Item> command_buf;
   std::vector<QueueReader<msg::ObserverStatus>::Item> observer_status_buf;
   std::vector<QueueReader<msg::ControllerStatus>::Item> controller_status_buf;
@@ -296,12 +297,14 @@ struct MonitorNode::Impl {
       r.max = m.loop_latency_max();
       mon.on_plant_loop(r);
     });
-    drain(reference_reader, reference_buf, [&](const msg::Reference& m, std::int64_t rx) {
+    drain(reference_reader, reference_buf, [&](const msg::ReferenceSegment& m, std::int64_t rx) {
       monitor::ReferenceSample s;
       s.meta = meta_of(m.header(), rx);
-      s.eta_d = m.eta_d();
-      s.eta_dot_d = m.eta_dot_d();
-      s.eta_ddot_d = m.eta_ddot_d();
+      std::string error;
+      if (!convert::from_msg(m, &s.segment, &error)) {
+        spdlog::error("reference segment from '{}' rejected: {}", s.meta.source_id, error);
+        return;
+      }
       mon.on_reference(s);
     });
     drain(truth_reader, truth_buf, [&](const msg::PlantTruth& m, std::int64_t rx) {
@@ -431,7 +434,7 @@ struct MonitorNode::Impl {
         {monitor::kEstimateTopic, &estimate_reader.counters()}, {monitor::kReferenceTopic, &reference_reader.counters()},
         {monitor::kCommandTopic, &command_reader.counters()}};
     for (const auto& topic : cfg.checks.required_topics) {
-      const runtime::ReaderCounters* c = readers.at(topic);  // MonitorConfig::validate: periodic topics only
+      const runtime::ReaderCounters* c = readers.at(topic);  // MonitorConfig::validate: loop topics only
       wait.require("a writer of " + topic, [c] { return c->matched.load(); });
     }
     try {

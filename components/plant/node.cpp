@@ -495,7 +495,7 @@ struct PlantNode::Impl {
   bool startup() {
     runtime::StartupWait wait(participant);
     wait.require_writer_for(command_reader, "a controller");
-    wait.require_readers_of(state_writer, "observer, reference, controller", cfg.min_state_readers);
+    wait.require_readers_of(state_writer, "observer, controller", cfg.min_state_readers);
     // A recorder and a monitor read the truth: with them waited for, the recording and the
     // checks start at step 0 (docs/monitor.md, "A recording from step 0").
     if (cfg.min_truth_readers > 0) {

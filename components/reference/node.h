@@ -1,28 +1,24 @@
 #pragma once
 /// @file
-/// The reference process: the scenario's reference eta_d(t) and its first two derivatives
-/// (sim::Signal, analytic).
+/// The reference process: the scenario's reference eta_d(t), sent as a trajectory segment that
+/// every consumer evaluates at the time it needs (docs/architecture.md, "The reference").
 ///
 /// I/O contract
-///   reads      skyarm/plant/state           PlantState  periodic_reader | lockstep_reader
-///              skyarm/sim/control           SimControl  status_reader (shutdown)
-///   publishes  skyarm/reference/trajectory  Reference   reference_writer | lockstep_writer
+///   reads      skyarm/sim/control           SimControl        status_reader (shutdown)
+///   publishes  skyarm/reference/trajectory  ReferenceSegment  status_writer (both modes)
 ///
-/// Time base
-///   lockstep: one sample per plant state k: eta_d(t_k) with header.state_seq = k, seq = k,
-///     sim_time = t_k, the state's epoch (the controller waits for exactly this one).
-///   realtime: one sample per plant state, published by the state reader's listener as the
-///     state arrives (no timer of its own: docs/realtime.md), with eta_d at this process's
-///     current time on the PLANT's time base: sim time now = wall_now - offset, where offset =
-///     min over received states of (header.publish_time_ns - sim_time) (the plant publishes a
-///     state right after its tick, so the minimum is the tightest estimate of the wall time of
-///     t = 0; state 0, republished until the loop closes, only sets a provisional base). If the
-///     plant's timer ever skips ticks after a stall (it counts them), its sim time falls behind
-///     and this reference leads by the skipped time until the next reset. header.state_seq is
-///     the newest state seen. So a controller holding a stale state compares it with eta_d at
-///     the current time (docs/decisions.md: a controller not told about latency does exactly
-///     that). Across hosts this needs synchronized wall clocks (PTP/NTP); on one host it is exact
-///     up to the plant's publish jitter. Nothing is published before the first state.
+/// The segment is the scenario's `reference` signal in closed form (sim::Signal: a constant and
+/// damped cosines per coordinate), in force from t_start = 0 on: header.seq 0, epoch 0,
+/// sim_time 0. It is written once, as soon as a reader has matched (a controller, the monitor
+/// or a recorder), and kept by the reliable, transient-local writer, so that every reader that
+/// matches later (a standby controller, a restarted monitor, `skyarm topic echo`) gets it too.
+/// The plant's resets do not touch it (a segment is in sim time, and every epoch starts at 0).
+/// Then the process waits for SIM_SHUTDOWN: a plan that changes would be one more segment with a
+/// later t_start, and consumers already switch to it at that time (sim::ReferenceTrack).
+///
+/// Before this design the process published eta_d at every plant state, 1 000 samples a second
+/// to every controller, the monitor and the recorder, for values any of them can compute
+/// exactly from the closed form (bench/RESULTS.md, "Demo CPU").
 ///
 /// Parameters: the scenario's `reference` signal; deploy/config/reference.yaml.
 

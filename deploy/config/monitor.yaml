@@ -29,7 +29,6 @@ monitor:
   required_topics: [state, estimate, reference, command]
   deadline_period_s: 0.005    # = the DEADLINE QoS of deploy/qos/skyarm_profiles.xml: a miss is this much silence on arrival
   clear_after_s: 0.05         # samples flowing this long with no miss clear a deadline alarm
-  max_reference_gap_s: 0.02
   max_rate_dt_s: 0.02
 node:
   source_id: monitor

@@ -3,7 +3,7 @@ plant:
   duration: -1               # s of sim time; -1 = the scenario's duration; 0 = until stopped (realtime)
   status_period: 0.2         # s between PlantStatus samples (also sent on every mode change)
   publish_acceleration: true # measured eta_ddot in the state (observer mode measured_acceleration)
-  min_state_readers: 1       # startup: state readers to wait for (observer, reference, controller: 3)
+  min_state_readers: 1       # startup: state readers to wait for (observer and controller: 2)
   min_truth_readers: 0       # startup: truth readers to wait for (logger, monitor: 2); --min-truth-readers
   source_id: plant
   config_mismatch: refuse    # a process with another configuration (scenario, mode): refuse = exit 2 before the loop closes, a controller joining later is fenced; warn = log only

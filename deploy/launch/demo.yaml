@@ -44,10 +44,10 @@ vars:
   bridge: "false"
   bridge_port: "8765"
   bridge_address: 127.0.0.1
-  # The plant's first step waits for every reader of the state (observer, reference,
-  # controller, logger, monitor) and of the truth (logger, monitor): the recording and the
-  # monitor's checks start at step 0. A launch without the logger or the monitor lowers these.
-  min_state_readers: "5"
+  # The plant's first step waits for every reader of the state (observer, controller, logger,
+  # monitor) and of the truth (logger, monitor): the recording and the monitor's checks start
+  # at step 0. A launch without the logger or the monitor lowers these.
+  min_state_readers: "4"
   min_truth_readers: "2"
 processes:
   # Readers first, so nothing the plant publishes is missed; the plant waits for its readers

@@ -247,8 +247,8 @@ done
 [ "$link_up" -eq 1 ] || { log "the veth link $FLIGHT_IF <-> $GROUND_IF did not come up in 5 s"; exit 1; }
 
 # ---- the processes -------------------------------------------------------------------------
-readers=4  # observer, reference, controller, logger read the state
-[ "$with_monitor" -eq 1 ] && readers=5
+readers=3  # observer, controller, logger read the state
+[ "$with_monitor" -eq 1 ] && readers=4
 printf 'plant:\n  min_state_readers: %d\n  duration: %s\n' "$readers" "$duration" > "$out_dir/plant.yaml"
 
 common=(--mode realtime --domain "$domain" --scenario "$scenario" --profiles "$profiles"

@@ -5,7 +5,7 @@
   controller's OWNERSHIP_STRENGTH (option strength overrides the command writers' default 10).
 
   Timing choices (1 kHz loop, period h = 1 ms):
-  - DEADLINE 5 ms = 5 h offered on state, truth, estimate, reference and command. Timer
+  - DEADLINE 5 ms = 5 h offered on state, truth, estimate and command. Timer
     wake-ups on these VMs are ~0.1 ms late at median but a few ms at p99, so 1-2 h would
     report misses the loop never noticed; 5 h stays quiet in a healthy realtime run and still
     bounds controller failover (ownership passes ~one deadline after the owner's last
@@ -144,34 +144,6 @@
         <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
       </qos>
     </data_reader>
-    <!-- Realtime reference at 1 kHz: best-effort, volatile, keep-last 1, like the periodic
-         topics. The controller uses the newest reference it has (a lost one means the previous
-         millisecond's), and a late controller gets the current one within a period, so
-         repairing a sample the next one replaces is wasted work: as RELIABLE + TRANSIENT_LOCAL
-         with a 10 ms heartbeat it cost the reference generator 40 % more CPU (bench/RESULTS.md,
-         "Demo CPU"). DEADLINE 5 ms offered (the reference runs its own 1 kHz timer): the
-         guarantee monitor counts its misses. -->
-    <data_writer profile_name="reference_writer">
-      <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-      </topic>
-      <qos>
-        <reliability><kind>BEST_EFFORT</kind></reliability>
-        <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
-        <publishMode><kind>SYNCHRONOUS</kind></publishMode>
-      </qos>
-    </data_writer>
-    <!-- Its reader: no requested DEADLINE (it checks the offered one on arrival, as periodic_reader). -->
-    <data_reader profile_name="reference_reader">
-      <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-      </topic>
-      <qos>
-        <reliability><kind>BEST_EFFORT</kind></reliability>
-        <durability><kind>VOLATILE</kind></durability>
-      </qos>
-    </data_reader>
     <!-- The guarantee monitor's realtime readers (components/monitor): no requested DEADLINE
          except on commands (the monitor decides misses on its own clock from arrival and
          publish times, docs/monitor.md) and data-sharing OFF. The monitor's
@@ -179,17 +151,6 @@
          small history suffices; data-sharing would make it read from the writer's keep-last-1
          pool and lose the samples the writer overwrites first. -->
     <data_reader profile_name="monitor_periodic_reader">
-      <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
-      </topic>
-      <qos>
-        <reliability><kind>BEST_EFFORT</kind></reliability>
-        <durability><kind>VOLATILE</kind></durability>
-        <data_sharing><kind>OFF</kind></data_sharing>
-      </qos>
-    </data_reader>
-    <!-- Reference: best-effort, as its writer. -->
-    <data_reader profile_name="monitor_reference_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
       </topic>
@@ -214,7 +175,8 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>
-    <!-- Status, contracts and sim control: reliable, transient-local (late joiners see the latest), keep-last 8, 10 ms heartbeat. -->
+    <!-- Status, contracts, sim control and the reference's trajectory segments: reliable,
+         transient-local (late joiners see the latest), keep-last 8, 10 ms heartbeat. -->
     <data_writer profile_name="status_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos>

@@ -69,7 +69,7 @@ class ConfigConsistency : public ::testing::Test {
   std::vector<std::string> args(const char* name, const std::vector<std::string>& extra) {
     return testing::lockstep_args(name, domain, extra);
   }
-  /// `readers`: the state readers to wait for (observer, reference, controller, and a monitor).
+  /// `readers`: the state readers to wait for (observer, controller, and a monitor).
   std::string plant_config(const std::string& mismatch, int readers) {
     const std::string path = tmp.path() + "/plant.yaml";
     std::ofstream(path) << "plant:\n  min_state_readers: " << readers << "\n  config_mismatch: " << mismatch
@@ -85,7 +85,7 @@ TEST_F(ConfigConsistency, ThePlantRefusesToCloseTheLoopWithAControllerOnAnotherP
   group.start("reference", args("reference", {}), tmp.path() + "/reference.log");
   group.start("controller", args_with_scenario("controller", domain, other, {"--law", "pt-aftsmc"}),
               tmp.path() + "/controller.log");
-  group.start("plant", args("plant", {"--config", plant_config("refuse", 3), "--duration", "2"}), tmp.path() + "/plant.log");
+  group.start("plant", args("plant", {"--config", plant_config("refuse", 2), "--duration", "2"}), tmp.path() + "/plant.log");
   // Only the plant: the others wait for its state.
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(90);
   int status = -1;
@@ -131,7 +131,7 @@ nlohmann::json run_with_monitor(ConfigConsistency* t, testing::ProcessGroup& gro
 TEST_F(ConfigConsistency, UnderWarnTheLoopFliesAndTheMonitorReportsTheMismatchedKey) {
   const std::string other = scenario_with(tmp.path(), "tc2.yaml", {{"Tc2: 8.0", "Tc2: 9"}});
   std::string text;
-  const nlohmann::json r = run_with_monitor(this, group, tmp.path(), other, plant_config("warn", 4), &text);
+  const nlohmann::json r = run_with_monitor(this, group, tmp.path(), other, plant_config("warn", 3), &text);
   ASSERT_FALSE(r.is_discarded()) << text;
   const auto& c = r.at("configuration");
   EXPECT_EQ(c.at("reference"), "plant") << c.dump(2);
@@ -151,7 +151,7 @@ TEST_F(ConfigConsistency, UnderWarnTheLoopFliesAndTheMonitorReportsTheMismatched
 
 TEST_F(ConfigConsistency, ALoopWhoseProcessesAgreeIsReportedConsistent) {
   std::string text;
-  const nlohmann::json r = run_with_monitor(this, group, tmp.path(), "", plant_config("refuse", 4), &text);
+  const nlohmann::json r = run_with_monitor(this, group, tmp.path(), "", plant_config("refuse", 3), &text);
   ASSERT_FALSE(r.is_discarded()) << text;
   const auto& c = r.at("configuration");
   EXPECT_TRUE(c.at("consistent").get<bool>()) << c.dump(2);

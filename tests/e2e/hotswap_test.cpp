@@ -185,7 +185,7 @@ class Loop {
         *participant_, runtime::ClockMode::kRealtime, nullptr, runtime::ReaderMode::kQueue,
         runtime::profile::kRecorderReader);
     const std::string plant_cfg = tmp_.path() + "/plant.yaml";
-    std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << 2 + controllers_.size() << "\n";
+    std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << 1 + controllers_.size() << "\n";
     group_.start("observer", args("observer", {}), log("observer"));
     group_.start("reference", args("reference", {}), log("reference"));
     for (const auto& c : controllers_) start_controller(c, c.process());

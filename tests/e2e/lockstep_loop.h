@@ -32,7 +32,7 @@ inline std::vector<std::string> lockstep_args(const char* name, int domain, cons
 inline void start_lockstep_loop(ProcessGroup& group, const LoopArgs& args, const std::string& dir, double duration,
                                 double command_timeout_s = 60.0) {
   const std::string plant_cfg = dir + "/plant.yaml";
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 4\nlockstep:\n  command_timeout: " << command_timeout_s
+  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 3\nlockstep:\n  command_timeout: " << command_timeout_s
                            << "\n";
   group.start("observer", args("observer", {}), dir + "/observer.log");
   group.start("reference", args("reference", {}), dir + "/reference.log");

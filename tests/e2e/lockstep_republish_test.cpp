@@ -9,8 +9,10 @@
 /// Test 1: GIVEN a lockstep plant and this test as its controller, WHEN the test ignores the
 /// first copy of states 0 and 5, THEN the plant sends each again, unchanged, and the run ends.
 /// Test 2: GIVEN reference, observer and controller processes and this test as their plant,
-/// WHEN state 0 arrives again after they answered it, THEN each resends the same sample (same
-/// seq, same values), and state 1's answers are their next samples (nothing was computed twice).
+/// WHEN state 0 arrives again after they answered it, THEN the observer and the controller each
+/// resend the same sample (same seq, same values), state 1's answers are their next samples
+/// (nothing was computed twice), and the reference sent its one trajectory segment and nothing
+/// per state.
 /// Test 3: a republish interval not shorter than the command timeout is a configuration error.
 
 #include <signal.h>
@@ -143,15 +145,15 @@ TEST(LockstepRepublish, EachStageAnswersARepeatedStateWithTheSameSampleAndComput
   runtime::Participant participant = make_participant(domain, "test/plant");
   runtime::Waker waker;
   runtime::Writer<msg::PlantState> state_writer(participant, ClockMode::kLockstep, {}, -1, &waker);
-  runtime::Reader<msg::Reference> references(participant, ClockMode::kLockstep, &waker, ReaderMode::kQueue);
+  runtime::Reader<msg::ReferenceSegment> references(participant, ClockMode::kLockstep, &waker, ReaderMode::kQueue);
   runtime::Reader<msg::DisturbanceEstimate> estimates(participant, ClockMode::kLockstep, &waker, ReaderMode::kQueue);
   runtime::Reader<msg::ControlCommand> commands(participant, ClockMode::kLockstep, &waker, ReaderMode::kQueue);
   ASSERT_TRUE(wait_until(waker, std::chrono::seconds(60), [&] {
-    return state_writer.matched() >= 3 && references.matched() >= 1 && estimates.matched() >= 1 &&
+    return state_writer.matched() >= 2 && references.matched() >= 1 && estimates.matched() >= 1 &&
            commands.matched() >= 1;
   })) << "the three processes did not match\n" << group.report();
 
-  std::vector<msg::Reference> refs;
+  std::vector<msg::ReferenceSegment> refs;
   std::vector<msg::DisturbanceEstimate> ests;
   std::vector<msg::ControlCommand> cmds;
   auto poll = [&] {
@@ -194,22 +196,16 @@ TEST(LockstepRepublish, EachStageAnswersARepeatedStateWithTheSameSampleAndComput
     return false;
   };
   auto answered = [&](std::uint64_t k, std::size_t n) {
-    return for_state(refs, k).size() >= n && for_state(ests, k).size() >= n && for_state(cmds, k).size() >= n;
+    return !refs.empty() && for_state(ests, k).size() >= n && for_state(cmds, k).size() >= n;
   };
 
   ASSERT_TRUE(publish_until(state(0, {}), [&] { return answered(0, 1); })) << "state 0 unanswered\n" << group.report();
-  const std::size_t first = std::min({for_state(refs, 0).size(), for_state(ests, 0).size(), for_state(cmds, 0).size()});
+  const std::size_t first = std::min(for_state(ests, 0).size(), for_state(cmds, 0).size());
   ASSERT_TRUE(publish_until(state(0, {}), [&] { return answered(0, first + 1); }))
       << "a repeated state 0 was not answered again\n" << group.report();
 
-  const auto r0 = for_state(refs, 0);
   const auto e0 = for_state(ests, 0);
   const auto c0 = for_state(cmds, 0);
-  for (const auto& r : r0) {
-    EXPECT_EQ(r.header().seq(), r0.front().header().seq());
-    EXPECT_EQ(r.eta_d(), r0.front().eta_d());
-    EXPECT_EQ(r.eta_dot_d(), r0.front().eta_dot_d());
-  }
   for (const auto& e : e0) {
     EXPECT_EQ(e.header().seq(), e0.front().header().seq());
     EXPECT_EQ(e.delta_hat(), e0.front().delta_hat());
@@ -223,15 +219,16 @@ TEST(LockstepRepublish, EachStageAnswersARepeatedStateWithTheSameSampleAndComput
   // State 1: each stage's next sample (the repeat advanced nothing).
   ASSERT_TRUE(publish_until(state(1, c0.front().u()), [&] { return answered(1, 1); }))
       << "state 1 unanswered\n" << group.report();
-  EXPECT_EQ(for_state(refs, 1).front().header().seq(), 1u);
   EXPECT_EQ(for_state(ests, 1).front().header().seq(), e0.front().header().seq() + 1);
   EXPECT_EQ(for_state(cmds, 1).front().header().seq(), c0.front().header().seq() + 1);
 
   for (const auto& p : group.processes()) kill(p.pid, SIGTERM);
   ASSERT_TRUE(group.wait_all(std::chrono::seconds(30))) << group.report();
   for (const auto& p : group.processes()) EXPECT_EQ(p.status, 0) << p.name << "\n" << group.report();
-  const std::string reference_log = read_text(tmp.path() + "/reference.log");
-  EXPECT_NE(reference_log.find("resent "), std::string::npos) << reference_log;
+  ASSERT_EQ(refs.size(), 1u) << "the reference answers no state: it sends its segment once";
+  EXPECT_EQ(refs.front().header().seq(), 0u);
+  EXPECT_EQ(refs.front().t_start(), 0.0);
+  EXPECT_FALSE(refs.front().terms().empty());
 }
 
 }  // namespace

@@ -57,7 +57,7 @@ TEST(LockstepDistributedRun, ReproducesTheInProcessSimulatorTo1e9Over20Seconds) 
   testing::TempDir tmp;
   // The plant waits for all four state readers, so no one joins late.
   const std::string plant_cfg = tmp.path() + "/plant.yaml";
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 4\nlockstep:\n  command_timeout: 60\n";
+  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 3\nlockstep:\n  command_timeout: 60\n";
   const std::string exact = tmp.path() + "/exact.csv";
   const std::string domain = std::to_string(e2e_domain());
   const std::vector<std::string> common{"--mode",     "lockstep", "--domain",          domain,

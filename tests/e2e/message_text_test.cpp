@@ -60,9 +60,18 @@ TEST(MessageText, EveryTypePrintsItsFields) {
   status.loop_latency_p99(0.00125);
   EXPECT_TRUE(has(to_text(status), "mode: PLANT_SAFE")) << to_text(status);
   EXPECT_TRUE(has(to_text(status), "loop_latency_p99: 0.00125")) << to_text(status);
-  msg::Reference ref;
-  ref.eta_ddot_d({-20});
-  EXPECT_TRUE(has(to_text(ref), "eta_ddot_d: [-20]"));
+  msg::ReferenceSegment ref;
+  ref.t_start(2.5);
+  ref.constant({25});
+  EXPECT_TRUE(has(to_text(ref), "t_start: 2.5\nconstant: [25]\nterms: []")) << to_text(ref);
+  msg::ReferenceTerm term;
+  term.coordinate(1);
+  term.amplitude(20);
+  term.omega(1);
+  term.phase(-1.5);
+  ref.terms().push_back(term);
+  EXPECT_TRUE(has(to_text(ref), "terms:\n  - {coordinate: 1, amplitude: 20, omega: 1, phase: -1.5, decay: 0}\n"))
+      << to_text(ref);
   msg::DisturbanceEstimate est;
   est.s({0.25});
   EXPECT_TRUE(has(to_text(est), "delta_hat: []\ns: [0.25]"));

@@ -90,8 +90,8 @@ LoopResult run_loop(const LoopOptions& o) {
   testing::TempDir tmp;
   const int domain = testing::acquire_test_domain();
   const std::string plant_cfg = tmp.path() + "/plant.yaml";
-  // The plant waits for its state readers: observer, reference, monitor (+ controller).
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << (o.with_controller ? 4 : 3) << "\n";
+  // The plant waits for its state readers: observer, monitor (+ controller).
+  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << (o.with_controller ? 3 : 2) << "\n";
   const std::string monitor_cfg = std::string(SKYARM_SOURCE_DIR) + "/deploy/config/monitor.yaml";
   const std::string report_path = tmp.path() + "/monitor_report.json";
   const std::vector<std::string> common{
@@ -196,7 +196,7 @@ TEST(Monitor, NoInjectedDelayNoBrokenPromiseAndEveryPromiseHeld) {
   }
   EXPECT_EQ(r.report["all_held"], r.report["verdicts"]["paper_band_all_held"]);
   // The link latencies are there, and small.
-  for (const char* link : {"state", "estimate", "command", "reference", "state_to_command", "state_to_estimate"}) {
+  for (const char* link : {"state", "estimate", "command", "state_to_command", "state_to_estimate"}) {
     EXPECT_GT(r.report["latency"][link]["count"].get<std::uint64_t>(), 1000u) << link;
   }
   EXPECT_GT(r.report["latency"]["plant_loop"]["count"].get<std::uint64_t>(), 0u);
@@ -305,13 +305,14 @@ TEST(Monitor, StartWatchdogFiresWhenTheControllerNeverStarts) {
                                             runtime::ReaderMode::kQueue);
   // "The controller never starts": a command writer that is matched but never writes (a
   // controller hung before its first command). The plant starts once it sees a command
-  // writer, so state, estimate and reference flow; only the command topic stays silent, and
-  // DEADLINE never fires before a first sample: the start watchdog is what reports it.
+  // writer, so state and estimate flow (and the reference's segment is there); only the command
+  // topic stays silent, and DEADLINE never fires before a first sample: the start watchdog is
+  // what reports it.
   runtime::Writer<msg::ControlCommand> silent_controller(participant, runtime::ClockMode::kRealtime);
   ::unsetenv("SKYARM_NETEM");
   testing::TempDir tmp;
   const std::string plant_cfg = tmp.path() + "/plant.yaml";
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 3\n";
+  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 2\n";  // observer, monitor
   const std::string monitor_cfg = tmp.path() + "/monitor.yaml";
   {
     std::string text = read_text(std::string(SKYARM_SOURCE_DIR) + "/deploy/config/monitor.yaml");

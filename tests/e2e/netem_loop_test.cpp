@@ -90,8 +90,8 @@ struct LoopRun {
 LoopRun run_loop(int domain, const std::vector<std::string>& controller_extra) {
   testing::TempDir tmp;
   const std::string plant_cfg = tmp.path() + "/plant.yaml";
-  // The plant starts its timer only once observer, reference and controller read its state.
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 3\n";
+  // The plant starts its timer only once the observer and the controller read its state.
+  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 2\n";
   const std::vector<std::string> common{
       "--mode", "realtime", "--domain", std::to_string(domain), "--profiles",
       std::string(SKYARM_SOURCE_DIR) + "/deploy/qos/skyarm_profiles.xml", "--scenario",

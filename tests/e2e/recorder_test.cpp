@@ -135,13 +135,14 @@ TEST_F(RecorderLockstep, EveryTopicIsRecordedWithZeroLossesAndTheRunConfiguratio
   // (lockstep.republish_after) holds a repeat too: the same header seq again, counted once.
   std::map<std::string, std::set<std::uint64_t>> distinct;
   for (const auto& r : messages) distinct[r.topic].insert(header_of(r.message.data).seq());
-  for (const char* t : {runtime::topic::kPlantState, runtime::topic::kPlantTruth, runtime::topic::kReference,
-                        runtime::topic::kEstimate, runtime::topic::kCommand, runtime::topic::kControllerStatus}) {
+  for (const char* t : {runtime::topic::kPlantState, runtime::topic::kPlantTruth, runtime::topic::kEstimate,
+                        runtime::topic::kCommand, runtime::topic::kControllerStatus}) {
     EXPECT_EQ(distinct[t].size(), 3001u) << t;
     EXPECT_EQ(*distinct[t].rbegin(), 3000u) << t;
   }
   EXPECT_EQ(count[runtime::topic::kControllerStatus], 3001u);  // a status is never repeated
   EXPECT_EQ(count[runtime::topic::kSimControl], 1u);  // the plant's SIM_SHUTDOWN
+  EXPECT_EQ(count[runtime::topic::kReference], 1u);   // the reference's one trajectory segment
   EXPECT_GE(count[runtime::topic::kPlantStatus], 1u);
   EXPECT_GE(count[runtime::topic::kObserverStatus], 1u);
   // The bytes are the samples: the states decode to exactly what the logger's exact CSV holds.

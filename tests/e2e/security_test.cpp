@@ -127,7 +127,7 @@ TEST(SecuredLockstepLoop, ConvergesAndReproducesTheInProcessSimulator) {
   testing::create_keystore(ks, "plant,reference,observer,controller/pt-aftsmc,logger");
   const int domain = testing::acquire_test_domain();
   const std::string plant_cfg = tmp.path() + "/plant.yaml";
-  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 4\nlockstep:\n  command_timeout: 60\n";
+  std::ofstream(plant_cfg) << "plant:\n  min_state_readers: 3\nlockstep:\n  command_timeout: 60\n";
   const std::string exact = tmp.path() + "/exact.csv";
   const auto common = common_args(domain, "lockstep", ks);
 

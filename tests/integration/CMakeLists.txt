@@ -3,7 +3,7 @@
 # its own domain id (derived from the process id) so parallel runs do not cross-talk.
 skyarm_add_test(dds_integration_test
   SOURCES dds_roundtrip_test.cpp profiles_test.cpp runtime_test.cpp
-  LIBS skyarm_runtime skyarm_convert
+  LIBS skyarm_runtime skyarm_convert skyarm_recording
   LABELS integration
   TIMEOUT 120)
 add_subdirectory(netem)

@@ -80,11 +80,19 @@ void fill(msg::PlantStatus& m, std::uint64_t seq) {
   m.step_change_p99(0.5);
   m.max_command_gap(4e-3);
 }
-void fill(msg::Reference& m, std::uint64_t seq) {
+void fill(msg::ReferenceSegment& m, std::uint64_t seq) {
   fill(m.header(), seq);
-  m.eta_d(ramp(6));
-  m.eta_dot_d(ramp(7));
-  m.eta_ddot_d(ramp(8));
+  m.t_start(1.5);
+  m.constant(ramp(6));
+  for (std::uint16_t i = 0; i < 3; ++i) {
+    msg::ReferenceTerm t;
+    t.coordinate(i);
+    t.amplitude(20.0 + i);
+    t.omega(1.0);
+    t.phase(-0.5 * i);
+    t.decay(0.25 * i);
+    m.terms().push_back(t);
+  }
 }
 void fill(msg::DisturbanceEstimate& m, std::uint64_t seq) {
   fill(m.header(), seq);
@@ -121,6 +129,7 @@ void fill(msg::ControllerStatus& m, std::uint64_t seq) {
   m.switch_request_id(6);
   m.stalls(1);
   m.takeover_time(3.25);
+  m.reference_time(0.1015);
 }
 void fill(msg::SimControl& m, std::uint64_t seq) {
   fill(m.header(), seq);
@@ -185,7 +194,7 @@ void expect_round_trip(ClockMode mode) {
 template <class T>
 class RoundTrip : public ::testing::Test {};
 using MessageTypes =
-    ::testing::Types<msg::PlantState, msg::PlantTruth, msg::PlantStatus, msg::Reference,
+    ::testing::Types<msg::PlantState, msg::PlantTruth, msg::PlantStatus, msg::ReferenceSegment,
                      msg::DisturbanceEstimate, msg::ObserverStatus, msg::ControlCommand,
                      msg::ControllerStatus, msg::SimControl, msg::SwitchRequest, msg::MonitorAlarm>;
 TYPED_TEST_SUITE(RoundTrip, MessageTypes);

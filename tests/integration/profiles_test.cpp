@@ -5,6 +5,7 @@
 #include <fastdds/rtps/transport/SocketTransportDescriptor.h>
 #include <gtest/gtest.h>
 
+#include "common/recording/raw_topic.h"
 #include "common/runtime/participant.h"
 #include "tests/integration/test_domain.h"
 
@@ -12,6 +13,7 @@ namespace skyarm {
 namespace {
 
 namespace dds = eprosima::fastdds::dds;
+using runtime::ClockMode;
 using runtime::Participant;
 
 double seconds(const eprosima::fastrtps::Duration_t& d) { return d.seconds + d.nanosec * 1e-9; }
@@ -98,16 +100,20 @@ TEST_F(Profiles, StatusIsReliableTransientLocalWithAShortHeartbeat) {
   EXPECT_LE(seconds(q.reliable_writer_qos().times.heartbeatPeriod), 0.010);
 }
 
-// The 1 kHz reference travels like the periodic topics: a repaired sample would arrive after
-// the one that replaces it.
-TEST_F(Profiles, TheRealtimeReferenceIsBestEffortVolatileKeepLastOneWithA5msOfferedDeadline) {
-  const auto w = p_.writer_qos("reference_writer");
-  EXPECT_EQ(w.reliability().kind, dds::BEST_EFFORT_RELIABILITY_QOS);
-  EXPECT_EQ(w.durability().kind, dds::VOLATILE_DURABILITY_QOS);
-  EXPECT_EQ(w.history().depth, 1);
-  EXPECT_DOUBLE_EQ(seconds(w.deadline().period), 0.005);
-  for (const char* name : {"reference_reader", "monitor_reference_reader"}) {
-    EXPECT_EQ(p_.reader_qos(name).reliability().kind, dds::BEST_EFFORT_RELIABILITY_QOS) << name;
+// The reference's trajectory segments are sent when the plan changes and must reach a reader
+// that matches later (a standby controller, the monitor, a recorder): the status profiles.
+TEST_F(Profiles, TheReferenceSegmentsAreReliableTransientLocalInBothModes) {
+  using Tp = runtime::Topic<msg::ReferenceSegment>;
+  for (ClockMode m : {ClockMode::kRealtime, ClockMode::kLockstep}) {
+    const auto w = p_.writer_qos(Tp::writer_profile(m));
+    const auto r = p_.reader_qos(Tp::reader_profile(m));
+    EXPECT_EQ(w.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+    EXPECT_EQ(w.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+    EXPECT_EQ(r.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
+    EXPECT_EQ(r.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);
+    EXPECT_EQ(w.deadline().period, eprosima::fastrtps::c_TimeInfinite);
+    // The recorders read it with the topic's own profile, not a best-effort recorder one.
+    EXPECT_EQ(recording::recorder_profile(*runtime::find_topic(Tp::kName), m), Tp::reader_profile(m));
   }
 }
 
@@ -144,16 +150,13 @@ TEST_F(Profiles, EventWritersAreReliableAndDoNotUseDataSharing) {
   }
 }
 
-// The guarantee monitor (components/monitor) reads state, truth, estimate, reference and
-// command: each of its readers must match the writer profile of its topic (offered deadline <=
+// The guarantee monitor (components/monitor) reads state, truth, estimate and command: each of its readers must match the writer profile of its topic (offered deadline <=
 // requested, equal ownership kinds, reliability and durability no stronger than offered). Every
 // writer offers 5 ms; of these readers only the monitor's command reader requests it (its
 // EXCLUSIVE ownership must follow the plant's), the others decide misses on their own clock.
 TEST_F(Profiles, MonitorReadersMatchTheirWritersThatOfferTheFiveMillisecondDeadline) {
   for (auto [w, r] : {std::pair{"periodic_writer", "monitor_periodic_reader"},
-                      std::pair{"reference_writer", "monitor_reference_reader"},
-                      std::pair{"command_writer", "monitor_command_reader"},
-                      std::pair{"reference_writer", "reference_reader"}}) {
+                      std::pair{"command_writer", "monitor_command_reader"}}) {
     SCOPED_TRACE(std::string(w) + " / " + r);
     const dds::DataWriterQos wq = p_.writer_qos(w);
     const dds::DataReaderQos rq = p_.reader_qos(r);

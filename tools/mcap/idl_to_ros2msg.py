@@ -20,6 +20,7 @@ Mapping (ROS 2 .msg, as rosbag2 writes it and Foxglove/Lichtblick and PlotJuggle
   short->int16  unsigned short->uint16  long->int32  unsigned long->uint32
   long long->int64  unsigned long long->uint64  float->float32  double->float64
   string<N> -> string<=N    sequence<T, N> -> T[<=N]    sequence<T> -> T[]    T x[N] -> T[N]
+  (`skyarm export` spreads a sequence of plain structs over one sequence per field, "terms.omega")
   enum E -> uint32, with E's enumerators as uint32 constants in the message that uses it
   struct skyarm::msg::S -> field type "skyarm/S"; the schema of a type is its own definition
   followed by every nested type as "====...\\nMSG: skyarm/S\\n<definition>" (depth first).
@@ -401,6 +402,22 @@ const std::vector<MessageSchema>& all_schemas() {{
 """
 
 
+def cell_of(t):
+    """The FieldSink method and the C++ conversion (a format string over {v}) of a plain type."""
+    if t.kind == "enum":
+        kind, conv = "uint", "static_cast<std::uint64_t>({v})"
+    elif t.kind == "string":
+        kind, conv = "string", "to_std_string({v})"
+    else:
+        kind = CPP_KIND[BASIC[t.name]]
+        conv = {
+            "bool": "static_cast<bool>({v})", "int": "static_cast<std::int64_t>({v})",
+            "uint": "static_cast<std::uint64_t>({v})", "float": "static_cast<double>({v})",
+            "string": "to_std_string({v})"}[kind]
+    method = {"bool": "bool_", "int": "int_", "float": "float_", "uint": "uint", "string": "string"}[kind]
+    return method, conv
+
+
 def gen_export_cpp(p):
     """Field visitors over the fastddsgen C++ types, for the CSV export."""
     funcs = []
@@ -416,20 +433,21 @@ def gen_export_cpp(p):
             if t.kind == "struct":
                 sub = "visit_" + t.name.replace("::", "_")
                 if m.seq is not None:
-                    raise IdlError(f"{p.path}: {s.full}.{m.name}: sequences of structs are not exported")
+                    # A sequence of structs of plain fields: one sequence per field, named
+                    # "<member>.<field>" (the exporter spreads each over _0 .. _(n-1)).
+                    element = next(e for e in p.structs if e.full == t.name)
+                    for f in element.members:
+                        if f.typ.kind == "struct" or f.seq is not None:
+                            raise IdlError(f"{p.path}: {s.full}.{m.name}: a sequence of structs is exported only "
+                                           f"when their fields are plain ({element.full}.{f.name} is not)")
+                        method, conv = cell_of(f.typ)
+                        body.append(f"  {{\n    std::vector<Cell> cells;\n"
+                                    f"    for (const auto& e : m.{m.name}()) cells.push_back(Cell::{method}({conv.format(v='e.' + f.name + '()')}));\n"
+                                    f'    sink.sequence({col} + ".{f.name}", cells);\n  }}')
+                    continue
                 body.append(f'  {sub}(m.{m.name}(), {col} + ".", sink);')
                 continue
-            if t.kind == "enum":
-                kind, conv = "uint", "static_cast<std::uint64_t>({v})"
-            elif t.kind == "string":
-                kind, conv = "string", "to_std_string({v})"
-            else:
-                kind = CPP_KIND[BASIC[t.name]]
-                conv = {
-                    "bool": "static_cast<bool>({v})", "int": "static_cast<std::int64_t>({v})",
-                    "uint": "static_cast<std::uint64_t>({v})", "float": "static_cast<double>({v})",
-                    "string": "to_std_string({v})"}[kind]
-            method = {"bool": "bool_", "int": "int_", "float": "float_", "uint": "uint", "string": "string"}[kind]
+            method, conv = cell_of(t)
             if m.seq is None:
                 body.append(f"  sink.{method}({col}, {conv.format(v='m.' + m.name + '()')});")
             else:
@@ -503,11 +521,16 @@ def gen_fill_cpp(p):
         for m in s.members:
             t = m.typ
             if t.kind == "struct":
-                val = None
                 if m.seq is None:
                     body.append(f"  fill(m.{m.name}(), f);")
-                    continue
-                raise IdlError(f"{p.path}: {s.full}.{m.name}: sequences of structs are not supported")
+                elif m.seq[0] == "array":
+                    body.append(f"  for (auto& e : m.{m.name}()) fill(e, f);")
+                else:
+                    bound = m.seq[1] if m.seq[1] is not None else 8
+                    body.append(f"  m.{m.name}().clear();\n"
+                                f"  for (std::size_t i = 0, n = f.length({bound}); i < n; ++i) {{\n"
+                                f"    ::{t.name} e;\n    fill(e, f);\n    m.{m.name}().push_back(e);\n  }}")
+                continue
             if t.kind == "enum":
                 n = len(p.enums[t.name].values)
                 elem_t = "::" + t.name

@@ -98,6 +98,13 @@ class Text {
     out_ << key << ": " << v << "\n";
     return *this;
   }
+  /// A block list, one flow map per item ("key: []" when empty).
+  Text& items(const char* key, const std::vector<std::string>& maps) {
+    if (maps.empty()) return raw(key, "[]");
+    out_ << key << ":\n";
+    for (const auto& m : maps) out_ << "  - " << m << "\n";
+    return *this;
+  }
   std::string done() const { return out_.str(); }
 
  private:
@@ -181,13 +188,14 @@ std::string to_text(const msg::PlantStatus& m) {
       .done();
 }
 
-std::string to_text(const msg::Reference& m) {
-  return Text()
-      .header(m.header())
-      .vec("eta_d", m.eta_d())
-      .vec("eta_dot_d", m.eta_dot_d())
-      .vec("eta_ddot_d", m.eta_ddot_d())
-      .done();
+std::string to_text(const msg::ReferenceSegment& m) {
+  std::vector<std::string> terms;
+  for (const msg::ReferenceTerm& term : m.terms()) {
+    terms.push_back("{coordinate: " + std::to_string(term.coordinate()) + ", amplitude: " + number(term.amplitude()) +
+                    ", omega: " + number(term.omega()) + ", phase: " + number(term.phase()) +
+                    ", decay: " + number(term.decay()) + "}");
+  }
+  return Text().header(m.header()).num("t_start", m.t_start()).vec("constant", m.constant()).items("terms", terms).done();
 }
 
 std::string to_text(const msg::DisturbanceEstimate& m) {
@@ -231,6 +239,7 @@ std::string to_text(const msg::ControllerStatus& m) {
       .uint("switch_request_id", m.switch_request_id())
       .uint("stalls", m.stalls())
       .num("takeover_time", m.takeover_time())
+      .num("reference_time", m.reference_time())
       .done();
 }
 

@@ -17,7 +17,7 @@ namespace skyarm::tools {
 std::string to_text(const msg::PlantState& m);
 std::string to_text(const msg::PlantTruth& m);
 std::string to_text(const msg::PlantStatus& m);
-std::string to_text(const msg::Reference& m);
+std::string to_text(const msg::ReferenceSegment& m);
 std::string to_text(const msg::DisturbanceEstimate& m);
 std::string to_text(const msg::ObserverStatus& m);
 std::string to_text(const msg::ControlCommand& m);

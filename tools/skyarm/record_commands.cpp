@@ -13,8 +13,10 @@
 ///   skyarm replay FILE --law L [--scenario FILE] [--controller ID] [--require-identical]
 ///       Controller replay, open loop and in-process: for every recorded command (the command
 ///       topic, or with --controller the ControllerStatus of that controller, standby ones
-///       too), takes the state, estimate and reference it was computed from (its header's
-///       state_seq, estimate_seq, reference_seq), feeds them to control::make_controller(L,
+///       too), takes the state and estimate it was computed from (its header's state_seq and
+///       estimate_seq) and eta_d from the recorded reference segments at the time the controller
+///       evaluated it (the status's reference_time: for a command, its controller's status of the
+///       same step), feeds them to control::make_controller(L,
 ///       scenario.model, scenario.controller) exactly as the controller process does (reset at
 ///       the first state of an epoch, step h * (k - k_prev)), and reports how the commands
 ///       differ: max and mean |u_replay - u_recorded| over every element, and how many
@@ -51,6 +53,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "common/config/config_error.h"
@@ -273,7 +276,8 @@ struct ReplayOptions {
 
 struct RecordedCommand {
   std::uint32_t epoch = 0;
-  std::uint64_t state_seq = 0, estimate_seq = 0, reference_seq = 0;
+  std::uint64_t state_seq = 0, estimate_seq = 0;
+  double reference_time = std::nan("");  // NaN: take it from the controller's status of the step
   dynamics::VectorN u = dynamics::VectorN::Zero();
   std::string controller_id;
 };
@@ -286,7 +290,8 @@ int replay(const ReplayOptions& o) {
   using Key = std::pair<std::uint32_t, std::uint64_t>;  // (epoch, seq)
   std::map<Key, convert::PlantStateData> states;
   std::map<Key, convert::EstimateData> estimates;
-  std::map<Key, convert::ReferenceData> references;
+  sim::ReferenceTrack references;
+  std::map<std::tuple<std::uint32_t, std::uint64_t, std::string>, double> reference_times;  // (epoch, state_seq, id)
   std::vector<RecordedCommand> recorded;
   std::set<Key> seen_command;  // republished duplicates (same state) are one command
   std::uint64_t undecodable = 0, rejected = 0;
@@ -311,11 +316,11 @@ int replay(const ReplayOptions& o) {
       if (!convert::from_msg(s, &d, &error)) { ++rejected; continue; }
       estimates[{s.header().epoch(), s.header().seq()}] = d;
     } else if (topic == runtime::topic::kReference) {
-      msg::Reference s;
+      msg::ReferenceSegment s;
       if (!decode(m->data, &s)) { ++undecodable; continue; }
-      convert::ReferenceData d;
+      sim::ReferenceSegment d;
       if (!convert::from_msg(s, &d, &error)) { ++rejected; continue; }
-      references[{s.header().epoch(), s.header().seq()}] = d;
+      references.add(std::move(d));
     } else if (topic == runtime::topic::kCommand && o.controller.empty()) {
       msg::ControlCommand s;
       if (!decode(m->data, &s)) { ++undecodable; continue; }
@@ -326,15 +331,15 @@ int replay(const ReplayOptions& o) {
       c.epoch = h.epoch();
       c.state_seq = h.state_seq();
       c.estimate_seq = h.estimate_seq();
-      c.reference_seq = h.reference_seq();
       c.controller_id = s.controller_id().to_string();
       recorded.push_back(c);
-    } else if (topic == runtime::topic::kControllerStatus && !o.controller.empty()) {
+    } else if (topic == runtime::topic::kControllerStatus) {
       msg::ControllerStatus s;
       if (!decode(m->data, &s)) { ++undecodable; continue; }
-      if (s.controller_id().to_string() != o.controller) continue;
       const auto& h = s.header();
       if (h.state_seq() == msg::kNoInput) continue;
+      reference_times[{h.epoch(), h.state_seq(), s.controller_id().to_string()}] = s.reference_time();
+      if (s.controller_id().to_string() != o.controller) continue;
       if (!seen_command.insert({h.epoch(), h.state_seq()}).second) continue;
       RecordedCommand c;
       if (s.u().size() != static_cast<std::size_t>(dynamics::kDof) ||
@@ -346,7 +351,7 @@ int replay(const ReplayOptions& o) {
       c.epoch = h.epoch();
       c.state_seq = h.state_seq();
       c.estimate_seq = h.estimate_seq();
-      c.reference_seq = h.reference_seq();
+      c.reference_time = s.reference_time();
       c.controller_id = o.controller;
       recorded.push_back(c);
     }
@@ -380,8 +385,13 @@ int replay(const ReplayOptions& o) {
   for (const RecordedCommand& c : recorded) {
     const auto st = states.find({c.epoch, c.state_seq});
     const auto es = estimates.find({c.epoch, c.estimate_seq});
-    const auto rf = references.find({c.epoch, c.reference_seq});
-    if (st == states.end() || es == estimates.end() || rf == references.end()) {
+    double t_ref = c.reference_time;
+    if (std::isnan(t_ref)) {
+      const auto rt = reference_times.find({c.epoch, c.state_seq, c.controller_id});
+      if (rt != reference_times.end()) t_ref = rt->second;
+    }
+    sim::ReferencePoint reference;
+    if (st == states.end() || es == estimates.end() || !references.evaluate(t_ref, &reference)) {
       ++missing_inputs;
       continue;
     }
@@ -397,7 +407,7 @@ int replay(const ReplayOptions& o) {
       continue;
     }
     last_k = c.state_seq;
-    const control::ControlOutput out = controller->step(convert::control_inputs(st->second, rf->second, es->second), step_h);
+    const control::ControlOutput out = controller->step(convert::control_inputs(st->second, reference, es->second), step_h);
     ++compared;
     bool same = true;
     for (int i = 0; i < dynamics::kDof; ++i) {
@@ -562,9 +572,15 @@ int recheck(const RecheckOptions& o) {
       msg::DisturbanceEstimate s;
       if ((ok = decode(m->data, &s))) mon->on_estimate({meta_of(s.header(), m->log_time), s.delta_hat(), s.s()});
     } else if (topic == runtime::topic::kReference) {
-      msg::Reference s;
+      msg::ReferenceSegment s;
       if ((ok = decode(m->data, &s))) {
-        mon->on_reference({meta_of(s.header(), m->log_time), s.eta_d(), s.eta_dot_d(), s.eta_ddot_d()});
+        monitor::ReferenceSample r{meta_of(s.header(), m->log_time), {}};
+        std::string why;
+        if (convert::from_msg(s, &r.segment, &why)) {
+          mon->on_reference(r);
+        } else {
+          std::cerr << "recheck: reference segment " << s.header().seq() << " rejected: " << why << "\n";
+        }
       }
     } else if (topic == runtime::topic::kCommand) {
       msg::ControlCommand s;
@@ -647,8 +663,7 @@ int recheck(const RecheckOptions& o) {
                   p.superseded ? " (superseded)" : "");
     std::cout << line;
   }
-  for (const char* topic : {monitor::kStateTopic, monitor::kTruthTopic, monitor::kEstimateTopic, monitor::kReferenceTopic,
-                            monitor::kCommandTopic}) {
+  for (const char* topic : {monitor::kStateTopic, monitor::kTruthTopic, monitor::kEstimateTopic, monitor::kCommandTopic}) {
     std::cout << "deadline misses " << topic << ": " << mon->deadline_misses(topic) << " (host_timing "
               << mon->deadline_misses(topic, monitor::Cause::kHostTiming) << ", network "
               << mon->deadline_misses(topic, monitor::Cause::kNetwork) << ")\n";

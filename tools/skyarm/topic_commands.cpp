@@ -456,7 +456,7 @@ int with_topic_type(const std::string& topic, F&& f) {
   if (n == runtime::Topic<PlantState>::kName) return f(PlantState{});
   if (n == runtime::Topic<PlantTruth>::kName) return f(PlantTruth{});
   if (n == runtime::Topic<PlantStatus>::kName) return f(PlantStatus{});
-  if (n == runtime::Topic<Reference>::kName) return f(Reference{});
+  if (n == runtime::Topic<ReferenceSegment>::kName) return f(ReferenceSegment{});
   if (n == runtime::Topic<DisturbanceEstimate>::kName) return f(DisturbanceEstimate{});
   if (n == runtime::Topic<ObserverStatus>::kName) return f(ObserverStatus{});
   if (n == runtime::Topic<ControlCommand>::kName) return f(ControlCommand{});

@@ -15,8 +15,8 @@
 //   - every FrameTransforms: the airframe at eta[0:3] with the ZYX-Euler quaternion of
 //     eta[3:6], each link's centre of mass and orientation from an independent forward
 //     kinematics of the planar arm (link length L), the reference at eta_d[0:3] (the recorded
-//     reference of the same sim_time);
-//   - every tracking message: error = eta - eta_d of the recorded state and reference,
+//     trajectory segment evaluated at the state's sim_time);
+//   - every tracking message: error = eta - eta_d of the recorded state and segment,
 //     observer_error = ||delta - delta_hat|| of the recorded truth and estimate;
 //   - the state channel is unadvertised once the run's writers are gone.
 // At the same time it runs the misbehaving clients the bridge must survive: one that sends
@@ -230,16 +230,18 @@ for (const r of recorded.get("skyarm/plant/state")) {
   statesBySeq.get(k).push(r);
 }
 const stateBySeq = new Map([...statesBySeq].map(([k, v]) => [k, v[v.length - 1]]));
-// eta_d the bridge used for a state at time t: the recorded reference at t - dt advanced by
-// eta_dot_d dt (dt = the reference_dt it reports; 0 when the reference of time t was there).
-const refs = recorded.get("skyarm/reference/trajectory").map((r) => r.msg).sort((a, b) => a.header.sim_time - b.header.sim_time);
-function referenceUsed(t, dt) {
-  const want = t - dt;
-  let lo = 0, hi = refs.length - 1;
-  while (lo < hi) { const mid = (lo + hi) >> 1; if (refs[mid].header.sim_time < want - 1e-9) lo = mid + 1; else hi = mid; }
-  const r = refs[lo];
-  if (!r || Math.abs(r.header.sim_time - want) > 1e-9) return undefined;
-  return Array.from(r.eta_d, (v, i) => v + r.eta_dot_d[i] * dt);
+// eta_d at time t, evaluated independently from the recorded trajectory segments: the one with
+// the latest t_start <= t, constant[i] + sum of a cos(omega t + phase) exp(-decay t) over the
+// terms of coordinate i (JavaScript's Math, not the bridge's libm: compared to 1e-9).
+const segments = recorded.get("skyarm/reference/trajectory").map((r) => r.msg).sort((a, b) => a.t_start - b.t_start);
+function referenceAt(t) {
+  const seg = segments.filter((s) => s.t_start <= t).pop();
+  if (!seg) return undefined;
+  const eta = Array.from(seg.constant);
+  for (const term of seg.terms) {
+    eta[term.coordinate] += term.amplitude * Math.cos(term.omega * t + term.phase) * Math.exp(-term.decay * t);
+  }
+  return eta;
 }
 const truthBySeq = new Map(recorded.get("skyarm/plant/truth").map((r) => [String(r.msg.header.seq), r.msg]));
 const estimateByState = new Map(recorded.get("skyarm/observer/estimate").map((r) => [String(r.msg.header.state_seq), r.msg]));
@@ -288,15 +290,12 @@ if (phase === "run") {
   const nearVec = (t, e, what) => { near(t.x, e[0], 1e-9, what + ".x"); near(t.y, e[1], 1e-9, what + ".y"); near(t.z, e[2], 1e-9, what + ".z"); };
 
   const scenes = new Map();
-  const sceneRefDt = new Map();
-  let exactReferences = 0;
   for (const { bytes: b } of received.get("skyarm/bridge/scene")) {
     const m = JSON.parse(new TextDecoder().decode(b));
     const airframe = m.entities.find((e) => e.id === "airframe");
     if (!airframe) { fail("scene without the airframe entity"); continue; }
     const seq = airframe.metadata.find((kv) => kv.key === "seq")?.value;
     scenes.set(`${airframe.timestamp.sec}.${airframe.timestamp.nsec}`, seq);
-    sceneRefDt.set(seq, airframe.metadata.find((kv) => kv.key === "reference_dt")?.value);
     for (const id of ["link1", "link2", "reference", "trails"]) {
       if (!m.entities.some((e) => e.id === id)) fail(`scene without the ${id} entity`);
     }
@@ -328,16 +327,13 @@ if (phase === "run") {
       nearVec(t.translation, [eta[0] + w[0], eta[1] + w[1], eta[2] + w[2]], `${what} ${name}`);
       sameRotation(t.rotation, qmul(qb, qaxis(1, ang)), `${what} ${name}`);
     }
-    const dt = Number(sceneRefDt.get(seq));
-    const ref = Number.isFinite(dt) ? referenceUsed(rec.msg.header.sim_time, dt) : undefined;
+    const ref = referenceAt(rec.msg.header.sim_time);
     const tr = tf.get("reference");
     if (ref && tr) nearVec(tr.translation, [ref[0], ref[1], ref[2]], `${what} reference`);
-    else fail(`${what}: no reference transform or no recorded reference at t = ${rec.msg.header.sim_time} - ${dt}`);
-    if (dt === 0) exactReferences++;
+    else fail(`${what}: no reference transform or no recorded segment in force at t = ${rec.msg.header.sim_time}`);
     tfChecked++;
   }
-  log(`transforms checked against the recording: ${tfChecked} (reference of the same time in ${exactReferences}, ` +
-      `else advanced from the previous one)`);
+  log(`transforms checked against the recording: ${tfChecked} (the reference from ${segments.length} recorded segment(s))`);
   if (tfChecked < 10) fail(`only ${tfChecked} transforms checked (need >= 10)`);
 
   const names = ["x", "y", "z", "phi", "theta", "psi", "q1", "q2"];
@@ -346,12 +342,9 @@ if (phase === "run") {
     const m = JSON.parse(new TextDecoder().decode(b));
     const rec = stateBySeq.get(String(m.seq));
     if (!rec) { fail(`tracking of state ${m.seq}: not in the recording`); continue; }
-    const ref = m.error ? referenceUsed(rec.msg.header.sim_time, m.reference_dt) : undefined;
-    if (!ref) { fail(`tracking of state ${m.seq}: no recorded reference at t - ${m.reference_dt}`); continue; }
-    // A few steps at most in lockstep (the reference of t_k comes after state k; under load
-    // it can lag more than one).
-    if (!(m.reference_dt >= 0 && m.reference_dt <= 0.01 + 1e-9)) fail(`tracking of state ${m.seq}: reference_dt ${m.reference_dt}`);
-    names.forEach((n, i) => near(m.error[n], rec.msg.eta[i] - ref[i], 1e-12, `tracking ${m.seq} error.${n}`));
+    const ref = m.error ? referenceAt(rec.msg.header.sim_time) : undefined;
+    if (!ref) { fail(`tracking of state ${m.seq}: no error, or no recorded segment in force at its time`); continue; }
+    names.forEach((n, i) => near(m.error[n], rec.msg.eta[i] - ref[i], 1e-9, `tracking ${m.seq} error.${n}`));
     if (m.band !== 0.01 || m.neg_band !== -0.01) fail(`tracking ${m.seq}: band ${m.band}, ${m.neg_band}`);
     trackingChecked++;
     if (m.observer_error !== undefined) {

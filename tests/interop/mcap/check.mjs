@@ -159,15 +159,23 @@ function csvName(topic) {
   return topic.replace(/[^A-Za-z0-9_-]/g, "_") + ".csv";
 }
 
-// Flattens a decoded message like the exporter: nested "a.b", sequences "name_k".
+// Flattens a decoded message like the exporter: nested "a.b", sequences "name_k", and a
+// sequence of plain structs as one sequence per field, "name.field_k".
 function flatten(defs, typeName, value, prefix, out) {
   const def = defs.find((d) => (d.name ?? "") === typeName);
   if (!def) throw new Error(`no definition for ${typeName}`);
   for (const f of def.definitions) {
     if (f.isConstant) continue;
     const v = value[f.name];
-    if (f.isComplex) {
-      if (f.isArray) throw new Error("arrays of structs are not used by SkyArm");
+    if (f.isComplex && f.isArray) {
+      const element = defs.find((d) => (d.name ?? "") === f.type);
+      if (!element) throw new Error(`no definition for ${f.type}`);
+      for (const e of element.definitions) {
+        if (e.isConstant) continue;
+        if (e.isComplex || e.isArray) throw new Error(`${f.type}.${e.name}: the exporter spreads plain fields only`);
+        out.push({ name: prefix + f.name + "." + e.name, type: e.type, seq: Array.from(v, (x) => x[e.name]) });
+      }
+    } else if (f.isComplex) {
       flatten(defs, f.type, v, prefix + f.name + ".", out);
     } else if (f.isArray) {
       out.push({ name: prefix + f.name, type: f.type, seq: Array.from(v) });

@@ -591,7 +591,7 @@ TEST(McapWriter, SigkilledWriterLeavesEveryFlushedChunkReadable) {
 }
 
 TEST(McapSchemas, EverySkyArmTypeHasARos2MsgSchemaWithItsNestedTypes) {
-  for (const char* t : {"PlantState", "PlantTruth", "PlantStatus", "Reference", "DisturbanceEstimate",
+  for (const char* t : {"PlantState", "PlantTruth", "PlantStatus", "ReferenceSegment", "DisturbanceEstimate",
                         "ObserverStatus", "ControlCommand", "ControllerStatus", "SimControl", "SwitchRequest",
                         "MonitorAlarm"}) {
     SCOPED_TRACE(t);
@@ -609,6 +609,10 @@ TEST(McapSchemas, EverySkyArmTypeHasARos2MsgSchemaWithItsNestedTypes) {
   const std::string& ps = schema_for("skyarm/msg/PlantStatus").data;
   EXPECT_NE(ps.find("uint32 PLANT_SAFE=2\n"), std::string::npos) << ps;
   EXPECT_NE(ps.find("uint32 mode\n"), std::string::npos) << ps;
+  // A sequence of structs, and its element's definition after it.
+  const std::string& rs = schema_for("skyarm/msg/ReferenceSegment").data;
+  EXPECT_NE(rs.find("skyarm/ReferenceTerm[<=256] terms\n"), std::string::npos) << rs;
+  EXPECT_NE(rs.find("MSG: skyarm/ReferenceTerm\n"), std::string::npos) << rs;
   EXPECT_EQ(find_schema("std_msgs/msg/String"), nullptr);
   EXPECT_THROW(schema_for("std_msgs/msg/String"), std::invalid_argument);
 }

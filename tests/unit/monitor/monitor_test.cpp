@@ -30,8 +30,15 @@ std::int64_t ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e
 
 /// eta_d(t) = [20 cos t, 20 sin t, 25, ...]: the paper's reference (fast: 20 m/s).
 std::vector<double> ref_pos(double t) { return {20 * std::cos(t), 20 * std::sin(t), 25, 1, 0.5, 0.25, 1.5, 1}; }
-std::vector<double> ref_vel(double t) { return {-20 * std::sin(t), 20 * std::cos(t), 0, 0, 0, 0, 0, 0}; }
-std::vector<double> ref_acc(double t) { return {-20 * std::cos(t), -20 * std::sin(t), 0, 0, 0, 0, 0, 0}; }
+/// The same as the reference generator sends it: one segment, in closed form (20 sin t = 20 cos(t - pi/2)).
+sim::ReferenceSegment ref_segment() {
+  sim::Signal::Terms terms;
+  terms[0].push_back({20.0, 1.0, 0.0, 0.0});
+  terms[1].push_back({20.0, 1.0, -M_PI / 2, 0.0});
+  sim::VectorN c;
+  c << 0, 0, 25, 1, 0.5, 0.25, 1.5, 1;
+  return {0.0, sim::Signal(c, terms), 0};
+}
 std::vector<double> delta_of(double t, double rate) {  // ||d delta / dt|| = rate
   std::vector<double> d(kN, 0.0);
   d[0] = rate * t;
@@ -59,7 +66,6 @@ struct SyntheticRun {
   double controller_t0 = 0.0;
   double observer_t0 = 0.0;
   bool truth = true;
-  double reference_lag = 0.0005;  // s of sim time the reference is behind the state
   std::uint64_t seq0 = 0;         // first state seq (a second epoch restarts at 0)
   // The receiver stalls over [stall_from, stall_to) of sim time: everything published then
   // arrives at stall_to (a delay on arrival only), and the monitor does not tick meanwhile.
@@ -87,6 +93,12 @@ struct SyntheticRun {
     oc.t0 = observer_t0;
     oc.sigma = sigma;
     at(oc.meta.publish_ns, [&m, oc] { m.on_observer_contract(oc); });
+    ReferenceSample r;  // the reference generator's one segment
+    r.meta.publish_ns = kStart + ns(from);
+    r.meta.receive_ns = r.meta.publish_ns;
+    r.meta.source_id = "reference";
+    r.segment = ref_segment();
+    at(r.meta.receive_ns, [&m, r] { m.on_reference(r); });
     const int steps = static_cast<int>(std::llround((to - from) / kH));
     for (int i = 0; i <= steps; ++i) {
       const double t = from + i * kH;
@@ -113,15 +125,6 @@ struct SyntheticRun {
       cc.tc3 = law == "pt-aftsmc" ? tc3 : 0.0;
       cc.t0 = controller_t0;
       at(cc.meta.receive_ns, [&m, cc] { m.on_controller_contract(cc); });
-
-      const double tr = t - reference_lag;
-      ReferenceSample r;
-      r.meta = meta("reference", kNoInput, 0.0003);
-      r.meta.sim_time = tr;
-      r.eta_d = ref_pos(tr);
-      r.eta_dot_d = ref_vel(tr);
-      r.eta_ddot_d = ref_acc(tr);
-      at(r.meta.receive_ns, [&m, r] { m.on_reference(r); });
 
       if (truth) {
         TruthSample ts;
@@ -439,7 +442,7 @@ TEST(MonitorCauses, ADelayOnArrivalAtTheMonitorAloneIsCountedButIsNotTheCause) {
     EXPECT_EQ(m.late_sender_misses(topic), 0u) << topic;
   }
   const auto j = m.report(kStart + ns(1.6));
-  EXPECT_EQ(j["deadline_miss_causes"]["network"], 10);  // five periodic topics
+  EXPECT_EQ(j["deadline_miss_causes"]["network"], 8);  // four periodic topics
   EXPECT_EQ(j["deadline_miss_causes"]["host_timing"], 0);
   EXPECT_EQ(j["deadline_miss_causes"]["late_sender"], 0);
   for (const auto& a : m.alarms()) {
@@ -806,7 +809,7 @@ TEST(MonitorReport, HasEveryFieldOfTheSchema) {
                           "alarms", "alarm_counts", "start_watchdog"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_NEAR(j["duration_s"].get<double>(), 2.3, 1e-9);
-  for (const char* link : {"state", "estimate", "command", "reference", "state_to_command", "state_to_estimate",
+  for (const char* link : {"state", "estimate", "command", "state_to_command", "state_to_estimate",
                            "plant_loop"}) {
     ASSERT_TRUE(j["latency"].contains(link)) << link;
     for (const char* k : {"count", "p50_ms", "p99_ms", "max_ms"}) EXPECT_TRUE(j["latency"][link].contains(k));

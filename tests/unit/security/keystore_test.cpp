@@ -73,11 +73,11 @@ TEST(SecurityRoles, ReadersMatchTheIoContracts) {
   EXPECT_TRUE(may_subscribe("plant", topic::kSwitch));
   EXPECT_FALSE(may_subscribe("plant", topic::kEstimate));
   EXPECT_FALSE(may_subscribe("plant", topic::kPlantTruth));
-  // Observer and reference read the state only (plus sim control).
+  // The observer reads the state only (plus sim control); the reference not even that.
   EXPECT_TRUE(may_subscribe("observer", topic::kPlantState));
   EXPECT_FALSE(may_subscribe("observer", topic::kPlantTruth));
   EXPECT_FALSE(may_subscribe("observer", topic::kCommand));
-  EXPECT_TRUE(may_subscribe("reference", topic::kPlantState));
+  EXPECT_FALSE(may_subscribe("reference", topic::kPlantState));
   EXPECT_FALSE(may_subscribe("reference", topic::kEstimate));
   // A controller reads state, estimate, reference, its peers and switch requests, never truth.
   for (const char* t : {topic::kPlantState, topic::kEstimate, topic::kReference,

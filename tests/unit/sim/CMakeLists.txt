@@ -17,3 +17,5 @@ skyarm_add_test(sim_record_assembly_test SOURCES record_assembly_test.cpp LIBS s
 skyarm_add_test(sim_effective_config_test SOURCES effective_config_test.cpp LIBS skyarm_config LABELS unit TIMEOUT 60)
 # The one CSV writer (figures at 12 digits, the exact CSV at 17).
 skyarm_add_test(sim_csv_output_test SOURCES csv_output_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 60)
+# The reference as trajectory segments and the plant's time base (common/sim/reference_track.h).
+skyarm_add_test(sim_reference_track_test SOURCES reference_track_test.cpp LIBS skyarm_sim LABELS unit TIMEOUT 60)

@@ -3,14 +3,17 @@
 // `skyarm export` do it.
 //
 //   GIVEN two controllers' statuses per step and state k+1 naming whose command it applied
-//   THEN record k takes rho/surface_norm and the reference of that controller's status;
+//   THEN record k takes rho/surface_norm of that controller's status, and eta_d, eta_dot_d from
+//        the reference segment in force at t_k;
 //   GIVEN a step without truth, or without estimate
 //   THEN it keeps the previous record's value and is counted as missing;
 //   GIVEN a missing state THEN that step is left out and counted;
 //   GIVEN the last step THEN u is its (owner's) command through the actuator limit;
-//   GIVEN a new epoch THEN the recording restarts; an older epoch's samples are ignored;
-//   GIVEN realtime THEN eta_d comes from the scenario's reference signal and the lead of the
-//        reference the controller used is reported per step.
+//   GIVEN a new epoch THEN the recording restarts, the reference segments stay; an older
+//        epoch's samples are ignored;
+//   GIVEN a status naming its reference time THEN its lead over t_k is reported per step.
+
+#include <cmath>
 
 #include <gtest/gtest.h>
 
@@ -35,23 +38,22 @@ StateSample state(double t, double eta, const std::string& applied, double u_app
   return s;
 }
 
-StatusSample status(const std::string& id, double rho, std::uint64_t reference_seq, double t0 = 0.0) {
+StatusSample status(const std::string& id, double rho, double reference_time, double t0 = 0.0) {
   StatusSample s;
   s.controller_id = id;
   s.law = "pt-aftsmc";
   s.rho = rho;
   s.surface_norm = rho * 2;
   s.t0 = t0;
-  s.reference_seq = reference_seq;
+  s.reference_time = reference_time;
   return s;
 }
 
-ReferenceSample reference(double t, double eta_d) {
-  ReferenceSample r;
-  r.t = t;
-  r.eta_d = constant(eta_d);
-  r.eta_dot_d = constant(-eta_d);
-  return r;
+/// From t_start on: eta_d,i(t) = c + cos(2 t) (eta_dot_d,i = -2 sin(2 t)).
+ReferenceSegment segment(double t_start, double c) {
+  Signal::Terms terms;
+  for (auto& coordinate : terms) coordinate.push_back({1.0, 2.0, 0.0, 0.0});
+  return {t_start, Signal(constant(c), terms), 0};
 }
 
 Scenario limited_scenario() {
@@ -63,6 +65,10 @@ Scenario limited_scenario() {
 TEST(RecordAssembly, OwnerFromTheNextStateMissingPiecesKeepThePreviousValueLastCommandIsSaturated) {
   RecordAssembler a(limited_scenario(), /*lockstep=*/true);
   const double h = 1e-3;
+  // The plan changes between steps 1 and 2 (a later segment); a segment's epoch does not matter.
+  EXPECT_TRUE(a.add_reference(segment(0.0015, 200.0)));
+  EXPECT_TRUE(a.add_reference(segment(0.0, 100.0)));
+  EXPECT_FALSE(a.add_reference(segment(-1.0, 0.0)));  // not a time
   for (std::uint64_t k = 0; k < 3; ++k) {
     const double t = k * h;
     // State k: applied the command of "b" from step 1 on ("a" before).
@@ -73,22 +79,20 @@ TEST(RecordAssembly, OwnerFromTheNextStateMissingPiecesKeepThePreviousValueLastC
     if (k != 2) {
       EXPECT_EQ(a.add_estimate(7, k, {constant(0.2 * (k + 1)), constant(0.3 * (k + 1))}), Added::kUsed);
     }
-    a.add_reference(7, 2 * k, reference(t, 100.0 + k));       // "a" uses the even references
-    a.add_reference(7, 2 * k + 1, reference(t, 200.0 + k));   // "b" the odd ones
-    a.add_status(7, k, status("a", 1.0 + k, 2 * k, /*t0=*/0.5));
-    a.add_status(7, k, status("b", 10.0 + k, 2 * k + 1, /*t0=*/0.7));
+    a.add_status(7, k, status("a", 1.0 + k, t, /*t0=*/0.5));
+    a.add_status(7, k, status("b", 10.0 + k, t, /*t0=*/0.7));
     a.add_command(7, k, {"a", constant(3.0)});
     a.add_command(7, k, {"b", constant(-9.0)});
   }
   const Assembly out = a.build();
   ASSERT_EQ(out.records.size(), 3u);
   EXPECT_EQ(out.law, "pt-aftsmc");
-  // Step 0: state 1 applied "a" -> a's status and reference; u, saturated from state 1.
+  // Step 0: state 1 applied "a" -> a's status; u, saturated from state 1.
   const StepRecord& r0 = out.records[0];
   EXPECT_DOUBLE_EQ(r0.rho, 1.0);
   EXPECT_DOUBLE_EQ(r0.surface_norm, 2.0);
-  EXPECT_DOUBLE_EQ(r0.eta_d[0], 100.0);
-  EXPECT_DOUBLE_EQ(r0.eta_dot_d[3], -100.0);
+  EXPECT_EQ(r0.eta_d[0], 101.0);  // 100 + cos(0)
+  EXPECT_EQ(r0.eta_dot_d[3], -0.0);
   EXPECT_DOUBLE_EQ(r0.u[0], 10.0);
   EXPECT_FALSE(r0.saturated);
   EXPECT_DOUBLE_EQ(r0.delta[0], 0.1);
@@ -96,11 +100,12 @@ TEST(RecordAssembly, OwnerFromTheNextStateMissingPiecesKeepThePreviousValueLastC
   EXPECT_DOUBLE_EQ(r0.S[0], 0.3);
   // t0 is the first status used (a's).
   EXPECT_DOUBLE_EQ(out.t0, 0.5);
-  // Step 1: state 2 applied "b" -> b's status and its (odd) reference; no truth: step 0's.
+  // Step 1: state 2 applied "b" -> b's status; no truth: step 0's.
   const StepRecord& r1 = out.records[1];
   EXPECT_DOUBLE_EQ(r1.eta[0], 2.0);
   EXPECT_DOUBLE_EQ(r1.rho, 11.0);
-  EXPECT_DOUBLE_EQ(r1.eta_d[0], 201.0);
+  EXPECT_EQ(r1.eta_d[0], segment(0.0, 100.0).signal.value(h)[0]);
+  EXPECT_EQ(r1.eta_dot_d[0], segment(0.0, 100.0).signal.first_derivative(h)[0]);
   EXPECT_DOUBLE_EQ(r1.delta[0], 0.1);
   EXPECT_DOUBLE_EQ(r1.delta_hat[0], 0.4);
   EXPECT_DOUBLE_EQ(r1.u[0], 20.0);
@@ -109,7 +114,7 @@ TEST(RecordAssembly, OwnerFromTheNextStateMissingPiecesKeepThePreviousValueLastC
   // the limit (3 < 5: not clipped); no estimate: step 1's.
   const StepRecord& r2 = out.records[2];
   EXPECT_DOUBLE_EQ(r2.rho, 3.0);
-  EXPECT_DOUBLE_EQ(r2.eta_d[0], 102.0);
+  EXPECT_EQ(r2.eta_d[0], segment(0.0015, 200.0).signal.value(2 * h)[0]);  // the later segment
   EXPECT_DOUBLE_EQ(r2.delta[0], 0.3);
   EXPECT_DOUBLE_EQ(r2.delta_hat[0], 0.4);
   EXPECT_DOUBLE_EQ(r2.S[0], 0.6);
@@ -121,7 +126,8 @@ TEST(RecordAssembly, OwnerFromTheNextStateMissingPiecesKeepThePreviousValueLastC
   EXPECT_EQ(a.counts().state, 3u);
   EXPECT_EQ(a.counts().truth, 2u);
   EXPECT_EQ(a.counts().estimate, 2u);
-  EXPECT_EQ(a.counts().reference, 6u);
+  EXPECT_EQ(a.counts().reference, 2u);
+  EXPECT_EQ(a.rejected(), 1u);
   EXPECT_EQ(a.counts().controller_status, 6u);
   EXPECT_EQ(a.counts().command, 6u);
 }
@@ -131,8 +137,8 @@ TEST(RecordAssembly, TheLastOwnersCommandIsClippedByTheActuatorLimit) {
   a.add_state(0, 0, state(0.0, 1.0, "b"));
   a.add_truth(0, 0, constant(0.0));
   a.add_estimate(0, 0, {constant(0.0), constant(0.0)});
-  a.add_reference(0, 0, reference(0.0, 1.0));
-  a.add_status(0, 0, status("b", 4.0, 0));
+  a.add_reference(segment(0.0, 1.0));
+  a.add_status(0, 0, status("b", 4.0, 0.0));
   a.add_command(0, 0, {"b", constant(-9.0)});
   const Assembly out = a.build();
   ASSERT_EQ(out.records.size(), 1u);
@@ -145,7 +151,7 @@ TEST(RecordAssembly, AMissingStateLeavesTheStepOutAndMissingStatusOrCommandIsCou
   RecordAssembler a(Scenario(), true);
   a.add_state(1, 0, state(0.0, 1.0, ""));
   a.add_state(1, 2, state(0.002, 3.0, ""));  // no state 1
-  a.add_status(1, 0, status("c", 1.0, 5));  // reference 5 never arrived
+  a.add_status(1, 0, status("c", 1.0, 0.0));  // no reference segment ever arrived
   a.add_command(1, 0, {"c", constant(1.0)});
   a.count_rejected(3);                      // a rejected state 3: the step exists, no state
   const Assembly out = a.build();
@@ -154,7 +160,7 @@ TEST(RecordAssembly, AMissingStateLeavesTheStepOutAndMissingStatusOrCommandIsCou
   // Step 2 has no status: rho of step 0 carried over.
   EXPECT_DOUBLE_EQ(out.records[1].rho, 1.0);
   EXPECT_EQ(out.missing.at("state"), 2u);             // steps 1 and 3
-  EXPECT_EQ(out.missing.at("reference"), 1u);
+  EXPECT_EQ(out.missing.at("reference"), 2u);            // steps 0 and 2
   EXPECT_EQ(out.missing.at("controller_status"), 1u);
   EXPECT_EQ(out.missing.at("command"), 1u);            // step 2: last, no command
   EXPECT_EQ(out.missing.at("truth"), 2u);
@@ -166,6 +172,7 @@ TEST(RecordAssembly, AMissingStateLeavesTheStepOutAndMissingStatusOrCommandIsCou
 
 TEST(RecordAssembly, ANewEpochRestartsTheRecordingAndOlderSamplesAreIgnored) {
   RecordAssembler a(Scenario(), true);
+  a.add_reference(segment(0.0, 1.0));
   EXPECT_EQ(a.add_state(3, 0, state(0.0, 1.0, "")), Added::kUsed);
   EXPECT_EQ(a.add_state(3, 1, state(0.001, 2.0, "")), Added::kUsed);
   EXPECT_EQ(a.add_state(4, 0, state(5.0, 9.0, "")), Added::kRestarted);
@@ -177,17 +184,20 @@ TEST(RecordAssembly, ANewEpochRestartsTheRecordingAndOlderSamplesAreIgnored) {
   ASSERT_EQ(out.records.size(), 1u);
   EXPECT_DOUBLE_EQ(out.records[0].t, 5.0);
   EXPECT_DOUBLE_EQ(out.records[0].eta[0], 9.0);
+  EXPECT_EQ(out.records[0].eta_d[0], segment(0.0, 1.0).signal.value(5.0)[0]);  // the segment stayed
   EXPECT_TRUE(out.law.empty());
 }
 
-TEST(RecordAssembly, RealtimeTakesEtaDFromTheScenarioSignalAndReportsTheReferenceLead) {
+TEST(RecordAssembly, EtaDIsTheSegmentAtTkAndTheControllersReferenceLeadIsReported) {
   const Scenario s;
   RecordAssembler a(s, /*lockstep=*/false);
+  a.add_reference({0.0, s.reference, 0});
   a.add_state(0, 0, state(0.25, 1.0, "a"));
-  a.add_reference(0, 9, reference(0.253, 42.0));  // the controller's reference is 3 ms ahead
-  a.add_status(0, 0, status("a", 1.0, 9));
+  a.add_status(0, 0, status("a", 1.0, 0.253));  // the controller evaluated eta_d 3 ms later
+  a.add_state(0, 1, state(0.251, 1.0, "a"));
+  a.add_status(0, 1, status("a", 1.0, std::nan("")));  // its law did not run: no lead
   const Assembly out = a.build();
-  ASSERT_EQ(out.records.size(), 1u);
+  ASSERT_EQ(out.records.size(), 2u);
   const VectorN expected = s.reference.value(0.25);
   for (int i = 0; i < dynamics::kDof; ++i) {
     EXPECT_EQ(out.records[0].eta_d[i], expected[i]);
