@@ -138,6 +138,11 @@ struct ControllerNode::Impl {
   double takeover_time = -1.0;
   std::uint64_t switches = 0, takeovers = 0, demotions = 0, idle_steps = 0;
   const std::int64_t estimate_wait_ns = seconds(cfg.estimate_wait).count();
+  // When the loop thread wakes by itself next (monotonic ns; step_mutex). Realtime, between
+  // states: at the next state's estimate_wait fallback as predicted from the last state's
+  // arrival, so that a state whose estimate is on time wakes no thread but the listeners' (the
+  // listener notifies only when the loop would wake after the fallback is due).
+  std::int64_t loop_wake_ns = 0;
 
   std::uint64_t commands = 0, rejected = 0, stale_skips = 0, estimate_late = 0, write_failures = 0;
   RateLimitedLog reject_log{std::chrono::seconds(1)};
@@ -150,7 +155,9 @@ struct ControllerNode::Impl {
         state_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         estimate_reader(participant, mode, &waker, ReaderMode::kLatest, {}, input_hook()),
         reference_reader(participant, mode, &waker, ReaderMode::kQueue),
-        peer_reader(participant, mode, &waker, ReaderMode::kLatest, {}, {}, peer_hook()),
+        // No wake-up of the loop per status (every controller's, its own included, 1 kHz each):
+        // peer_hook files them, and poll_inputs() hands them to the policy at the next input.
+        peer_reader(participant, mode, &waker, ReaderMode::kLatest, {}, [] {}, peer_hook()),
         control_reader(participant, mode, &waker, ReaderMode::kLatest),
         switch_reader(participant, mode, &waker, ReaderMode::kQueue),
         command_writer(participant, mode, {}, c.strength, &waker),
@@ -186,8 +193,8 @@ struct ControllerNode::Impl {
     poll_inputs();
     if (ready()) {
       act();
-    } else if (have_state && !acted_on_newest) {
-      waker.notify();  // the loop acts at the estimate_wait fallback
+    } else if (have_state && !acted_on_newest && loop_wake_ns > state_rx.receive_ns + estimate_wait_ns) {
+      waker.notify();  // the loop acts at the estimate_wait fallback, and plans to wake after it
     }
   }
 
@@ -258,6 +265,7 @@ struct ControllerNode::Impl {
   Reader<msg::ControllerStatus>::SampleHook peer_hook() {
     return [this](const msg::ControllerStatus& status, std::int64_t receive_ns) {
       const std::string_view id(status.controller_id().c_str());
+      if (id == cfg.id) return;  // its own status, delivered to its own reader
       std::lock_guard<std::mutex> lock(peer_mutex);
       auto it = peer_inbox.find(id);
       if (it == peer_inbox.end()) it = peer_inbox.emplace(std::string(id), PeerSeen{}).first;
@@ -559,10 +567,16 @@ struct ControllerNode::Impl {
       // Realtime: a state waits for its estimate; wake once, when the estimate_wait fallback
       // is due (the estimate's listener acts before that if the estimate comes).
       std::chrono::nanoseconds timeout = std::chrono::microseconds(mode == ClockMode::kRealtime ? idle_wait_us : 100000);
-      if (mode == ClockMode::kRealtime && have_state && !acted_on_newest) {
-        const std::int64_t due = state_rx.receive_ns + estimate_wait_ns - runtime::monotonic_ns();
-        timeout = std::chrono::nanoseconds(std::max<std::int64_t>(due, 20000));
+      if (mode == ClockMode::kRealtime && have_state) {
+        const std::int64_t now_ns = runtime::monotonic_ns();
+        const std::int64_t due = state_rx.receive_ns + estimate_wait_ns - now_ns;
+        if (!acted_on_newest) {
+          timeout = std::chrono::nanoseconds(std::max<std::int64_t>(due, 20000));
+        } else if (const std::int64_t next = due + runtime::from_seconds(h).count(); next > 20000) {
+          timeout = std::min(timeout, std::chrono::nanoseconds(next));  // the next state's fallback
+        }
       }
+      loop_wake_ns = runtime::monotonic_ns() + timeout.count();
       stall_watch.waiting(timeout);
       lock.unlock();
       waker.wait_for_change(g, timeout);
