@@ -18,8 +18,9 @@ services:
   observer:
     cpu_rt_runtime: 150000
   controller:
-    cpu_rt_runtime: 200000
+    cpu_rt_runtime: 240000
   controller-standby:
-    cpu_rt_runtime: 200000
+    cpu_rt_runtime: 240000
+  # The reference sends one trajectory segment at start and then only waits for the shutdown.
   reference:
-    cpu_rt_runtime: 100000
+    cpu_rt_runtime: 20000

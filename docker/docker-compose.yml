@@ -9,24 +9,31 @@
 #
 # Networks (fixed addresses, so the unicast discovery peers in docker/initial-peers.xml hold):
 #   flight 172.28.1.0/24: the observer (.20), the router (.2)
-#   ground 172.28.2.0/24: plant .10, reference .11, logger .12, monitor .13, bridge .14,
-#                         controller .30, controller-standby .31, the router .2
-# The observer is the "other host": its traffic to and from everyone else crosses the router
-# container (IP forwarding on), which is where the tc variant slows it. Every other container
-# is on one network only: a participant on two networks announces both addresses, and every
-# writer then sends each sample to it twice (measured in docker/README.md).
+#   ground 172.28.2.0/24: the ground station (.10), the router (.2)
+# The ground station is a pod: the service "ground" holds one network namespace and one IPC
+# namespace, and plant, reference, logger, monitor, bridge and both controllers join them
+# (network_mode and ipc "service:ground"), so their samples to each other go over loopback and
+# Fast DDS's data-sharing, as on one host. The observer is the "other host": its traffic to and
+# from the ground crosses the router container (IP forwarding on), which is where the tc variant
+# slows it. With one container per address, every sample crossed a veth and the bridge as a
+# datagram to each reader, and the services used twice the CPU (docker/README.md, "What was
+# run"). No service is on both networks but the router: a participant on two networks
+# announces both addresses, and every writer then sends each sample to it twice.
 # DDS discovery across the two networks: SPDP multicast stays inside one Docker bridge network,
-# so the participants also announce themselves by unicast to the observer and the controllers
-# (docker/make-profiles.sh puts docker/initial-peers.xml into the participant profile
-# skyarm_participant_udp of the image's profiles file). Each side routes the other subnet via
-# the router (SKYARM_ROUTES, added by docker/entrypoint.sh as root, hence NET_ADMIN; the
-# process itself runs unprivileged without it). Transport: UDPv4 only (shared memory across
-# containers discovers peers and then moves no data).
+# so the participants also announce themselves by unicast to the observer and the ground
+# station (docker/make-profiles.sh puts docker/initial-peers.xml into the participant profiles
+# of the image's profiles file, with 16 participant ids per peer address). Each side routes the
+# other subnet via the router (SKYARM_ROUTES, added by docker/entrypoint.sh as root in the
+# observer and in "ground", hence NET_ADMIN there; the processes run unprivileged). Transport:
+# UDPv4 only (the shared-memory transport across containers discovers peers and then moves no
+# data); inside the pod data-sharing carries the loop's samples.
 #
 # Latency injection on the observer-controller link: the host's SKYARM_NETEM (e.g.
 # delay=10ms,jitter=1ms) reaches the observer and the controllers as SKYARM_LINK_NETEM; the
-# entrypoint appends dst= filters for the other side's addresses, so only that link is slowed
-# (user-space, common/netem). Or docker-compose.tc.yml: kernel netem on the router.
+# entrypoint appends dst= filters for the other side's addresses, so only the link between the
+# observer and the ground station is slowed, both ways (user-space, common/netem; the ground's
+# other readers of the estimate, the logger and the monitor, see its delay too). Or
+# docker-compose.tc.yml: kernel netem on the router.
 #
 # The run: the plant steps SKYARM_DURATION s (default: the scenario's 20 s), then publishes
 # SIM_SHUTDOWN; every component exits 0; the logger writes its CSV, summary.json and the MCAP
@@ -58,10 +65,6 @@ x-skyarm: &skyarm
 x-env: &env
   SKYARM_DOMAIN: ${SKYARM_DOMAIN:-0}
 
-x-ground-env: &ground-env
-  SKYARM_DOMAIN: ${SKYARM_DOMAIN:-0}
-  SKYARM_ROUTES: "172.28.1.0/24 via 172.28.2.2"
-
 services:
   router:
     <<: *skyarm
@@ -81,10 +84,33 @@ services:
       timeout: 3s
       retries: 3
 
-  logger:
+  # The ground station's network namespace (a pod): every ground service joins it
+  # (network_mode: service:ground), so their samples to each other go over loopback and only
+  # the observer's cross the bridge networks and the router.
+  ground:
     <<: *skyarm
     cap_add: [NET_ADMIN]
-    environment: *ground-env
+    environment:
+      <<: *env
+      SKYARM_ROUTES: "172.28.1.0/24 via 172.28.2.2"
+    command: ["/bin/sh", "-c", "trap 'exit 0' TERM INT; sleep infinity & wait"]
+    ipc: shareable
+    # The bridge's port (--profile bridge) is published here: the pod's network namespace is this
+    # service's.
+    ports:
+      - "127.0.0.1:8765:8765"
+    depends_on: [router]
+    networks:
+      ground: {ipv4_address: 172.28.2.10}
+    healthcheck:
+      test: ["CMD-SHELL", "ip route | grep -q '^172.28.1.0/24 via 172.28.2.2'"]
+      interval: 5s
+      timeout: 3s
+      retries: 3
+
+  logger:
+    <<: *skyarm
+    environment: *env
     command: [/opt/skyarm/bin/logger, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -93,9 +119,9 @@ services:
               --out, /recordings/run, --mcap, /recordings/run/run.mcap, --no-plots]
     volumes:
       - recordings:/recordings
-    depends_on: [router]
-    networks:
-      ground: {ipv4_address: 172.28.2.12}
+    depends_on: [ground]
+    network_mode: "service:ground"
+    ipc: "service:ground"
     healthcheck:
       test: ["CMD-SHELL", "grep -qa logger /proc/1/cmdline"]
       interval: 5s
@@ -104,17 +130,17 @@ services:
 
   reference:
     <<: *skyarm
-    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
-    environment: *ground-env
+    cap_add: [SYS_NICE, IPC_LOCK]
+    environment: *env
     command: [/opt/skyarm/bin/reference, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "46",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_udp,
               --config, /opt/skyarm/deploy/config/reference.yaml, --startup-timeout, "60"]
-    depends_on: [router]
-    networks:
-      ground: {ipv4_address: 172.28.2.11}
+    depends_on: [ground]
+    network_mode: "service:ground"
+    ipc: "service:ground"
     healthcheck:
       test: ["CMD-SHELL", "grep -qa reference /proc/1/cmdline"]
       interval: 5s
@@ -128,7 +154,7 @@ services:
       <<: *env
       SKYARM_ROUTES: "172.28.2.0/24 via 172.28.1.2"
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
-      SKYARM_NETEM_DST: "172.28.2.30 172.28.2.31"
+      SKYARM_NETEM_DST: "172.28.2.10"
     command: [/opt/skyarm/bin/observer, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
@@ -146,10 +172,9 @@ services:
 
   controller:
     <<: *skyarm
-    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
+    cap_add: [SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
-      SKYARM_ROUTES: "172.28.1.0/24 via 172.28.2.2"
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.1.20"
     command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48",
@@ -159,9 +184,9 @@ services:
               --participant-profile, skyarm_participant_udp,
               --config, /opt/skyarm/deploy/config/controller.yaml, --startup-timeout, "60",
               --law, pt-aftsmc, --id, controller/primary, --strength, "10"]
-    depends_on: [router]
-    networks:
-      ground: {ipv4_address: 172.28.2.30}
+    depends_on: [ground]
+    network_mode: "service:ground"
+    ipc: "service:ground"
     healthcheck:
       test: ["CMD-SHELL", "grep -qa controller /proc/1/cmdline"]
       interval: 5s
@@ -170,10 +195,9 @@ services:
 
   controller-standby:
     <<: *skyarm
-    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
+    cap_add: [SYS_NICE, IPC_LOCK]
     environment:
       <<: *env
-      SKYARM_ROUTES: "172.28.1.0/24 via 172.28.2.2"
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.1.20"
     command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48",
@@ -183,9 +207,9 @@ services:
               --participant-profile, skyarm_participant_udp,
               --config, /opt/skyarm/deploy/config/controller.yaml, --startup-timeout, "60",
               --law, pt-aftsmc, --id, controller/standby, --strength, "5"]
-    depends_on: [router]
-    networks:
-      ground: {ipv4_address: 172.28.2.31}
+    depends_on: [ground]
+    network_mode: "service:ground"
+    ipc: "service:ground"
     healthcheck:
       test: ["CMD-SHELL", "grep -qa controller /proc/1/cmdline"]
       interval: 5s
@@ -194,9 +218,8 @@ services:
 
   monitor:
     <<: *skyarm
-    cap_add: [NET_ADMIN]
     profiles: [monitor]
-    environment: *ground-env
+    environment: *env
     command: [/opt/skyarm/bin/monitor, --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -205,9 +228,9 @@ services:
               --report, /recordings/monitor_report.json]
     volumes:
       - recordings:/recordings
-    depends_on: [router]
-    networks:
-      ground: {ipv4_address: 172.28.2.13}
+    depends_on: [ground]
+    network_mode: "service:ground"
+    ipc: "service:ground"
     healthcheck:
       test: ["CMD-SHELL", "grep -qa monitor /proc/1/cmdline"]
       interval: 5s
@@ -219,20 +242,17 @@ services:
   # loopback only (the protocol has no authentication).
   bridge:
     <<: *skyarm
-    cap_add: [NET_ADMIN]
     profiles: [bridge]
-    environment: *ground-env
+    environment: *env
     command: [/opt/skyarm/bin/bridge, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
               --participant-profile, skyarm_participant_recorder,
               --config, /opt/skyarm/deploy/config/bridge.yaml,
               --address, 0.0.0.0, --port, "8765"]
-    ports:
-      - "127.0.0.1:8765:8765"
-    depends_on: [router]
-    networks:
-      ground: {ipv4_address: 172.28.2.14}
+    depends_on: [ground]
+    network_mode: "service:ground"
+    ipc: "service:ground"
     healthcheck:
       test: ["CMD-SHELL", "grep -qa bridge /proc/1/cmdline"]
       interval: 5s
@@ -241,8 +261,8 @@ services:
 
   plant:
     <<: *skyarm
-    cap_add: [NET_ADMIN, SYS_NICE, IPC_LOCK]
-    environment: *ground-env
+    cap_add: [SYS_NICE, IPC_LOCK]
+    environment: *env
     command: [/opt/skyarm/bin/plant, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "50",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
@@ -252,9 +272,9 @@ services:
               --duration, "${SKYARM_DURATION:-20}",
               --min-state-readers, "${SKYARM_MIN_STATE_READERS:-4}",
               --min-truth-readers, "${SKYARM_MIN_TRUTH_READERS:-1}"]
-    depends_on: [router, logger, reference, observer, controller, controller-standby]
-    networks:
-      ground: {ipv4_address: 172.28.2.10}
+    depends_on: [ground, logger, reference, observer, controller, controller-standby]
+    network_mode: "service:ground"
+    ipc: "service:ground"
     healthcheck:
       test: ["CMD-SHELL", "grep -qa plant /proc/1/cmdline"]
       interval: 5s

@@ -7,6 +7,5 @@
           <initialPeersList>
             <locator><udpv4><address>239.255.0.1</address></udpv4></locator>
             <locator><udpv4><address>172.28.1.20</address></udpv4></locator>
-            <locator><udpv4><address>172.28.2.30</address></udpv4></locator>
-            <locator><udpv4><address>172.28.2.31</address></udpv4></locator>
+            <locator><udpv4><address>172.28.2.10</address></udpv4></locator>
           </initialPeersList>

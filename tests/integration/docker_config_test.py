@@ -7,17 +7,20 @@ is tests/e2e/docker_demo_test.sh (label docker).
 What it checks (each failure names the file, service and rule; exit 1 on any failure):
   1. compose: `docker-compose -f docker/docker-compose.yml config` (Debian's docker-compose
      1.29) accepts the file alone and with docker/docker-compose.tc.yml, with and without
-     SKYARM_NETEM set; the services are the expected ones; the observer and the controllers
-     share no network; only the router joins both networks; every component pins its participant profile (the loop
-     skyarm_participant_udp, the recorders skyarm_participant_recorder) and
-     a private IPC namespace; every service has a health check; the logger mounts the
-     recordings volume; the standby controller's strength is below the primary's.
+     SKYARM_NETEM set; the services are the expected ones; the ground components (every one
+     but the observer) join the network and IPC namespaces of the service "ground" (the pod),
+     which is on the ground network only, and the observer is on the flight network only with a
+     private IPC namespace, so the observer and the controllers share no network; only the
+     router joins both networks; every component pins its participant profile (the loop
+     skyarm_participant_udp, the recorders skyarm_participant_recorder); every service has a
+     health check; the logger mounts the recordings volume; the standby controller's strength
+     is below the primary's.
   2. commands: every service's command from the `config` output, with the image paths mapped
      to this tree (/opt/skyarm/bin -> <build>/bin, /opt/skyarm/deploy -> <repo>/deploy,
      /opt/skyarm/docker -> <repo>/docker, the generated profiles file -> a temp copy made by
      docker/make-profiles.sh, /recordings -> a temp dir), runs through docker/entrypoint.sh with
      `--check` appended, inside a throw-away network namespace whose interfaces (veth pairs inside it) carry the
-     service's compose addresses, so SKYARM_ROUTES really get added and SKYARM_NETEM is really
+     service's compose addresses (a pod member: the pod's), so SKYARM_ROUTES really get added and SKYARM_NETEM is really
      composed and parsed. Expect exit 0 and "configuration OK". Without SKYARM_NETEM, the
      entrypoint must leave SKYARM_NETEM unset.
   3. health checks: every `skyarm topic echo` health check (the shipped file has none: each
@@ -30,8 +33,8 @@ What it checks (each failure names the file, service and rule; exit 1 on any fai
      executables link (ldd + dpkg -S); the build stage's COPY set configures with CMake exactly
      as in the image (-DSKYARM_BUILD_TESTS=OFF -DSKYARM_BUILD_BENCH=OFF) and has the targets
      the build stage builds; the shell scripts parse (sh -n); make-profiles.sh puts the
-     initial peers into skyarm_participant_udp and skyarm_participant_recorder only and the
-     result is well-formed XML.
+     initial peers into skyarm_participant_udp and skyarm_participant_recorder only, 16
+     participant ids per peer into every UDPv4 transport, and the result is well-formed XML.
 Needs root for step 2 (network namespaces); without root step 2 runs the commands without a
 namespace and without SKYARM_ROUTES, and says so.
 """
@@ -71,7 +74,8 @@ def run(cmd, env=None, cwd=None, timeout=60):
 
 
 COMPONENTS = {"plant", "reference", "observer", "controller", "controller-standby", "logger", "monitor", "bridge"}
-EXPECTED_SERVICES = COMPONENTS | {"router"}
+EXPECTED_SERVICES = COMPONENTS | {"router", "ground"}
+POD = COMPONENTS - {"observer"}  # the ground station: in the namespaces of the service "ground"
 IMAGE_PROFILES = "/opt/skyarm/deploy/qos/skyarm_profiles.docker.xml"
 
 
@@ -98,9 +102,16 @@ def check_structure(cfg, tc):
     if set(services) != EXPECTED_SERVICES:
         fail("services are %s, expected %s" % (sorted(services), sorted(EXPECTED_SERVICES)))
     nets = {name: set((svc.get("networks") or {}).keys()) for name, svc in services.items()}
-    for ctl in ("controller", "controller-standby"):
-        if nets.get("observer", set()) & nets.get(ctl, set()):
-            fail("observer and %s share networks %s" % (ctl, nets["observer"] & nets[ctl]))
+    for name in sorted(POD):
+        for key in ("network_mode", "ipc"):
+            if services[name].get(key) != "service:ground":
+                fail("service %s: %s is %s, expected service:ground (the pod)" % (name, key, services[name].get(key)))
+        if nets[name]:
+            fail("service %s is in the pod and on networks %s too" % (name, sorted(nets[name])))
+    if nets.get("ground") != {"ground"} or services.get("ground", {}).get("ipc") != "shareable":
+        fail("the pod service 'ground' must be on the ground network only with a shareable IPC namespace")
+    if nets.get("observer") != {"flight"} or services.get("observer", {}).get("ipc") != "private":
+        fail("the observer must be on the flight network only with a private IPC namespace (the other host)")
     # Only the router joins both networks: a participant on two networks announces both
     # addresses and every writer sends it each sample twice.
     for name, n in nets.items():
@@ -117,8 +128,6 @@ def check_structure(cfg, tc):
             want = "skyarm_participant_recorder" if name in ("logger", "monitor", "bridge") else "skyarm_participant_udp"
             if want not in cmd or cmd[cmd.index(want) - 1] != "--participant-profile":
                 fail("service %s does not pin --participant-profile %s" % (name, want))
-            if svc.get("ipc") != "private":
-                fail("service %s: ipc is %s, expected private" % (name, svc.get("ipc")))
     logger_volumes = [str(v) for v in services.get("logger", {}).get("volumes", [])]
     if not any("/recordings" in v for v in logger_volumes):
         fail("logger does not mount the recordings volume: %s" % logger_volumes)
@@ -155,7 +164,12 @@ class PathMap:
         return text
 
 
-def service_addresses(svc):
+def service_addresses(services, name):
+    """The addresses of a service's network namespace: its own, or (network_mode service:X) X's."""
+    svc = services[name]
+    mode = svc.get("network_mode") or ""
+    if mode.startswith("service:"):
+        svc = services[mode[len("service:"):]]
     return [n.get("ipv4_address") for n in (svc.get("networks") or {}).values() if n and n.get("ipv4_address")]
 
 
@@ -194,7 +208,7 @@ def check_commands(cfg, source, build, paths, netem, use_netns):
         try:
             full = [entry] + cmd
             if use_netns:
-                full = in_namespace(ns, service_addresses(svc), full)
+                full = in_namespace(ns, service_addresses(services, name), full)
             r = run(full, env=env, timeout=60)
         finally:
             if use_netns:
@@ -407,11 +421,16 @@ def check_scripts_and_profiles(source, out_profiles):
         peers = p.findall("d:rtps/d:builtin/d:initialPeersList/d:locator/d:udpv4/d:address", ns)
         addrs = [a.text for a in peers]
         if p.get("profile_name") in ("skyarm_participant_udp", "skyarm_participant_recorder"):
-            if "239.255.0.1" not in addrs or "172.28.1.20" not in addrs or "172.28.2.30" not in addrs:
+            if "239.255.0.1" not in addrs or "172.28.1.20" not in addrs or "172.28.2.10" not in addrs:
                 fail("generated profiles: %s initial peers are %s" % (p.get("profile_name"), addrs))
         elif addrs:
             fail("generated profiles: %s got initial peers too" % p.get("profile_name"))
-    ok("make-profiles.sh: initial peers in skyarm_participant_udp and skyarm_participant_recorder only, well-formed XML")
+    for t in root.iter("{%s}transport_descriptor" % ns["d"]):
+        if t.findtext("d:type", namespaces=ns) == "UDPv4" and t.findtext("d:maxInitialPeersRange", namespaces=ns) != "16":
+            fail("generated profiles: transport %s does not reach 16 participant ids per initial peer (the pod has "
+                 "up to eight participants on one address)" % t.findtext("d:transport_id", namespaces=ns))
+    ok("make-profiles.sh: initial peers in skyarm_participant_udp and skyarm_participant_recorder only, "
+       "16 participant ids per peer, well-formed XML")
     return True
 
 
