@@ -77,7 +77,8 @@ struct ControllerNode::Impl {
   runtime::ScopedWakerAttach attach{&waker};
   // The event-driven hot path (realtime): the state and estimate listeners run on_input(),
   // which acts as soon as the state and the estimate computed from it are both there (and a
-  // reference segment is in force at the time it evaluates eta_d); the loop handles switch requests, stalls, shutdown and the estimate_wait fallback.
+  // reference segment is in force at the time it evaluates eta_d); the loop handles switch
+  // requests, stalls, shutdown and the estimate_wait fallback.
   // step_mutex guards everything below the readers; `live` is false until run() starts the
   // loop and after it ends.
   std::mutex step_mutex;
