@@ -7,7 +7,8 @@ discovery and data across the two compose networks through the router. Root only
                             [--domain N] [--no-initial-peers]
 
 From `docker-compose config` (Debian's 1.29, the same interpolation as `up`): one namespace
-per service (the monitor only if <build>/bin/monitor exists), one namespace holding a Linux
+per service with networks of its own (the monitor only if <build>/bin/monitor exists; a
+service with `network_mode: service:X`, the ground station's pod, runs in X's), one namespace holding a Linux
 bridge per compose network (what Docker's bridge driver creates), a veth per attachment with
 the service's ipv4_address, the service's sysctls, environment and command. Every command runs
 through docker/entrypoint.sh (routes, SKYARM_NETEM composition) with the image paths mapped to
@@ -151,7 +152,13 @@ def main():
             sh("ip", "-n", br, "link", "set", net, "up")
         services = {k: v for k, v in cfg["services"].items()
                     if k != "monitor" or os.path.exists(os.path.join(build, "bin", "monitor"))}
+        def host_of(name):
+            """The service whose network namespace `name` runs in (network_mode service:X: X)."""
+            mode = services[name].get("network_mode") or ""
+            return mode[len("service:"):] if mode.startswith("service:") else name
         for i, (name, svc) in enumerate(sorted(services.items())):
+            if host_of(name) != name:
+                continue
             n = topo.ns(name[:12])
             for j, (net, att) in enumerate(sorted((svc.get("networks") or {}).items())):
                 host_end = "v%d-%d" % (i, j)
@@ -164,10 +171,11 @@ def main():
                     sh("ip", "-n", n, "route", "add", "224.0.0.0/4", "dev", "eth0")
             for key, value in (svc.get("sysctls") or {}).items():
                 sh("ip", "netns", "exec", n, "sysctl", "-q", "-w", "%s=%s" % (key, value))
-        order = ["router", "logger", "reference", "observer", "controller", "controller-standby", "monitor", "plant"]
+        order = ["router", "ground", "logger", "reference", "observer", "controller", "controller-standby", "monitor",
+                 "plant"]
         for name in [s for s in order if s in services]:
             svc = services[name]
-            n = "%s-%s" % (topo.prefix, name[:12])
+            n = "%s-%s" % (topo.prefix, host_of(name)[:12])
             senv = {"PATH": "/usr/sbin:/usr/bin:/sbin:/bin", "HOME": "/tmp", "SKYARM_RUN_AS_ROOT": "1"}
             for k, v in (svc.get("environment") or {}).items():
                 senv[k] = mapped(str(v))
@@ -177,10 +185,10 @@ def main():
             topo.procs[name] = subprocess.Popen(["ip", "netns", "exec", n] + cmd, env=senv, stdout=log,
                                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
             print("started %s in %s" % (name, n), flush=True)
-            if name == "router":
+            if name in ("router", "ground"):
                 time.sleep(0.3)
         end = time.time() + a.timeout
-        components = [s for s in topo.procs if s != "router"]
+        components = [s for s in topo.procs if s not in ("router", "ground")]  # those two wait to be stopped
         while time.time() < end:
             if all(topo.procs[s].poll() is not None for s in components):
                 break
