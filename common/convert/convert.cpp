@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <utility>
 
+#include "common/dynamics/validation_error.h"
+
 namespace skyarm::convert {
 
 namespace {
@@ -123,26 +125,22 @@ bool from_msg(const msg::ReferenceSegment& m, sim::ReferenceSegment* d, std::str
   sim::Signal::Terms terms;
   for (std::size_t j = 0; j < m.terms().size(); ++j) {
     const msg::ReferenceTerm& t = m.terms()[j];
-    const std::string at = "ReferenceSegment.terms[" + std::to_string(j) + "]";
     if (t.coordinate() >= dynamics::kDof) {
-      *error = at + ".coordinate is " + std::to_string(t.coordinate()) + ", expected < " + std::to_string(dynamics::kDof);
-      return false;
-    }
-    for (const auto& [name, v] : {std::pair{"amplitude", t.amplitude()}, std::pair{"omega", t.omega()},
-                                  std::pair{"phase", t.phase()}, std::pair{"decay", t.decay()}}) {
-      if (!std::isfinite(v)) {
-        *error = at + "." + name + " is not finite (" + describe(v) + ")";
-        return false;
-      }
-    }
-    if (t.decay() < 0.0) {
-      *error = at + ".decay is " + describe(t.decay()) + ", expected >= 0 (a bounded reference)";
+      *error = "ReferenceSegment.terms[" + std::to_string(j) + "].coordinate is " + std::to_string(t.coordinate()) +
+               ", expected < " + std::to_string(dynamics::kDof);
       return false;
     }
     terms[t.coordinate()].push_back({t.amplitude(), t.omega(), t.phase(), t.decay()});
   }
+  sim::Signal signal(constant, std::move(terms));
+  try {
+    signal.validate("ReferenceSegment.coordinate");  // the scenario's own rules: finite, decay >= 0
+  } catch (const dynamics::ValidationError& e) {
+    *error = e.what();
+    return false;
+  }
   d->t_start = m.t_start();
-  d->signal = sim::Signal(constant, std::move(terms));
+  d->signal = std::move(signal);
   d->seq = m.header().seq();
   return true;
 }

@@ -185,6 +185,33 @@ TEST(Convert, WrongSizeAndNonFiniteEntriesAreRejectedWithTheFieldName) {
   EXPECT_EQ(u[3], 2.5);
 }
 
+TEST(Convert, AReferenceSegmentIsCheckedByTheSignalsRulesAndRejectedWithTheFieldName) {
+  msg::ReferenceSegment m;
+  m.t_start(0.5);
+  m.constant(std::vector<double>(8, 1.0));
+  msg::ReferenceTerm term;
+  term.coordinate(1);
+  term.amplitude(20);
+  term.omega(1);
+  m.terms().push_back(term);
+  sim::ReferenceSegment seg;
+  std::string err;
+  ASSERT_TRUE(convert::from_msg(m, &seg, &err)) << err;
+  EXPECT_EQ(seg.t_start, 0.5);
+  EXPECT_EQ(seg.signal.value(0.0)[1], 21.0);
+  m.terms()[0].decay(-1.0);
+  EXPECT_FALSE(convert::from_msg(m, &seg, &err));
+  EXPECT_NE(err.find("ReferenceSegment.coordinate[1].terms[0].decay"), std::string::npos) << err;
+  m.terms()[0].decay(0.0);
+  m.terms()[0].coordinate(8);
+  EXPECT_FALSE(convert::from_msg(m, &seg, &err));
+  EXPECT_EQ(err, "ReferenceSegment.terms[0].coordinate is 8, expected < 8");
+  m.terms()[0].coordinate(0);
+  m.t_start(std::nan(""));
+  EXPECT_FALSE(convert::from_msg(m, &seg, &err));
+  EXPECT_NE(err.find("ReferenceSegment.t_start"), std::string::npos) << err;
+}
+
 TEST(Convert, StateWithoutAccelerationIsAcceptedAndFlagged) {
   convert::PlantStateData d;
   d.eta.setConstant(1.0);
