@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 
 #include "common/config/duration.h"
@@ -360,6 +361,27 @@ void Monitor::tick(std::int64_t wall_ns) {
       clear_episode(topic, writer, wa, now, "flowing again");
     }
   }
+}
+
+std::int64_t Monitor::next_due_ns() const {
+  std::int64_t due = std::numeric_limits<std::int64_t>::max();
+  if (finished_) return due;
+  if (!watchdog_fired_) due = start_ns_ + config::from_seconds(config_.start_timeout_s).count();
+  const std::int64_t deadline = config::from_seconds(config_.deadline_period_s).count();
+  const std::int64_t clear = config::from_seconds(config_.clear_after_s).count();
+  // tick() decides in double seconds: 1 us later than the exact instant, so that the wake-up
+  // never falls just short of what it was for (and the loop spins).
+  constexpr std::int64_t kMargin = 1000;
+  for (const auto& [topic, ta] : topics_) {
+    if (config_.check_deadlines && is_periodic(topic) && ta.last_sample_ns != 0) {
+      const auto next = static_cast<std::int64_t>(ta.gap_misses_counted + 1);
+      due = std::min(due, ta.last_sample_ns + next * deadline + kMargin);
+    }
+    for (const auto& [writer, wa] : ta.writers) {
+      if (wa.open_alarm && wa.recovering) due = std::min(due, wa.recovering_since_ns + clear + kMargin);
+    }
+  }
+  return due;
 }
 
 // ---------------------------------------------------------------------------------------------

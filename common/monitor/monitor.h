@@ -294,6 +294,12 @@ class Monitor {
   /// Time-driven rules (start watchdog, alarm clearing, gap inference): call regularly (the
   /// node: every loop pass; offline: with each sample's time), and once at the end.
   void tick(std::int64_t wall_ns);
+  /// The earliest wall time (ns) at which tick() could raise or clear something if no sample
+  /// arrives before then: the next deadline miss of an ongoing silence on a periodic topic,
+  /// the end of a recovering alarm's clear_after_s, the start watchdog. INT64_MAX when none is
+  /// pending. The node sleeps until then (or until the next batch of samples is due): a
+  /// healthy 1 kHz loop with a 5 ms deadline wakes it ~250 times a second, not 1000.
+  std::int64_t next_due_ns() const;
 
   /// Alarms raised since the last call, in order (the node publishes and logs them).
   std::vector<Alarm> take_new_alarms();

@@ -1,6 +1,7 @@
 #include "components/monitor/node.h"
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <map>
 #include <optional>
@@ -8,6 +9,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/duration.h"
 #include "common/config/yaml_reader.h"
 #include "common/convert/convert.h"
 #include "common/runtime/clock.h"
@@ -63,8 +65,13 @@ class QueueReader {
   };
   static constexpr std::size_t kMaxQueue = 20000;  // ~20 s of 1 kHz if the loop stalled
 
-  QueueReader(runtime::Participant& participant, const std::string& profile, runtime::Waker* waker)
-      : participant_(participant), profile_(profile), listener_(this, waker) {
+  /// Called on the listener's thread for every valid sample: false drops it there (counted as
+  /// received, never queued).
+  using Keep = std::function<bool(const T&)>;
+
+  QueueReader(runtime::Participant& participant, const std::string& profile, runtime::Waker* waker,
+              Keep keep = nullptr)
+      : participant_(participant), profile_(profile), keep_(std::move(keep)), listener_(this, waker) {
     reader_ = runtime::detail::create_reader(participant_, Topic<T>::kName,
                                              dds::TypeSupport(new typename Topic<T>::PubSubType()), profile_,
                                              &listener_);
@@ -73,11 +80,15 @@ class QueueReader {
   QueueReader(const QueueReader&) = delete;
   QueueReader& operator=(const QueueReader&) = delete;
 
-  /// Moves the queued samples into `out` (cleared first) and returns the misses since last time.
-  std::uint64_t drain(std::vector<Item>* out) {
-    out->clear();
+  /// Hands the queued samples to the loop: they are the first `*count` items of `out` after
+  /// the call (its other items are spare). Returns the misses since last time. The two vectors
+  /// trade places and their items are reused, assigned over, never freed: once warm, no sample
+  /// costs an allocation on either thread.
+  std::uint64_t drain(std::vector<Item>* out, std::size_t* count) {
     std::lock_guard<std::mutex> lock(mutex_);
     out->swap(queue_);
+    *count = queued_;
+    queued_ = 0;
     const std::uint64_t m = missed_;
     missed_ = 0;
     return m;
@@ -97,20 +108,30 @@ class QueueReader {
       while (r->take_next_sample(&scratch_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
         if (!info.valid_data) continue;
         ++taken;
+        if (owner_->keep_ && !owner_->keep_(scratch_)) continue;
         // Stamped under the queue's lock: a sample the loop's drain did not find was stamped
         // after that drain began, so after the loop's `now` (its silence rule stays consistent
         // with the receive times, whatever this thread's scheduling).
         std::lock_guard<std::mutex> lock(owner_->mutex_);
         const std::int64_t now = runtime::wall_ns();
-        if (owner_->queue_.size() >= kMaxQueue) {
+        auto& q = owner_->queue_;
+        std::size_t& n = owner_->queued_;
+        if (n >= kMaxQueue) {
           ++owner_->dropped_;
           continue;
         }
-        owner_->queue_.push_back(Item{scratch_, now});
+        if (n < q.size()) {
+          q[n].sample = scratch_;
+          q[n].receive_ns = now;
+        } else {
+          q.push_back(Item{scratch_, now});
+        }
+        ++n;
       }
       owner_->counters_.received += taken;
-      // No wake-up per sample: the loop drains every millisecond anyway (5 topics at 1 kHz
-      // would wake it 5000 times a second for nothing its 1 ms time rules need).
+      // No wake-up per sample: the loop drains when its next time rule falls due, at least
+      // once per deadline period (next_wait); 5 topics at 1 kHz would wake it 5000 times a
+      // second for nothing those rules need.
     }
     void on_requested_deadline_missed(dds::DataReader*, const dds::RequestedDeadlineMissedStatus& s) override {
       {
@@ -145,9 +166,11 @@ class QueueReader {
 
   runtime::Participant& participant_;
   std::string profile_;
+  Keep keep_;  // listener thread only
   runtime::ReaderCounters counters_;
   std::mutex mutex_;
-  std::vector<Item> queue_;
+  std::vector<Item> queue_;  // the first queued_ items are the queue, the rest spare
+  std::size_t queued_ = 0;
   std::uint64_t missed_ = 0;
   std::atomic<std::int64_t> last_miss_ns_{0};
   std::atomic<std::uint64_t> dropped_{0};
@@ -167,6 +190,35 @@ monitor::Meta meta_of(const H& h, std::int64_t receive_ns) {
   m.state_seq = h.state_seq();
   return m;
 }
+
+/// Keeps a controller status only when it can change what the monitor knows: the active
+/// controller's contract (id, epoch, Tc2, Tc3, t0) differs from the last one kept. The
+/// controller writes its status every control step; Monitor::on_controller_contract ignores
+/// inactive ones and repeats, so dropping them on the listener's thread changes no verdict and
+/// spares the loop a thousand copies a second.
+class ContractChanges {
+ public:
+  bool operator()(const msg::ControllerStatus& m) {
+    if (!m.active()) return false;
+    const auto& h = m.header();
+    if (seen_ && h.epoch() == epoch_ && m.t0() == t0_ && m.tc2() == tc2_ && m.tc3() == tc3_ &&
+        m.controller_id() == id_)
+      return false;
+    seen_ = true;
+    epoch_ = h.epoch();
+    t0_ = m.t0();
+    tc2_ = m.tc2();
+    tc3_ = m.tc3();
+    id_ = m.controller_id();
+    return true;
+  }
+
+ private:
+  bool seen_ = false;
+  std::uint32_t epoch_ = 0;
+  double t0_ = 0, tc2_ = 0, tc3_ = 0;
+  eprosima::fastrtps::fixed_string<64> id_;
+};
 
 msg::AlarmKind to_msg(monitor::AlarmKind k) { return static_cast<msg::AlarmKind>(static_cast<int>(k)); }
 /// The alarm topic's cause enum has no host/network split: both travel as CAUSE_LATENCY, and
@@ -232,16 +284,17 @@ struct MonitorNode::Impl {
         command_reader(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
                        &waker),
         observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
-        controller_status_reader(participant, Topic<msg::ControllerStatus>::reader_profile(mode), &waker),
+        controller_status_reader(participant, periodic_profile(mode), &waker, ContractChanges()),
         control_reader(participant, Topic<msg::SimControl>::reader_profile(mode), &waker),
         alarm_writer(participant, mode) {}
 
   template <class T, class F>
   void drain(QueueReader<T>& reader, std::vector<typename QueueReader<T>::Item>& buf, F&& feed) {
     // Misses first: they happened during a silence that the queued samples (if any) ended.
-    const std::uint64_t missed = reader.drain(&buf);
+    std::size_t count = 0;
+    const std::uint64_t missed = reader.drain(&buf, &count);
     if (missed) mon.record_deadline_missed(reader.topic_name(), missed);  // a hint: misses come from gaps
-    for (const auto& item : buf) feed(item.sample, item.receive_ns);
+    for (std::size_t i = 0; i < count; ++i) feed(buf[i].sample, buf[i].receive_ns);
   }
 
   // Per-topic scratch vectors (reused: no allocation once warm).
@@ -447,6 +500,17 @@ struct MonitorNode::Impl {
     }
   }
 
+  /// How long the loop may sleep: until the monitor's next time rule falls due (a silence
+  /// reaching the next deadline, an alarm to clear, the watchdog), and at most one deadline
+  /// period, so what arrived is fed (and a broken promise reported) within that. Not below
+  /// 0.2 ms: a due time that did not fire cannot make the loop spin.
+  std::chrono::nanoseconds next_wait(std::int64_t now) const {
+    const std::int64_t batch = config::from_seconds(cfg.checks.deadline_period_s).count();
+    const std::int64_t due = mon.next_due_ns();
+    const std::int64_t wait = due > now ? std::min(due - now, batch) : 0;
+    return std::chrono::nanoseconds(std::max<std::int64_t>(wait, 200'000));
+  }
+
   int run() {
     quiet = cfg.quiet;
     if (quiet) spdlog::set_level(spdlog::level::warn);
@@ -468,7 +532,7 @@ struct MonitorNode::Impl {
       publish_alarms();
       flush_console(runtime::wall_ns(), false);
       if (shutdown_seen) break;
-      waker.wait_for_change(g, std::chrono::milliseconds(1));
+      waker.wait_for_change(g, next_wait(runtime::wall_ns()));
     }
     const std::int64_t end = runtime::wall_ns();
     // Stopped by a signal: what is queued still counts. At SIM_SHUTDOWN the run is over, and

@@ -9,12 +9,13 @@
 ///   reads      skyarm/plant/state           PlantState          monitor_periodic_reader  | lockstep_reader
 ///              skyarm/plant/truth           PlantTruth          monitor_periodic_reader  | lockstep_reader
 ///              skyarm/observer/estimate     DisturbanceEstimate monitor_periodic_reader  | lockstep_reader
-///              skyarm/reference/trajectory  Reference           monitor_reference_reader | lockstep_reader
+///              skyarm/reference/trajectory  ReferenceSegment    status_reader            | status_reader
 ///              skyarm/controller/command    ControlCommand      monitor_command_reader   | lockstep_recorder_command_reader
 ///                                           (EXCLUSIVE: the owner's commands only)
 ///              skyarm/observer/status       ObserverStatus      status_reader   (Tc1, t0, sigma)
-///              skyarm/controller/status     ControllerStatus    telemetry_reader | lockstep_reader
-///                                           (Tc2, Tc3, t0, active, controller_id)
+///              skyarm/controller/status     ControllerStatus    monitor_periodic_reader  | lockstep_reader
+///                                           (Tc2, Tc3, t0, active, controller_id; the
+///                                           listener keeps the active one's contract changes)
 ///              skyarm/plant/status          PlantStatus         status_reader   (the plant's loop latency)
 ///              skyarm/sim/control           SimControl          status_reader   (SIM_SHUTDOWN ends it)
 ///              skyarm/config/effective      EffectiveConfig     config_reader   (every process's configuration)
@@ -22,7 +23,8 @@
 ///              skyarm/config/effective      EffectiveConfig     config_writer (its own, once)
 ///
 /// Every reader's listener (Fast DDS's thread, entity locks held) only copies each sample with
-/// its arrival time into a queue; the loop wakes every millisecond, feeds common/monitor's
+/// its arrival time into a queue; the loop wakes when the monitor's next time rule falls due,
+/// and at least once per deadline period (Monitor::next_due_ns), feeds common/monitor's
 /// Monitor in a fixed topic order, runs its time rules (silences, start watchdog, alarm
 /// clearing), then publishes new alarms on the alarm topic (every one) and logs them (at most
 /// one line per topic per second; promise verdicts at once): ALARM_DEADLINE_MISS (per silence

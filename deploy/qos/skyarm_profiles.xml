@@ -149,7 +149,10 @@
          publish times, docs/monitor.md) and data-sharing OFF. The monitor's
          listener copies every sample out as it arrives (it measures per-sample latency), so a
          small history suffices; data-sharing would make it read from the writer's keep-last-1
-         pool and lose the samples the writer overwrites first. -->
+         pool and lose the samples the writer overwrites first. The monitor reads the
+         controller's per-step status (telemetry_writer) with it too: on a data-sharing reader
+         each status woke a listener thread of its own, 1000 times a second (bench/RESULTS.md,
+         "Demo CPU"). -->
     <data_reader profile_name="monitor_periodic_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>

@@ -175,6 +175,15 @@ TEST_F(Profiles, MonitorReadersMatchTheirWritersThatOfferTheFiveMillisecondDeadl
     }
   }
   EXPECT_EQ(p_.reader_qos("monitor_command_reader").history().depth, 1);  // upstream #5182
+  {
+    // The controller's per-step status reaches the monitor on the periodic reader too (UDP, its
+    // own history: no data-sharing listener thread woken a thousand times a second).
+    const dds::DataWriterQos wq = p_.writer_qos("telemetry_writer");
+    const dds::DataReaderQos rq = p_.reader_qos("monitor_periodic_reader");
+    EXPECT_GE(wq.reliability().kind, rq.reliability().kind);
+    EXPECT_GE(wq.durability().kind, rq.durability().kind);
+    EXPECT_EQ(wq.ownership().kind, rq.ownership().kind);
+  }
   const auto alarm = p_.writer_qos("alarm_writer");
   EXPECT_EQ(alarm.reliability().kind, dds::RELIABLE_RELIABILITY_QOS);
   EXPECT_EQ(alarm.durability().kind, dds::TRANSIENT_LOCAL_DURABILITY_QOS);

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -72,6 +73,9 @@ struct SyntheticRun {
   double stall_from = -1.0, stall_to = -1.0;
   // As a recording is re-checked: no tick of its own, one at each step's last arrival.
   bool offline = false;
+  // As the monitor process runs: a tick whenever Monitor::next_due_ns() falls due before the
+  // next arrival, and none in between (instead of one every millisecond).
+  bool by_due = false;
 
   /// Feeds every sample in [from, to] in the order of its receive time (ties: the order a
   /// step produces them), as a receiver would.
@@ -159,7 +163,9 @@ struct SyntheticRun {
       c.meta.receive_ns = std::max(c.meta.receive_ns, c.meta.publish_ns + ns(command_latency(t)));
       c.controller_id = controller;
       at(c.meta.receive_ns, [&m, c] { m.on_command(c); });
-      if (offline) {
+      if (by_due) {
+        // ticks come from the due times below
+      } else if (offline) {
         const std::int64_t when = c.meta.receive_ns;
         at(when, [&m, when] { m.tick(when); });
       } else if (!(t >= stall_from && t < stall_to)) {
@@ -168,7 +174,16 @@ struct SyntheticRun {
       }
     }
     std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.at < b.at; });
-    for (const auto& e : events) e.apply();
+    for (const auto& e : events) {
+      for (int n = 0; by_due && m.next_due_ns() <= e.at; ++n) {
+        if (n > 1000) {
+          ADD_FAILURE() << "next_due_ns() does not advance past " << m.next_due_ns() - kStart << " ns";
+          return;
+        }
+        m.tick(m.next_due_ns());
+      }
+      e.apply();
+    }
   }
   Monitor make() const { return Monitor(cfg, kStart); }
 };
@@ -754,6 +769,61 @@ TEST(MonitorDeadlines, LiveAndOfflineCountTheSameFromTheSameTimestamps) {
   EXPECT_EQ(live.late_sender_misses(kEstimateTopic), 4u);  // the observer's silence, not the stall
   EXPECT_EQ(live.late_sender_misses(kStateTopic), 0u);
   EXPECT_EQ(count_alarms(offline, AlarmKind::kDeadlineMiss), count_alarms(live, AlarmKind::kDeadlineMiss));
+}
+
+TEST(MonitorDeadlines, TheNextDueTimeIsTheNextMissOfASilence) {
+  SyntheticRun run;
+  run.estimate_silent = [](double t) { return t > 0.5005 && t < 0.5275; };
+  Monitor m = run.make();
+  EXPECT_EQ(m.next_due_ns(), kStart + ns(run.cfg.start_timeout_s));  // nothing yet: the watchdog
+  run.feed(m, 0.0, 0.503);
+  // The last estimate arrived at 0.5004: its first miss falls due 5 ms later (+ 1 us margin).
+  const std::int64_t due = kStart + ns(0.5054) + 1000;
+  ASSERT_EQ(m.next_due_ns(), due);
+  m.tick(due - 2000);
+  EXPECT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 0u);
+  m.tick(due);
+  EXPECT_EQ(count_alarms(m, AlarmKind::kDeadlineMiss), 1u);
+  // Next: the state and truth (last received at 0.5035), the command (0.5037), each one miss
+  // later, then the estimates' second miss.
+  EXPECT_EQ(m.next_due_ns(), kStart + ns(0.5085) + 1000);
+  for (int n = 0; n < 2; ++n) m.tick(m.next_due_ns());  // state and truth at once, then the command
+  EXPECT_EQ(m.deadline_misses(kStateTopic), 1u);
+  EXPECT_EQ(m.deadline_misses(kTruthTopic), 1u);
+  EXPECT_EQ(m.deadline_misses(kCommandTopic), 1u);
+  EXPECT_EQ(m.next_due_ns(), kStart + ns(0.5104) + 1000);
+  m.finish(kStart + ns(0.51));
+  EXPECT_EQ(m.next_due_ns(), std::numeric_limits<std::int64_t>::max());  // a finished run has no rule left
+}
+
+TEST(MonitorDeadlines, TickingOnlyWhenSomethingFallsDueDecidesAsTickingEveryMillisecond) {
+  // Two silences, the second during the first's recovery, and the clearing of both: the
+  // monitor process ticks at next_due_ns() only, and must count and alarm as a 1 ms tick does,
+  // each alarm at the due instant rather than up to a tick later.
+  SyntheticRun run;
+  run.estimate_silent = [](double t) { return (t > 0.5005 && t < 0.5195) || (t > 0.5305 && t < 0.5495); };
+  Monitor every_ms = run.make();
+  run.feed(every_ms, 0.0, 0.8);
+  SyntheticRun by_due = run;
+  by_due.by_due = true;
+  Monitor m = by_due.make();
+  by_due.feed(m, 0.0, 0.8);
+  for (const char* topic : {kStateTopic, kTruthTopic, kEstimateTopic, kCommandTopic}) {
+    for (Cause c : {Cause::kHostTiming, Cause::kNetwork, Cause::kNone})
+      EXPECT_EQ(m.deadline_misses(topic, c), every_ms.deadline_misses(topic, c)) << topic << " " << to_string(c);
+  }
+  ASSERT_EQ(count_alarms(every_ms, AlarmKind::kDeadlineMiss), 2u);
+  ASSERT_EQ(count_alarms(every_ms, AlarmKind::kCleared), 2u);
+  ASSERT_EQ(m.alarms().size(), every_ms.alarms().size());
+  for (std::size_t i = 0; i < m.alarms().size(); ++i) {
+    const Alarm& a = m.alarms()[i];
+    const Alarm& b = every_ms.alarms()[i];
+    EXPECT_EQ(a.kind, b.kind) << i;
+    EXPECT_EQ(a.subject, b.subject) << i;
+    EXPECT_EQ(a.cause, b.cause) << i;
+    EXPECT_LE(a.wall_ns, b.wall_ns) << i;
+    EXPECT_LT(b.wall_ns - a.wall_ns, ns(0.001)) << i;
+  }
 }
 
 TEST(MonitorWatchdog, ARequiredTopicWithNoFirstSampleRaisesStartTimeoutAndItsFirstSampleClearsIt) {
