@@ -163,6 +163,7 @@ struct PlantNode::Impl {
   std::vector<msg::SwitchRequest> switch_scratch;
   supervision::Handover handover;
   bool fresh_pending = false;           // take_command() took a new good command this tick
+  bool truth_pending = false;           // truth_msg holds the last state's truth, not yet written
   VectorN last_u = VectorN::Zero();     // the command integrated last (blended, or the safe action)
   bool last_was_safe = false;           // the last step applied the safe action
 
@@ -254,6 +255,17 @@ struct PlantNode::Impl {
     publish_ns[static_cast<std::size_t>(k) % kRing] = now;
     publish_seq[static_cast<std::size_t>(k) % kRing] = static_cast<std::uint64_t>(k);
     write_or_retry(state_writer, state_msg);
+    // Realtime: the truth (for the monitor and the recorders, not the loop) waits for the next
+    // tick (flush_truth), so that writing it does not compete for the two cores with the
+    // observer and the controller while they answer this state (docs/realtime.md).
+    truth_pending = true;
+    if (mode != ClockMode::kRealtime) flush_truth();
+  }
+
+  /// Writes the truth of the last published state, if not written yet.
+  void flush_truth() {
+    if (!truth_pending) return;
+    truth_pending = false;
     write_or_retry(truth_writer, truth_msg);
   }
 
@@ -635,6 +647,7 @@ struct PlantNode::Impl {
                                    runtime::from_seconds(common.startup_timeout).count();
       while (!gate.have_command()) {
         if (arm.wait_next() < 0) return 0;
+        flush_truth();
         handle_control();
         publish_state();
         take_command();
@@ -657,13 +670,15 @@ struct PlantNode::Impl {
     while (!runtime::stop_requested()) {
       const std::int64_t tick = timer.wait_next();
       if (tick < 0) break;
+      // What the last step owes its readers off the loop's critical path: the truth, the status.
+      flush_truth();
+      maybe_status();
       if (handle_control()) {
         publish_state();
         continue;
       }
       if (paused) {
         publish_state();  // same k: readers keep seeing the plant, deadlines stay quiet
-        maybe_status();
         continue;
       }
       poll_switch_requests();
@@ -699,9 +714,9 @@ struct PlantNode::Impl {
         integrate(u, msg::kNoInput, "safe_action", 0.0);
       }
       publish_state();
-      maybe_status();
       if (last_k >= 0 && k >= last_k) break;
     }
+    flush_truth();
     if (const auto closed = handover.close(sim_time(k), true)) on_change_closed(*closed);
     run_end_ns = runtime::monotonic_ns();
     command_misses_in_run = command_reader.deadline_missed();
