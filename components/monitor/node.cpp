@@ -54,8 +54,22 @@ namespace {
 /// The console prints at most one line per topic per interval (docs/monitor.md).
 constexpr std::chrono::nanoseconds kConsoleLineInterval = std::chrono::seconds(1);
 
-/// A reader whose listener copies every sample (with its wall-clock arrival time) and every
-/// deadline-miss count into a queue for the loop: post, don't work, on Fast DDS's thread.
+/// How a QueueReader's samples reach the loop.
+enum class Delivery {
+  /// The loop take()s what the reader's history holds, each sample stamped with the time Fast
+  /// DDS received it (SampleInfo::reception_timestamp, CLOCK_REALTIME like wall_ns). Fast DDS's
+  /// receive thread only stores it: the cheapest for the 1 kHz topics. The profile's history
+  /// holds what arrives between two passes of the loop (KEEP_ALL bounded: what does not fit is
+  /// rejected and counted, never silently replaced).
+  kTakeInLoop,
+  /// The listener copies every sample into a queue as it arrives: for a KEEP_LAST 1 history
+  /// (the EXCLUSIVE command reader, upstream #5182), where the next sample would replace one
+  /// the loop has not taken yet.
+  kCopyOnArrival,
+};
+
+/// A reader that hands every sample, with its arrival time on this host's wall clock, and every
+/// deadline-miss count to the loop.
 template <class T>
 class QueueReader {
  public:
@@ -63,15 +77,16 @@ class QueueReader {
     T sample;
     std::int64_t receive_ns = 0;
   };
-  static constexpr std::size_t kMaxQueue = 20000;  // ~20 s of 1 kHz if the loop stalled
+  static constexpr std::size_t kMaxQueue = 20000;  // kCopyOnArrival: ~20 s of 1 kHz if the loop stalled
 
-  /// Called on the listener's thread for every valid sample: false drops it there (counted as
-  /// received, never queued).
+  /// Called for every valid sample, before it is queued (on the thread that takes it): false
+  /// drops it (counted as received, never queued).
   using Keep = std::function<bool(const T&)>;
 
   QueueReader(runtime::Participant& participant, const std::string& profile, runtime::Waker* waker,
-              Keep keep = nullptr)
-      : participant_(participant), profile_(profile), keep_(std::move(keep)), listener_(this, waker) {
+              Delivery delivery = Delivery::kTakeInLoop, Keep keep = nullptr)
+      : participant_(participant), profile_(profile), delivery_(delivery), keep_(std::move(keep)),
+        listener_(this, waker) {
     reader_ = runtime::detail::create_reader(participant_, Topic<T>::kName,
                                              dds::TypeSupport(new typename Topic<T>::PubSubType()), profile_,
                                              &listener_);
@@ -80,29 +95,55 @@ class QueueReader {
   QueueReader(const QueueReader&) = delete;
   QueueReader& operator=(const QueueReader&) = delete;
 
-  /// Hands the queued samples to the loop: they are the first `*count` items of `out` after
-  /// the call (its other items are spare). Returns the misses since last time. The two vectors
-  /// trade places and their items are reused, assigned over, never freed: once warm, no sample
-  /// costs an allocation on either thread.
+  /// Hands what arrived to the loop: the first `*count` items of `out` after the call (its
+  /// other items are spare). Returns the misses since last time. Items are reused, assigned
+  /// over, never freed: once warm, no sample costs an allocation.
   std::uint64_t drain(std::vector<Item>* out, std::size_t* count) {
+    if (delivery_ == Delivery::kTakeInLoop) {
+      *count = take(out);
+    } else {
+      std::lock_guard<std::mutex> lock(mutex_);
+      out->swap(queue_);  // the two vectors trade places
+      *count = queued_;
+      queued_ = 0;
+    }
     std::lock_guard<std::mutex> lock(mutex_);
-    out->swap(queue_);
-    *count = queued_;
-    queued_ = 0;
     const std::uint64_t m = missed_;
     missed_ = 0;
     return m;
   }
-  std::int64_t last_miss_ns() const { return last_miss_ns_.load(); }
   const char* topic_name() const { return Topic<T>::kName; }
   const runtime::ReaderCounters& counters() const { return counters_; }
+  /// Samples that arrived but never reached the loop: a full queue or history.
   std::uint64_t dropped() const { return dropped_.load(); }
 
  private:
+  std::size_t take(std::vector<Item>* out) {
+    std::size_t n = 0;
+    std::uint64_t taken = 0;
+    dds::SampleInfo info;
+    for (;;) {
+      if (n == out->size()) out->emplace_back();
+      Item& item = (*out)[n];
+      if (reader_->take_next_sample(&item.sample, &info) != eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+        break;
+      }
+      if (!info.valid_data) continue;
+      ++taken;
+      if (keep_ && !keep_(item.sample)) continue;
+      const auto& rx = info.reception_timestamp;
+      item.receive_ns = static_cast<std::int64_t>(rx.seconds()) * 1'000'000'000 + rx.nanosec();
+      ++n;
+    }
+    counters_.received += taken;
+    return n;
+  }
+
   class Listener : public dds::DataReaderListener {
    public:
     Listener(QueueReader* owner, runtime::Waker* waker) : owner_(owner), waker_(waker) {}
     void on_data_available(dds::DataReader* r) override {
+      if (owner_->delivery_ != Delivery::kCopyOnArrival) return;  // the loop takes it
       dds::SampleInfo info;
       std::uint64_t taken = 0;
       while (r->take_next_sample(&scratch_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
@@ -138,7 +179,6 @@ class QueueReader {
         std::lock_guard<std::mutex> lock(owner_->mutex_);
         owner_->missed_ += static_cast<std::uint64_t>(s.total_count_change);
       }
-      owner_->last_miss_ns_ = runtime::wall_ns();
       owner_->counters_.deadline_missed += static_cast<std::uint64_t>(s.total_count_change);
       if (waker_) waker_->notify();
     }
@@ -151,6 +191,9 @@ class QueueReader {
     }
     void on_sample_lost(dds::DataReader*, const dds::SampleLostStatus& s) override {
       owner_->counters_.samples_lost += static_cast<std::uint64_t>(s.total_count_change);
+    }
+    void on_sample_rejected(dds::DataReader*, const dds::SampleRejectedStatus& s) override {
+      owner_->dropped_ += static_cast<std::uint64_t>(s.total_count_change);  // the history was full
     }
     void on_requested_incompatible_qos(dds::DataReader*, const dds::RequestedIncompatibleQosStatus& s) override {
       owner_->counters_.incompatible_qos += static_cast<std::uint64_t>(s.total_count_change);
@@ -166,13 +209,13 @@ class QueueReader {
 
   runtime::Participant& participant_;
   std::string profile_;
-  Keep keep_;  // listener thread only
+  Delivery delivery_;
+  Keep keep_;  // the thread that takes: the loop's, or the listener's
   runtime::ReaderCounters counters_;
   std::mutex mutex_;
-  std::vector<Item> queue_;  // the first queued_ items are the queue, the rest spare
+  std::vector<Item> queue_;  // kCopyOnArrival: the first queued_ items are the queue, the rest spare
   std::size_t queued_ = 0;
   std::uint64_t missed_ = 0;
-  std::atomic<std::int64_t> last_miss_ns_{0};
   std::atomic<std::uint64_t> dropped_{0};
   Listener listener_;
   dds::DataReader* reader_ = nullptr;
@@ -194,8 +237,7 @@ monitor::Meta meta_of(const H& h, std::int64_t receive_ns) {
 /// Keeps a controller status only when it can change what the monitor knows: the active
 /// controller's contract (id, epoch, Tc2, Tc3, t0) differs from the last one kept. The
 /// controller writes its status every control step; Monitor::on_controller_contract ignores
-/// inactive ones and repeats, so dropping them on the listener's thread changes no verdict and
-/// spares the loop a thousand copies a second.
+/// inactive ones and repeats, so dropping them before they are queued changes no verdict.
 class ContractChanges {
  public:
   bool operator()(const msg::ControllerStatus& m) {
@@ -282,9 +324,10 @@ struct MonitorNode::Impl {
         estimate_reader(participant, periodic_profile(mode), &waker),
         reference_reader(participant, Topic<msg::ReferenceSegment>::reader_profile(mode), &waker),
         command_reader(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
-                       &waker),
+                       &waker, Delivery::kCopyOnArrival),
         observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
-        controller_status_reader(participant, periodic_profile(mode), &waker, ContractChanges()),
+        controller_status_reader(participant, periodic_profile(mode), &waker, Delivery::kTakeInLoop,
+                                 ContractChanges()),
         control_reader(participant, Topic<msg::SimControl>::reader_profile(mode), &waker),
         alarm_writer(participant, mode) {}
 
@@ -595,9 +638,10 @@ std::string MonitorNode::summary() const {
   s += "; alarms published " + std::to_string(m.published);
   std::uint64_t dropped = 0;
   for (std::uint64_t d : {m.state_reader.dropped(), m.truth_reader.dropped(), m.estimate_reader.dropped(),
-                          m.reference_reader.dropped(), m.command_reader.dropped()})
+                          m.reference_reader.dropped(), m.command_reader.dropped(),
+                          m.controller_status_reader.dropped()})
     dropped += d;
-  if (dropped) s += "; queue overflow dropped " + std::to_string(dropped);
+  if (dropped) s += "; dropped on arrival (queue or history full) " + std::to_string(dropped);
   return s;
 }
 

@@ -22,8 +22,9 @@
 ///   publishes  skyarm/monitor/alarm         MonitorAlarm        alarm_writer (reliable, transient-local)
 ///              skyarm/config/effective      EffectiveConfig     config_writer (its own, once)
 ///
-/// Every reader's listener (Fast DDS's thread, entity locks held) only copies each sample with
-/// its arrival time into a queue; the loop wakes when the monitor's next time rule falls due,
+/// The loop takes every sample from its reader's history, stamped with the time Fast DDS
+/// received it (the command reader, KEEP_LAST 1, has its listener copy each sample with its
+/// arrival time into a queue instead); it wakes when the monitor's next time rule falls due,
 /// and at least once per deadline period (Monitor::next_due_ns), feeds common/monitor's
 /// Monitor in a fixed topic order, runs its time rules (silences, start watchdog, alarm
 /// clearing), then publishes new alarms on the alarm topic (every one) and logs them (at most

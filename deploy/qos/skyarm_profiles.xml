@@ -146,16 +146,18 @@
     </data_reader>
     <!-- The guarantee monitor's realtime readers (components/monitor): no requested DEADLINE
          except on commands (the monitor decides misses on its own clock from arrival and
-         publish times, docs/monitor.md) and data-sharing OFF. The monitor's
-         listener copies every sample out as it arrives (it measures per-sample latency), so a
-         small history suffices; data-sharing would make it read from the writer's keep-last-1
-         pool and lose the samples the writer overwrites first. The monitor reads the
-         controller's per-step status (telemetry_writer) with it too: on a data-sharing reader
-         each status woke a listener thread of its own, 1000 times a second (bench/RESULTS.md,
-         "Demo CPU"). -->
+         publish times, docs/monitor.md) and data-sharing OFF: it would make the reader read
+         from the writer's keep-last-1 pool and lose the samples the writer overwrites first.
+         The monitor's loop takes what the history holds at least once per deadline period,
+         each sample stamped with its reception time by Fast DDS: KEEP_ALL up to 2000 samples
+         (2 s of a 1 kHz topic if the monitor stalled), and a sample that does not fit is
+         rejected and counted, not silently replaced. The monitor reads the controller's
+         per-step status (telemetry_writer) with it too: on a data-sharing reader each status
+         woke a listener thread of its own, 1000 times a second (bench/RESULTS.md, "Demo CPU"). -->
     <data_reader profile_name="monitor_periodic_reader">
       <topic>
-        <historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos>
+        <historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>2000</max_samples><max_instances>1</max_instances><max_samples_per_instance>2000</max_samples_per_instance><allocated_samples>64</allocated_samples></resourceLimitsQos>
       </topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
