@@ -99,15 +99,13 @@ class QueueReader {
   /// other items are spare). Returns the misses since last time. Items are reused, assigned
   /// over, never freed: once warm, no sample costs an allocation.
   std::uint64_t drain(std::vector<Item>* out, std::size_t* count) {
-    if (delivery_ == Delivery::kTakeInLoop) {
-      *count = take(out);
-    } else {
-      std::lock_guard<std::mutex> lock(mutex_);
+    if (delivery_ == Delivery::kTakeInLoop) *count = take(out);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (delivery_ == Delivery::kCopyOnArrival) {
       out->swap(queue_);  // the two vectors trade places
       *count = queued_;
       queued_ = 0;
     }
-    std::lock_guard<std::mutex> lock(mutex_);
     const std::uint64_t m = missed_;
     missed_ = 0;
     return m;
