@@ -161,6 +161,7 @@ class PlantRole : public dds::DataReaderListener {
   static constexpr std::size_t kRing = 4096;
 
   void on_data_available(dds::DataReader* r) override {
+    rt::raise_delivery_thread();  // as runtime::Reader does for the loop's readers
     dds::SampleInfo info;
     while (r->take_next_sample(&command_, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
@@ -257,6 +258,7 @@ class PlantRole : public dds::DataReaderListener {
 class ObserverRole : public dds::DataReaderListener {
  public:
   void on_data_available(dds::DataReader* r) override {
+    rt::raise_delivery_thread();
     dds::SampleInfo info;
     while (r->take_next_sample(&state_, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
@@ -333,6 +335,7 @@ class ControllerRole {
    public:
     explicit StateListener(ControllerRole* owner) : owner_(owner) {}
     void on_data_available(dds::DataReader* r) override {
+      rt::raise_delivery_thread();
       dds::SampleInfo info;
       std::lock_guard<std::mutex> lock(owner_->mutex_);
       while (r->take_next_sample(&owner_->state_, &info) == ReturnCode_t::RETCODE_OK) {
@@ -348,6 +351,7 @@ class ControllerRole {
    public:
     explicit EstimateListener(ControllerRole* owner) : owner_(owner) {}
     void on_data_available(dds::DataReader* r) override {
+      rt::raise_delivery_thread();
       dds::SampleInfo info;
       std::lock_guard<std::mutex> lock(owner_->mutex_);
       while (r->take_next_sample(&owner_->estimate_, &info) == ReturnCode_t::RETCODE_OK) {
@@ -490,12 +494,14 @@ int main(int argc, char** argv) {
   // The same realtime execution as the components (runtime/scheduling.h), so that a baseline
   // with it on compares with a loop with it on.
   std::string sched_policy = "other", cpus;
-  int sched_priority = 0;
+  int sched_priority = 0, sched_dds_priority = 0;
   bool lock_memory = false;
   app.add_option("--sched-policy", sched_policy, "other | fifo | rr")
       ->check(CLI::IsMember({"other", "fifo", "rr"}))
       ->capture_default_str();
   app.add_option("--sched-priority", sched_priority, "1..99 for fifo/rr")->check(CLI::Range(0, 99));
+  app.add_option("--sched-dds-priority", sched_dds_priority, "Fast DDS's own threads, 0 = --sched-priority")
+      ->check(CLI::Range(0, 99));
   app.add_flag("--lock-memory", lock_memory, "mlockall");
   app.add_option("--cpus", cpus, "CPU affinity, e.g. 0,1");
   skyarm::runtime::add_dds_options(app, &o.dds);
@@ -511,6 +517,7 @@ int main(int argc, char** argv) {
                    : sched_policy == "rr" ? rt::SchedPolicy::kRoundRobin
                                           : rt::SchedPolicy::kOther;
     sched.priority = sched_priority;
+    sched.dds_priority = sched_dds_priority;
     sched.lock_memory = lock_memory;
     sched.cpus = rt::SchedulingOptions::parse_cpus(cpus, "--cpus");
     rt::apply_scheduling(sched);  // before the participant: its threads inherit it

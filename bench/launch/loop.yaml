@@ -10,6 +10,8 @@ vars:
   # priorities below and locked memory, or other.
   sched_policy: other
   lock_memory: "false"
+  # As in deploy/launch/demo.yaml (docs/realtime.md): Fast DDS's own threads below the loop.
+  dds_priority: "40"
   seconds: "60"
   scenario: ${launch_dir}/../../deploy/scenarios/paper.yaml
   profiles: ${launch_dir}/../../deploy/qos/skyarm_profiles.xml
@@ -24,19 +26,19 @@ processes:
            --participant-profile, "${participant_profile}"]
   - name: reference
     executable: reference
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/reference.yaml",
            --log-level, "${log_level}"]
   - name: observer
     executable: observer
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/observer.yaml",
            --log-level, "${log_level}"]
   - name: controller
     executable: controller
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/controller.yaml",
            --log-level, "${log_level}", --law, pt-aftsmc]
@@ -46,7 +48,7 @@ processes:
     executable: plant
     start_delay: 0.5
     exit_ends_launch: true
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, realtime, --domain, "${domain}", --scenario, "${scenario}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}", --config, "${config_dir}/plant.yaml",
            --log-level, "${plant_log_level}", --duration, "${seconds}"]

@@ -14,20 +14,22 @@ vars:
   # Realtime execution, as in bench/launch/loop.yaml (docs/realtime.md): fifo or other.
   sched_policy: other
   lock_memory: "false"
+  # As in bench/launch/loop.yaml: Fast DDS's own threads below the loop.
+  dds_priority: "40"
 processes:
   - name: observer
     executable: bench_loop_pingpong
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --role, observer, "--handoff=${handoff}", --domain, "${domain}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}"]
   - name: controller
     executable: bench_loop_pingpong
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --role, controller, "--handoff=${handoff}", --hops, "${hops}", --domain, "${domain}", --profiles, "${profiles}",
            --participant-profile, "${participant_profile}"]
   - name: plant
     executable: bench_loop_pingpong
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --role, plant, --hops, "${hops}", --duration, "${seconds}", --out, "${out}/${result}",
            --domain, "${domain}", --profiles, "${profiles}", --participant-profile, "${participant_profile}"]
     exit_ends_launch: true

@@ -135,6 +135,10 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
   app.add_option("--sched-priority", o->sched_priority_flag,
                  "realtime priority 1..99 for --sched-policy fifo|rr (config: scheduling.priority)")
       ->check(CLI::Range(0, 99));
+  app.add_option("--sched-dds-priority", o->sched_dds_priority_flag,
+                 "priority 1..99 of Fast DDS's event thread (timers), same policy; 0 = --sched-priority "
+                 "(config: scheduling.dds_priority)")
+      ->check(CLI::Range(0, 99));
   app.add_flag("--lock-memory", o->lock_memory_flag,
                "lock the process's memory (mlockall), so no page fault stalls the loop (config: "
                "scheduling.lock_memory)");
@@ -175,6 +179,9 @@ int run_component(int argc, char** argv, const std::string& component,
       common.scheduling.policy = p == "fifo" ? SchedPolicy::kFifo : p == "rr" ? SchedPolicy::kRoundRobin : SchedPolicy::kOther;
     }
     if (app.get_option("--sched-priority")->count() > 0) common.scheduling.priority = common.sched_priority_flag;
+    if (app.get_option("--sched-dds-priority")->count() > 0) {
+      common.scheduling.dds_priority = common.sched_dds_priority_flag;
+    }
     if (app.get_option("--lock-memory")->count() > 0) common.scheduling.lock_memory = common.lock_memory_flag;
     if (app.get_option("--cpus")->count() > 0) {
       common.scheduling.cpus = SchedulingOptions::parse_cpus(common.cpus_flag, "--cpus");

@@ -17,7 +17,8 @@
 ///
 /// Common flags: --config, --profiles, --participant-profile, --domain, --mode,
 /// --startup-timeout, --startup-retry, --log-level, --check, --scenario, --netem, --security, --no-shared-memory,
-/// and the realtime-execution flags --sched-policy, --sched-priority, --lock-memory, --cpus.
+/// and the realtime-execution flags --sched-policy, --sched-priority, --sched-dds-priority,
+/// --lock-memory, --cpus.
 ///
 /// Secured start retry (startup.h): when the body throws StartupStalled, everything it made
 /// has been destroyed by then; the body runs again with --startup-retry doubled and
@@ -94,11 +95,13 @@ struct CommonOptions : DdsOptions {
   std::optional<std::string> security;
   bool no_shared_memory = false;  ///< --no-shared-memory (ParticipantOptions::shared_memory = false)
   /// Realtime execution in force: the config's `scheduling` section overridden by the
-  /// --sched-policy, --sched-priority, --lock-memory and --cpus flags (scheduling.h). Resolved
-  /// by run_component before the body; applied there too, unless --check.
+  /// --sched-policy, --sched-priority, --sched-dds-priority, --lock-memory and --cpus flags
+  /// (scheduling.h). Resolved by run_component before the body; applied there too, unless
+  /// --check.
   SchedulingOptions scheduling;
   std::string sched_policy_flag;  ///< --sched-policy as given
   int sched_priority_flag = 0;    ///< --sched-priority as given
+  int sched_dds_priority_flag = 0;  ///< --sched-dds-priority as given
   bool lock_memory_flag = false;  ///< --lock-memory
   std::string cpus_flag;          ///< --cpus as given
 

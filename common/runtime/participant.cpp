@@ -14,6 +14,7 @@
 
 #include "common/netem/latency_injection.h"
 #include "common/runtime/decimate_filter.h"
+#include "common/runtime/scheduling.h"
 #include "common/runtime/security.h"
 
 namespace skyarm::runtime {
@@ -232,8 +233,13 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
   listener_ = std::make_unique<DiscoveryListener>(this);
   // The participant listener handles no entity status (StatusMask::none): every writer and
   // reader has its own listener (upstream #3423). Discovery callbacks are not masked.
-  participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options_.domain_id), qos,
-                                             listener_.get(), dds::StatusMask::none());
+  {
+    // Fast DDS's threads (event, flow controller, discovery, receive) inherit dds_priority
+    // (scheduling.h); the loop's readers raise their delivery threads again.
+    DdsThreadPriority dds_threads;
+    participant_ = factory->create_participant(static_cast<dds::DomainId_t>(options_.domain_id), qos,
+                                               listener_.get(), dds::StatusMask::none());
+  }
   if (!participant_) {
     throw DdsError("create_participant failed (domain " + std::to_string(options_.domain_id) +
                    ", profile '" + options_.participant_profile + "')" +

@@ -49,6 +49,7 @@
 
 #include "common/netem/netem_config.h"
 #include "common/runtime/clock.h"
+#include "common/runtime/scheduling.h"
 #include "common/runtime/topics.h"
 #include "common/runtime/waker.h"
 
@@ -382,6 +383,9 @@ class Reader {
     // Before the reader exists: its listener reads it from the first sample on.
     arrival_deadline_ns_ = detail::arrival_deadline_ns(participant_, participant_.reader_qos(profile_),
                                                        Topic<T>::writer_profile(mode));
+    // The loop's samples travel best-effort: the thread that delivers them runs the hot path.
+    realtime_delivery_ = participant_.reader_qos(profile_).reliability().kind ==
+                         eprosima::fastdds::dds::BEST_EFFORT_RELIABILITY_QOS;
     reader_ = detail::create_reader(participant_, Topic<T>::kName,
                                     eprosima::fastdds::dds::TypeSupport(new typename Topic<T>::PubSubType()),
                                     profile_, &listener_);
@@ -447,6 +451,7 @@ class Reader {
    public:
     Listener(Reader* owner, Waker* waker) : owner_(owner), waker_(waker) {}
     void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+      if (owner_->realtime_delivery_) raise_delivery_thread();
       owner_->note_arrival(monotonic_ns());
       if (owner_->mode_ == ReaderMode::kLatest) {
         eprosima::fastdds::dds::SampleInfo info;
@@ -511,6 +516,7 @@ class Reader {
   std::string profile_;
   ReaderMode mode_;
   DataHook on_data_;
+  bool realtime_delivery_ = false;  ///< best-effort profile: raise_delivery_thread() on arrival
   SampleHook on_sample_;
   ReaderCounters counters_;
   mutable std::mutex latch_mutex_;

@@ -54,8 +54,16 @@ std::string cpu_list(const std::vector<int>& cpus) {
 }
 
 std::mutex g_mutex;
-std::string g_applied = "scheduling SCHED_OTHER (not requested)";
+// applied_scheduling() = g_head + g_dds + g_tail: what apply_scheduling() put in force, Fast
+// DDS's threads once a participant was created at dds_priority, then the kernel's throttling
+// and any refusal.
+std::string g_head = "scheduling SCHED_OTHER (not requested)";
+std::string g_dds;
+std::string g_tail;
 bool g_realtime = false;  // a realtime policy is in force (apply_scheduling)
+SchedPolicy g_dds_policy = SchedPolicy::kOther;
+int g_dds_priority = 0;  // 0: Fast DDS's threads inherit the process's priority
+int g_priority = 0;      // the process's priority (g_realtime)
 
 /// The kernel's realtime throttling (/proc/sys/kernel/sched_rt_{runtime,period}_us): "" when
 /// unreadable. When the realtime threads saturate the CPUs, the kernel stops all of them for
@@ -121,6 +129,10 @@ void SchedulingOptions::validate() const {
     throw std::invalid_argument("scheduling: priority " + std::to_string(priority) + " is outside 1..99 for policy " +
                                 to_string(policy));
   }
+  if (dds_priority < 0 || dds_priority > 99) {
+    throw std::invalid_argument("scheduling: dds priority " + std::to_string(dds_priority) +
+                                " is outside 1..99 (or 0: the process's priority)");
+  }
   for (int c : cpus) {
     if (c < 0 || c >= CPU_SETSIZE) throw std::invalid_argument("scheduling: CPU " + std::to_string(c) + " is invalid");
   }
@@ -134,6 +146,7 @@ SchedulingOptions SchedulingOptions::from_config(const std::string& path) {
   s.string("policy", &policy, {"other", "fifo", "rr"});
   o.policy = policy == "fifo" ? SchedPolicy::kFifo : policy == "rr" ? SchedPolicy::kRoundRobin : SchedPolicy::kOther;
   s.integer("priority", &o.priority, 0, 99);
+  s.integer("dds_priority", &o.dds_priority, 0, 99);
   s.boolean("lock_memory", &o.lock_memory);
   s.integers("cpus", &o.cpus, 0, CPU_SETSIZE - 1);
   s.finish();
@@ -148,6 +161,9 @@ SchedulingOptions SchedulingOptions::from_config(const std::string& path) {
 std::string SchedulingOptions::describe() const {
   std::string s = kernel_name(policy);
   if (policy != SchedPolicy::kOther) s += " " + std::to_string(priority);
+  if (policy != SchedPolicy::kOther && dds_priority != 0 && dds_priority != priority) {
+    s += std::string(" (Fast DDS threads ") + std::to_string(dds_priority) + ")";
+  }
   s += lock_memory ? ", memory locked" : ", memory not locked";
   s += cpus.empty() ? ", every CPU" : ", CPUs " + cpu_list(cpus);
   return s;
@@ -187,6 +203,7 @@ SchedulingResult apply_scheduling(const SchedulingOptions& options) {
     if (sched_setscheduler(0, kernel_policy(options.policy), &p) == 0) {
       r.applied.policy = options.policy;
       r.applied.priority = options.priority;
+      r.applied.dds_priority = options.dds_priority;
     } else {
       const int err = errno;
       rlimit lim{};
@@ -197,29 +214,43 @@ SchedulingResult apply_scheduling(const SchedulingOptions& options) {
     }
   }
 
-  std::string text = "scheduling " + r.applied.describe();
+  // dds_priority is reported once a participant was created with it (DdsThreadPriority).
+  SchedulingOptions in_force = r.applied;
+  in_force.dds_priority = 0;
+  std::string head = "scheduling " + in_force.describe(), tail;
   if (r.applied.policy != SchedPolicy::kOther) {
-    if (const std::string t = rt_throttling(); !t.empty()) text += "; " + t;
+    if (const std::string t = rt_throttling(); !t.empty()) tail += "; " + t;
   }
   if (!r.refused.empty()) {
     std::string why;
     for (const auto& x : r.refused) why += (why.empty() ? "" : "; ") + x;
     spdlog::warn("realtime execution refused, running without it: {}", why);
-    text += " (refused: " + why + ")";
+    tail += " (refused: " + why + ")";
   }
   if (options.policy == SchedPolicy::kOther && options.priority != 0) {
     spdlog::info("scheduling: priority {} is not used with policy other (it applies to fifo and rr)",
                  options.priority);
   }
+  if (options.policy == SchedPolicy::kOther && options.dds_priority != 0) {
+    spdlog::info("scheduling: dds priority {} is not used with policy other (it applies to fifo and rr)",
+                 options.dds_priority);
+  }
   if (options.policy != SchedPolicy::kOther || options.lock_memory || !options.cpus.empty()) {
     spdlog::info("{}", "scheduling: " + r.applied.describe());
   } else {
-    text = "scheduling SCHED_OTHER (not requested)";
+    head = "scheduling SCHED_OTHER (not requested)";
+    tail.clear();
   }
   {
     std::lock_guard<std::mutex> lock(g_mutex);
-    g_applied = text;
+    g_head = head;
+    g_tail = tail;
+    g_dds.clear();
     g_realtime = r.applied.policy != SchedPolicy::kOther;
+    const bool own = g_realtime && r.applied.dds_priority != 0 && r.applied.dds_priority != r.applied.priority;
+    g_dds_policy = own ? r.applied.policy : SchedPolicy::kOther;
+    g_dds_priority = own ? r.applied.dds_priority : 0;
+    g_priority = r.applied.priority;
   }
   return r;
 }
@@ -229,6 +260,7 @@ void leave_realtime() {
     std::lock_guard<std::mutex> lock(g_mutex);
     if (!g_realtime) return;
     g_realtime = false;
+    g_dds_priority = 0;  // a participant created from now on keeps SCHED_OTHER throughout
   }
   // Every thread: Fast DDS's receive and event threads inherited the policy.
   std::error_code ec;
@@ -244,9 +276,59 @@ void leave_realtime() {
   spdlog::debug("left realtime: {} thread(s) back to SCHED_OTHER", moved);
 }
 
+namespace {
+
+bool set_calling_thread(SchedPolicy policy, int priority) {
+  sched_param p{};
+  p.sched_priority = priority;
+  return sched_setscheduler(0, kernel_policy(policy), &p) == 0;  // Linux: 0 = the calling thread
+}
+
+}  // namespace
+
+DdsThreadPriority::DdsThreadPriority() {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (!g_realtime || g_dds_priority == 0) return;
+  if (!set_calling_thread(g_dds_policy, g_dds_priority)) {
+    spdlog::warn("Fast DDS's threads keep the process's priority: {} {} refused: {}", kernel_name(g_dds_policy),
+                 g_dds_priority, std::strerror(errno));
+    return;
+  }
+  lowered_ = true;
+  g_dds = std::string(", Fast DDS threads ") + kernel_name(g_dds_policy) + " " + std::to_string(g_dds_priority);
+}
+
+DdsThreadPriority::~DdsThreadPriority() {
+  if (!lowered_) return;
+  std::lock_guard<std::mutex> lock(g_mutex);
+  // Back up: permitted, the process was allowed this priority (or leave_realtime() ran).
+  if (g_realtime && !set_calling_thread(g_dds_policy, g_priority)) {
+    spdlog::warn("scheduling: the thread that created the participant stays at priority {}: {}", g_dds_priority,
+                 std::strerror(errno));
+  }
+}
+
+void raise_delivery_thread() {
+  thread_local bool raised = false;
+  if (raised) return;
+  raised = true;
+  SchedPolicy policy;
+  int priority = 0;
+  {
+    std::lock_guard<std::mutex> lock(g_mutex);
+    if (!g_realtime || g_dds_priority == 0) return;
+    policy = g_dds_policy;
+    priority = g_priority;
+  }
+  if (!set_calling_thread(policy, priority)) {
+    spdlog::warn("scheduling: a thread delivering the loop's samples stays at the Fast DDS threads' priority: {}",
+                 std::strerror(errno));
+  }
+}
+
 std::string applied_scheduling() {
   std::lock_guard<std::mutex> lock(g_mutex);
-  return g_applied;
+  return g_head + g_dds + g_tail;
 }
 
 }  // namespace skyarm::runtime

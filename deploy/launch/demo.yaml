@@ -20,6 +20,12 @@ vars:
   # --set sched_policy=other --set lock_memory=false turns it off.
   sched_policy: fifo
   lock_memory: "true"
+  # Fast DDS's own threads (its event thread restarts a deadline timer per sample written)
+  # below the loop's, so that their wake-ups do not preempt the compute path; the threads that
+  # deliver the loop's samples keep the process's priority. 0 = the process's priority for
+  # every thread (docs/realtime.md, "Fast DDS's own threads").
+  dds_priority: "40"
+  monitor_dds_priority: "25"
   out: ${launch_dir}/../../out/distributed
   scenario: ${launch_dir}/../scenarios/paper.yaml
   profiles: ${launch_dir}/../qos/skyarm_profiles.xml
@@ -69,7 +75,7 @@ processes:
   # plant's SIM_SHUTDOWN and writes its report.
   - name: monitor
     executable: monitor
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "30", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "30", --sched-dds-priority, "${monitor_dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${monitor_participant_profile}",
            --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
@@ -84,21 +90,21 @@ processes:
            --address, "${bridge_address}", --port, "${bridge_port}"]
   - name: reference
     executable: reference
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/reference.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}"]
   - name: observer
     executable: observer
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/observer.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}"]
   - name: controller
     executable: controller
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/controller.yaml", --startup-timeout, "${startup_timeout}",
@@ -111,7 +117,7 @@ processes:
     # one still running after that missed the end of the run or hangs at exit (seen with
     # secured participants in Fast DDS 2.9.1): it is stopped and the launch fails naming it.
     others_exit_within: 90
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/plant.yaml", --startup-timeout, "${startup_timeout}",

@@ -26,6 +26,11 @@ vars:
   # --set sched_policy=other --set lock_memory=false turns it off.
   sched_policy: fifo
   lock_memory: "true"
+  # Fast DDS's own threads (its event thread restarts a deadline timer per sample written)
+  # below the loop's, so that their wake-ups do not preempt the compute path; the threads that
+  # deliver the loop's samples keep the process's priority. 0 = the process's priority for
+  # every thread (docs/realtime.md, "Fast DDS's own threads").
+  dds_priority: "40"
   out: ${launch_dir}/../../out/hotswap
   scenario: ${launch_dir}/../scenarios/paper.yaml
   profiles: ${launch_dir}/../qos/skyarm_profiles.xml
@@ -52,35 +57,35 @@ processes:
     exit_ends_launch: true
   - name: reference
     executable: reference
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "46", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/reference.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}"]
   - name: observer
     executable: observer
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/observer.yaml", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}"]
   - name: ftsmc
     executable: controller
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --law, ftsmc, --id, controller/ftsmc, --strength, "30"]
   - name: aftsmc
     executable: controller
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
            --log-level, "${log_level}", --law, aftsmc, --id, controller/aftsmc, --strength, "20"]
   - name: pt-aftsmc
     executable: controller
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "48", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${controller_config}", --startup-timeout, "${startup_timeout}",
@@ -93,7 +98,7 @@ processes:
     # one still running after that missed the end of the run or hangs at exit (seen with
     # secured participants in Fast DDS 2.9.1): it is stopped and the launch fails naming it.
     others_exit_within: 90
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "50", --sched-dds-priority, "${dds_priority}", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${participant_profile}",
            --config, "${config_dir}/plant.yaml", --startup-timeout, "${startup_timeout}",

@@ -1,7 +1,13 @@
 // Runtime pieces without the network: histogram percentiles, the timer's bookkeeping, the waker,
 // the startup wait's timeout message, message conversion checks.
 
+#include <sched.h>
+
+#include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <atomic>
+#include <future>
 #include <limits>
 #include <iostream>
 #include <map>
@@ -9,11 +15,15 @@
 #include <string>
 #include <thread>
 
+#include <fastdds/rtps/resources/TimedEvent.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
+
 #include <gtest/gtest.h>
 
 #include "common/convert/convert.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/config_consensus.h"
+#include "common/runtime/scheduling.h"
 #include "common/runtime/startup.h"
 #include "tests/integration/test_domain.h"
 
@@ -44,6 +54,95 @@ TEST(PeriodicTimer, AStallLongerThanTheCatchUpLimitSkipsTicksAndCountsThem) {
   const auto first = timer.wait_next();
   EXPECT_GE(first, 45);
   EXPECT_GE(timer.skipped_ticks(), 45u);
+}
+
+namespace {
+int priority_of(pid_t tid) {
+  sched_param sp{};
+  if (sched_getscheduler(tid) != SCHED_FIFO || sched_getparam(tid, &sp) != 0) return 0;
+  return sp.sched_priority;
+}
+}  // namespace
+
+// scheduling.dds_priority: a participant's own threads (its event thread, where every timer
+// runs, among them) run at dds_priority; the thread that created it is back at the process's
+// priority, and the thread that delivers a best-effort reader's samples (here UDPv4's receive
+// thread, created with the participant) is raised to it on the first sample.
+TEST(DdsThreadPriority, FastDdsThreadsRunBelowTheProcessAndTheLoopsDeliveryThreadIsRaised) {
+  // Both participants are in this process: without intraprocess delivery the state crosses
+  // UDPv4 as between two processes (the writer's thread would deliver it otherwise).
+  using eprosima::fastrtps::xmlparser::XMLProfileManager;
+  const eprosima::fastrtps::LibrarySettingsAttributes library = XMLProfileManager::library_settings();
+  eprosima::fastrtps::LibrarySettingsAttributes no_intraprocess = library;
+  no_intraprocess.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  XMLProfileManager::library_settings(no_intraprocess);
+  runtime::SchedulingOptions o;
+  o.policy = runtime::SchedPolicy::kFifo;
+  o.priority = 3;
+  o.dds_priority = 2;
+  std::string refused, applied;
+  int event_priority = -1, creator_after = -1, delivery_priority = -1, at_2 = 0;
+  std::thread t([&] {  // the test's own thread stays SCHED_OTHER
+    const auto r = runtime::apply_scheduling(o);
+    if (!r.refused.empty()) {
+      refused = r.refused[0];
+      return;
+    }
+    {
+      const int domain = testing::unique_domain();
+      auto udp = [&](const char* name) {
+        auto po = testing::test_participant(domain, name);
+        po.shared_memory = false;  // UDPv4 only: samples arrive on a receive thread
+        return po;
+      };
+      runtime::Participant p(udp("dds-threads/reader"));
+      creator_after = priority_of(0);
+      std::promise<void> ran;
+      eprosima::fastrtps::rtps::TimedEvent probe(
+          p.native()->get_resource_event(),
+          [&] {
+            event_priority = priority_of(0);
+            ran.set_value();
+            return false;
+          },
+          0.0);
+      probe.restart_timer();
+      ASSERT_EQ(ran.get_future().wait_for(std::chrono::seconds(5)), std::future_status::ready);
+      for (const auto& entry : std::filesystem::directory_iterator("/proc/self/task")) {
+        at_2 += priority_of(static_cast<pid_t>(std::stoi(entry.path().filename().string()))) == 2;
+      }
+      applied = runtime::applied_scheduling();
+
+      runtime::Participant q(udp("dds-threads/writer"));
+      runtime::Waker waker;
+      std::atomic<int> seen_priority{-1};
+      runtime::Reader<msg::PlantState> reader(p, runtime::ClockMode::kRealtime, &waker,
+                                              runtime::ReaderMode::kLatest, {},
+                                              [&] { seen_priority = priority_of(0); });
+      runtime::Writer<msg::PlantState> writer(q, runtime::ClockMode::kRealtime);
+      runtime::StartupWait wait(p);
+      wait.require_writer_for(reader, "the writer");
+      wait.require_readers_of(writer, "the reader");
+      ASSERT_TRUE(wait.wait(10.0, waker));
+      msg::PlantState state;
+      for (int i = 0; i < 200 && seen_priority < 0; ++i) {
+        writer.write(state);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+      delivery_priority = seen_priority;
+    }
+    runtime::leave_realtime();
+  });
+  t.join();
+  XMLProfileManager::library_settings(library);
+  if (!refused.empty()) GTEST_SKIP() << "realtime refused here: " << refused;
+  EXPECT_EQ(event_priority, 2) << "the event thread";
+  EXPECT_GE(at_2, 3) << "the event, flow-controller and receive threads";
+  EXPECT_EQ(creator_after, 3) << "the creating thread is back at the process's priority";
+  EXPECT_EQ(delivery_priority, 3) << "the thread that delivered the state";
+  EXPECT_NE(applied.find("SCHED_FIFO 3, memory not locked, every CPU, Fast DDS threads SCHED_FIFO 2; kernel RT"),
+            std::string::npos)
+      << applied;
 }
 
 TEST(StartupWait, TimeoutNamesWhatIsMissing) {

@@ -51,6 +51,12 @@ TEST(Scheduling, ConfigSectionIsStrictAndOptional) {
   EXPECT_TRUE(rt.lock_memory);
   EXPECT_EQ(rt.cpus, (std::vector<int>{1, 0}));
   EXPECT_EQ(rt.describe(), "SCHED_FIFO 42, memory locked, CPUs 1,0");
+  EXPECT_EQ(rt.dds_priority, 0);  // absent: Fast DDS's threads inherit the priority
+
+  const auto ev = SchedulingOptions::from_config(
+      write_config("ev", "scheduling:\n  policy: fifo\n  priority: 50\n  dds_priority: 40\n"));
+  EXPECT_EQ(ev.dds_priority, 40);
+  EXPECT_EQ(ev.describe(), "SCHED_FIFO 50 (Fast DDS threads 40), memory not locked, every CPU");
 
   const std::pair<const char*, const char*> bad[] = {
       {"scheduling:\n  policy: deadline\n", "scheduling.policy"},
@@ -59,6 +65,8 @@ TEST(Scheduling, ConfigSectionIsStrictAndOptional) {
       {"scheduling:\n  cpus: [a]\n", "scheduling.cpus[0]"},
       {"scheduling:\n  cpus: 1\n", "scheduling.cpus"},
       {"scheduling:\n  nice: 3\n", "scheduling.nice"},
+      {"scheduling:\n  policy: fifo\n  priority: 5\n  dds_priority: 100\n", "scheduling.dds_priority"},
+      {"scheduling:\n  dds_priority: -1\n", "scheduling.dds_priority"},
       {"scheduling: fifo\n", "scheduling"},
   };
   for (const auto& [text, key] : bad) {
