@@ -2,7 +2,7 @@
 # Loop latency of the real distributed loop vs a bare Fast DDS ping-pong, one command.
 #
 #   bench/loop_latency.sh [--seconds S] [--variants "default shm udp"] [--rt "off on"] [--hops N]
-#       [--build DIR] [--domain-base D] [--report NAME]
+#       [--build DIR] [--domain-base D] [--report NAME] [--dds-priority N]
 #
 # For each transport variant (bench/qos_variant.py):
 #   default  the shipped profiles: builtin transports (shared memory + UDPv4), data-sharing AUTO
@@ -26,7 +26,8 @@
 #             publish from a loop thread, the components' pattern: isolates what that costs
 # Each of those runs twice by default (--rt "off on"): without realtime execution, and with
 # every process SCHED_FIFO and memory locked (docs/realtime.md; needs root, else each process
-# says it was refused and runs without). Next to every run, bench/proc_cpu.py measures the CPU
+# says it was refused and runs without). --dds-priority N sets Fast DDS's own threads' priority
+# in the real loop and the ping-pong alike (default: the launch files', 40; 0 = the process's). Next to every run, bench/proc_cpu.py measures the CPU
 # of each process from 3 s after its launch to 2 s before its end (a process that has exited
 # cannot be sampled).
 # The secured variants run the real loop only (no probe and no ping-pong: the bench tool has
@@ -44,6 +45,7 @@ variants="default shm udp"
 report=loop_latency
 rt_modes="off on"
 hops=3
+dds_priority=""
 domain_base=80  # 80-91; the tests take their domains from a lock file per id (tests/common/test_domain.h)
 
 usage() { sed -n '2,34p' "$0" | sed 's/^# \{0,1\}//'; }
@@ -56,6 +58,7 @@ while [ $# -gt 0 ]; do
     --build) build="$2"; shift 2 ;;
     --domain-base) domain_base="$2"; shift 2 ;;
     --report) report="$2"; shift 2 ;;
+    --dds-priority) dds_priority="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "loop_latency.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -121,6 +124,7 @@ for v in $variants; do
     tag="${v}_rt${r}"
     mkdir -p "$work/$tag" "$work/${tag}_baseline" "$work/${tag}_handoff"
     common=(--set profiles="$profiles" --set participant_profile="$participant" --set sched_policy="$policy" --set lock_memory="$lock")
+    [ -n "$dds_priority" ] && common+=(--set dds_priority="$dds_priority")
     case "$v" in
       secure*)
         governance=per-topic

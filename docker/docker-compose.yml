@@ -61,8 +61,8 @@ x-skyarm: &skyarm
 # them (scripts/docker-demo.sh adds it there). Where a process cannot get SCHED_FIFO it says so
 # in one warning and runs SCHED_OTHER. The logger and the monitor run SCHED_OTHER.
 # SKYARM_SCHED_POLICY=other SKYARM_LOCK_MEMORY=false turns realtime execution off;
-# SKYARM_DDS_PRIORITY (default 40) is the priority of Fast DDS's own threads in the loop's
-# services, 0 = the service's (docs/realtime.md).
+# SKYARM_DDS_PRIORITY (default 0: the service's own) is the priority of Fast DDS's own threads
+# in the loop's services (docs/realtime.md).
 
 x-env: &env
   SKYARM_DOMAIN: ${SKYARM_DOMAIN:-0}
@@ -134,7 +134,7 @@ services:
     <<: *skyarm
     cap_add: [SYS_NICE, IPC_LOCK]
     environment: *env
-    command: [/opt/skyarm/bin/reference, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "46", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-40}",
+    command: [/opt/skyarm/bin/reference, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "46", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-0}",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -157,7 +157,7 @@ services:
       SKYARM_ROUTES: "172.28.2.0/24 via 172.28.1.2"
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.2.10"
-    command: [/opt/skyarm/bin/observer, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-40}",
+    command: [/opt/skyarm/bin/observer, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-0}",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -179,7 +179,7 @@ services:
       <<: *env
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.1.20"
-    command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-40}",
+    command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-0}",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -202,7 +202,7 @@ services:
       <<: *env
       SKYARM_LINK_NETEM: ${SKYARM_NETEM:-}
       SKYARM_NETEM_DST: "172.28.1.20"
-    command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-40}",
+    command: [/opt/skyarm/bin/controller, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "48", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-0}",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,
@@ -265,7 +265,7 @@ services:
     <<: *skyarm
     cap_add: [SYS_NICE, IPC_LOCK]
     environment: *env
-    command: [/opt/skyarm/bin/plant, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "50", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-40}",
+    command: [/opt/skyarm/bin/plant, --sched-policy, "${SKYARM_SCHED_POLICY:-fifo}", --sched-priority, "50", --sched-dds-priority, "${SKYARM_DDS_PRIORITY:-0}",
               "--lock-memory=${SKYARM_LOCK_MEMORY:-true}", --mode, realtime, --domain, "${SKYARM_DOMAIN:-0}",
               --scenario, /opt/skyarm/deploy/scenarios/paper.yaml,
               --profiles, /opt/skyarm/deploy/qos/skyarm_profiles.docker.xml,

@@ -10,8 +10,9 @@ vars:
   # priorities below and locked memory, or other.
   sched_policy: other
   lock_memory: "false"
-  # As in deploy/launch/demo.yaml (docs/realtime.md): Fast DDS's own threads below the loop.
-  dds_priority: "40"
+  # Fast DDS's own threads: 0 = the process's priority (docs/realtime.md); bench/loop_latency.sh
+  # --dds-priority sets it here and in the ping-pong alike.
+  dds_priority: "0"
   seconds: "60"
   scenario: ${launch_dir}/../../deploy/scenarios/paper.yaml
   profiles: ${launch_dir}/../../deploy/qos/skyarm_profiles.xml

@@ -14,8 +14,9 @@ vars:
   # Realtime execution, as in bench/launch/loop.yaml (docs/realtime.md): fifo or other.
   sched_policy: other
   lock_memory: "false"
-  # As in bench/launch/loop.yaml: Fast DDS's own threads below the loop.
-  dds_priority: "40"
+  # Fast DDS's own threads: 0 = the process's priority (docs/realtime.md); bench/loop_latency.sh
+  # --dds-priority sets it here and in the ping-pong alike.
+  dds_priority: "0"
 processes:
   - name: observer
     executable: bench_loop_pingpong

@@ -20,12 +20,11 @@ vars:
   # --set sched_policy=other --set lock_memory=false turns it off.
   sched_policy: fifo
   lock_memory: "true"
-  # Fast DDS's own threads (its event thread restarts a deadline timer per sample written)
-  # below the loop's, so that their wake-ups do not preempt the compute path; the threads that
-  # deliver the loop's samples keep the process's priority. 0 = the process's priority for
-  # every thread (docs/realtime.md, "Fast DDS's own threads").
-  dds_priority: "40"
-  monitor_dds_priority: "25"
+  # Fast DDS's own threads (its event thread restarts a deadline timer per sample written):
+  # 0 = the process's priority, like every other thread. --set dds_priority=40 puts them below
+  # the loop and keeps the threads that deliver the loop's samples at the process's: 3-7 % less
+  # CPU for the loop here, and no better latency (docs/realtime.md, "Fast DDS's own threads").
+  dds_priority: "0"
   out: ${launch_dir}/../../out/distributed
   scenario: ${launch_dir}/../scenarios/paper.yaml
   profiles: ${launch_dir}/../qos/skyarm_profiles.xml
@@ -75,7 +74,7 @@ processes:
   # plant's SIM_SHUTDOWN and writes its report.
   - name: monitor
     executable: monitor
-    args: [--sched-policy, "${sched_policy}", --sched-priority, "30", --sched-dds-priority, "${monitor_dds_priority}", "--lock-memory=${lock_memory}",
+    args: [--sched-policy, "${sched_policy}", --sched-priority, "30", "--lock-memory=${lock_memory}",
            --mode, "${mode}", --domain, "${domain}", --scenario, "${scenario}",
            --profiles, "${profiles}", --participant-profile, "${monitor_participant_profile}",
            --config, "${config_dir}/monitor.yaml", --log-level, "${log_level}",
