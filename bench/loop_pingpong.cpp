@@ -6,7 +6,7 @@
 /// The baseline has the SkyArm loop's shape with no control work in it: one process per role,
 /// the same message types filled to the same sizes (N = 8), the same XML profiles
 /// (periodic_writer/reader for state and estimate, command_writer/reader with EXCLUSIVE
-/// ownership and MANUAL_BY_TOPIC liveliness for the command) and the same participant profile:
+/// ownership and the requested DEADLINE for the command) and the same participant profile:
 ///
 ///     --hops 2:  plant --state--> controller --command--> plant
 ///     --hops 3:  plant --state--> observer --estimate--> controller --command--> plant

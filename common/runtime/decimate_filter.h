@@ -9,8 +9,8 @@
 ///
 /// What uses it: the bridge reads the loop's per-step topics at `bridge.relay_rate`
 /// (docs/bridge.md, "Cost"). Fast DDS filters on the writer only for a writer with an infinite
-/// liveliness lease: the command writers (MANUAL_BY_TOPIC, 20 ms) send every command, and the
-/// reader drops what does not pass.
+/// liveliness lease, which every SkyArm writer has; a reader in the writer's own process drops
+/// what does not pass on arrival.
 
 #include <cstdint>
 #include <string>

@@ -72,7 +72,7 @@ inline constexpr const char* kParticipantRecorder = "skyarm_participant_recorder
 /// Best-effort, keep-last 1, DEADLINE 5 ms (5 periods of 1 kHz): state, truth, estimate.
 inline constexpr const char* kPeriodicWriter = "periodic_writer";
 inline constexpr const char* kPeriodicReader = "periodic_reader";
-/// periodic + EXCLUSIVE ownership + MANUAL_BY_TOPIC liveliness (reader KEEP_LAST 1).
+/// periodic + EXCLUSIVE ownership; the readers request the DEADLINE (reader KEEP_LAST 1).
 inline constexpr const char* kCommandWriter = "command_writer";
 inline constexpr const char* kCommandReader = "command_reader";
 /// Reliable, keep-last 8, transient-local, 10 ms heartbeat: status, sim control and the

@@ -39,7 +39,7 @@
 ///
 /// Hot swap (docs/failover.md). Several controllers run side by side; the plant's command reader is
 /// EXCLUSIVE and applies the strongest live writer (OWNERSHIP_STRENGTH = --strength, DEADLINE
-/// 5 ms, MANUAL_BY_TOPIC liveliness: deploy/qos/skyarm_profiles.xml command_*).
+/// 5 ms: deploy/qos/skyarm_profiles.xml command_*).
 ///   active/standby  `active` = the plant's newest state says it applied this controller's
 ///     command (PlantState.applied_controller); before the plant applied anything: no controller
 ///     with a higher strength published a status within realtime.peer_timeout.
@@ -47,7 +47,7 @@
 ///     inputs and adapts rho. Whether it WRITES is the failover policy's call
 ///     (common/supervision/failover_policy.h, docs/failover.md): a standby of the owner's law
 ///     writes at its lower strength (EXCLUSIVE ownership filters it out at the plant; its
-///     liveliness and deadline stay alive), so it takes over by ownership alone one command
+///     deadline stays alive), so it takes over by ownership alone one command
 ///     DEADLINE after the owner's last command (SIGKILL); a standby of another law withholds its
 ///     commands until the command the plant applies is older than realtime.takeover_confirm
 ///     (20 ms: the owner has been silent that long) or it becomes the strongest (switch). The

@@ -55,7 +55,7 @@
 ///
 /// Owner changes (hot swap, realtime; docs/failover.md; measured by supervision::Handover,
 /// common/supervision/handover.h). Several controllers write the command topic; EXCLUSIVE
-/// ownership (strength, deadline, MANUAL_BY_TOPIC liveliness, KEEP_LAST 1: the QoS profile)
+/// ownership (strength, deadline, KEEP_LAST 1: the QoS profile)
 /// delivers only the strongest live writer's commands, so the plant applies whatever arrives and
 /// watches whose it is. A *fresh applied command* is a newly taken good command at the tick that
 /// first applies it (re-applying the held command is not one). At every fresh applied command:

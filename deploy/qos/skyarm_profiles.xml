@@ -14,8 +14,10 @@
     readers check the offered period on their own clock, because Fast DDS 2.9.1 restarts a
     timer on the event thread for every sample a reader with a DEADLINE receives
     (docs/architecture.md, "Deadlines").
-  - Command liveliness MANUAL_BY_TOPIC, lease 20 ms: every write() asserts it; AUTOMATIC and
-    MANUAL_BY_PARTICIPANT are unreliable across participants in 2.9.1 (upstream #4373).
+  - No liveliness lease on any topic (AUTOMATIC, infinite): a failed controller is detected by
+    the command DEADLINE, which is what hands ownership over. A lease (MANUAL_BY_TOPIC, 20 ms,
+    until 2026-12-18) only repeated it, at the price of a timer restarted on the event thread
+    for every command written and every command received (docs/architecture.md, "Liveliness").
   - Reliable topics use a 10 ms heartbeat (default 3 s) so a lost sample is repaired in
     ~10 ms; lockstep uses 5 ms.
   - Lockstep profiles carry no DEADLINE and no liveliness lease: a lockstep step has no
@@ -116,7 +118,7 @@
         <durability><kind>VOLATILE</kind></durability>
       </qos>
     </data_reader>
-    <!-- Realtime command: periodic + EXCLUSIVE ownership (strength set per controller process by its strength option) + MANUAL_BY_TOPIC liveliness (every write asserts; lease 20 ms). Ownership passes about one DEADLINE after the owner stops. -->
+    <!-- Realtime command: periodic + EXCLUSIVE ownership (strength set per controller process by its strength option). Ownership passes about one DEADLINE after the owner stops. -->
     <data_writer profile_name="command_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -127,7 +129,6 @@
         <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
         <ownershipStrength><value>10</value></ownershipStrength>
-        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
         <publishMode><kind>SYNCHRONOUS</kind></publishMode>
       </qos>
     </data_writer>
@@ -141,7 +142,6 @@
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
-        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
       </qos>
     </data_reader>
     <!-- The guarantee monitor's realtime readers (components/monitor): no requested DEADLINE
@@ -166,7 +166,7 @@
       </qos>
     </data_reader>
     <!-- Commands: EXCLUSIVE like the writers (a SHARED reader would not match), so the monitor
-         sees the owner only; KEEP_LAST 1 (upstream #5182); the command reader's liveliness. -->
+         sees the owner only; KEEP_LAST 1 (upstream #5182); the command reader's deadline. -->
     <data_reader profile_name="monitor_command_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -176,7 +176,6 @@
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
-        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>20000000</nanosec></lease_duration></liveliness>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>

@@ -79,12 +79,13 @@ TEST_F(Profiles, PeriodicDataIsBestEffortKeepLastOneWithA5msDeadline) {
   EXPECT_EQ(p_.reader_qos("periodic_reader").deadline().period, eprosima::fastrtps::c_TimeInfinite);
 }
 
-TEST_F(Profiles, CommandsAreExclusiveWithManualByTopicLivelinessAndAKeepLastOneReader) {
+TEST_F(Profiles, CommandsAreExclusiveWithNoLivelinessLeaseAndAKeepLastOneReader) {
   const auto w = p_.writer_qos("command_writer");
   EXPECT_EQ(w.ownership().kind, dds::EXCLUSIVE_OWNERSHIP_QOS);
   EXPECT_EQ(w.ownership_strength().value, 10u);
-  EXPECT_EQ(w.liveliness().kind, dds::MANUAL_BY_TOPIC_LIVELINESS_QOS);
-  EXPECT_DOUBLE_EQ(seconds(w.liveliness().lease_duration), 0.020);
+  // The DEADLINE hands ownership over; a lease would restart a timer per command (2.9.1).
+  EXPECT_EQ(w.liveliness().lease_duration, eprosima::fastrtps::c_TimeInfinite);
+  EXPECT_DOUBLE_EQ(seconds(w.deadline().period), 0.005);
   for (const char* name : {"command_reader", "lockstep_command_reader"}) {
     const auto r = p_.reader_qos(name);
     EXPECT_EQ(r.ownership().kind, dds::EXCLUSIVE_OWNERSHIP_QOS) << name;
