@@ -17,7 +17,7 @@ DOMAIN=${4:-185}
 SRC=$(cd "$(dirname "$0")/.." && pwd)
 OUT=$(mktemp -d /tmp/skyarm_dds_ab.XXXXXX)
 trap 'kill $LAUNCH 2>/dev/null || true; wait 2>/dev/null || true; rm -rf "$OUT"' EXIT
-sed -E "s/^duration:.*/duration: $((ROUNDS * 2 * (WINDOW + 1) + 15))/" "$SRC/deploy/scenarios/paper.yaml" > "$OUT/scenario.yaml"
+sed -E "s/^duration:.*/duration: $((ROUNDS * 2 * (WINDOW + 2) + 40))/" "$SRC/deploy/scenarios/paper.yaml" > "$OUT/scenario.yaml"
 "$BUILD/bin/skyarm" launch "$SRC/deploy/launch/demo.yaml" --out "$OUT/out" --domain "$DOMAIN" \
   --set "scenario=$OUT/scenario.yaml" --set dds_priority=40 > "$OUT/launch.log" 2>&1 &
 LAUNCH=$!

@@ -22,7 +22,7 @@ vars:
   lock_memory: "true"
   # Fast DDS's own threads (its event thread restarts a deadline timer per sample written):
   # 0 = the process's priority, like every other thread. --set dds_priority=40 puts them below
-  # the loop and keeps the threads that deliver the loop's samples at the process's: 3-7 % less
+  # the loop and keeps the threads that deliver the loop's samples at the process's: 3-22 % less
   # CPU for the loop here, and no better latency (docs/realtime.md, "Fast DDS's own threads").
   dds_priority: "0"
   out: ${launch_dir}/../../out/distributed
