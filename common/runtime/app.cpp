@@ -136,7 +136,8 @@ void add_common_options(CLI::App& app, CommonOptions* o, const std::string& comp
                  "realtime priority 1..99 for --sched-policy fifo|rr (config: scheduling.priority)")
       ->check(CLI::Range(0, 99));
   app.add_option("--sched-dds-priority", o->sched_dds_priority_flag,
-                 "priority 1..99 of Fast DDS's event thread (timers), same policy; 0 = --sched-priority "
+                 "priority 1..99 of Fast DDS's own threads (timers, discovery, repairs), same policy; the "
+                 "threads that deliver the loop's samples keep --sched-priority; 0 = --sched-priority "
                  "(config: scheduling.dds_priority)")
       ->check(CLI::Range(0, 99));
   app.add_flag("--lock-memory", o->lock_memory_flag,
