@@ -380,12 +380,11 @@ class Reader {
         on_data_(std::move(on_data)),
         on_sample_(std::move(on_sample)),
         listener_(this, waker) {
-    // Before the reader exists: its listener reads it from the first sample on.
-    arrival_deadline_ns_ = detail::arrival_deadline_ns(participant_, participant_.reader_qos(profile_),
-                                                       Topic<T>::writer_profile(mode));
+    // Before the reader exists: its listener reads both from the first sample on.
+    const auto qos = participant_.reader_qos(profile_);
+    arrival_deadline_ns_ = detail::arrival_deadline_ns(participant_, qos, Topic<T>::writer_profile(mode));
     // The loop's samples travel best-effort: the thread that delivers them runs the hot path.
-    realtime_delivery_ = participant_.reader_qos(profile_).reliability().kind ==
-                         eprosima::fastdds::dds::BEST_EFFORT_RELIABILITY_QOS;
+    realtime_delivery_ = qos.reliability().kind == eprosima::fastdds::dds::BEST_EFFORT_RELIABILITY_QOS;
     reader_ = detail::create_reader(participant_, Topic<T>::kName,
                                     eprosima::fastdds::dds::TypeSupport(new typename Topic<T>::PubSubType()),
                                     profile_, &listener_);

@@ -61,9 +61,9 @@ std::string g_head = "scheduling SCHED_OTHER (not requested)";
 std::string g_dds;
 std::string g_tail;
 bool g_realtime = false;  // a realtime policy is in force (apply_scheduling)
-SchedPolicy g_dds_policy = SchedPolicy::kOther;
+SchedPolicy g_policy = SchedPolicy::kOther;  // the process's policy in force
+int g_priority = 0;                          // and its priority
 int g_dds_priority = 0;  // 0: Fast DDS's threads inherit the process's priority
-int g_priority = 0;      // the process's priority (g_realtime)
 
 /// The kernel's realtime throttling (/proc/sys/kernel/sched_rt_{runtime,period}_us): "" when
 /// unreadable. When the realtime threads saturate the CPUs, the kernel stops all of them for
@@ -248,9 +248,9 @@ SchedulingResult apply_scheduling(const SchedulingOptions& options) {
     g_dds.clear();
     g_realtime = r.applied.policy != SchedPolicy::kOther;
     const bool own = g_realtime && r.applied.dds_priority != 0 && r.applied.dds_priority != r.applied.priority;
-    g_dds_policy = own ? r.applied.policy : SchedPolicy::kOther;
-    g_dds_priority = own ? r.applied.dds_priority : 0;
+    g_policy = r.applied.policy;
     g_priority = r.applied.priority;
+    g_dds_priority = own ? r.applied.dds_priority : 0;
   }
   return r;
 }
@@ -289,20 +289,20 @@ bool set_calling_thread(SchedPolicy policy, int priority) {
 DdsThreadPriority::DdsThreadPriority() {
   std::lock_guard<std::mutex> lock(g_mutex);
   if (!g_realtime || g_dds_priority == 0) return;
-  if (!set_calling_thread(g_dds_policy, g_dds_priority)) {
-    spdlog::warn("Fast DDS's threads keep the process's priority: {} {} refused: {}", kernel_name(g_dds_policy),
+  if (!set_calling_thread(g_policy, g_dds_priority)) {
+    spdlog::warn("Fast DDS's threads keep the process's priority: {} {} refused: {}", kernel_name(g_policy),
                  g_dds_priority, std::strerror(errno));
     return;
   }
   lowered_ = true;
-  g_dds = std::string(", Fast DDS threads ") + kernel_name(g_dds_policy) + " " + std::to_string(g_dds_priority);
+  g_dds = std::string(", Fast DDS threads ") + kernel_name(g_policy) + " " + std::to_string(g_dds_priority);
 }
 
 DdsThreadPriority::~DdsThreadPriority() {
   if (!lowered_) return;
   std::lock_guard<std::mutex> lock(g_mutex);
   // Back up: permitted, the process was allowed this priority (or leave_realtime() ran).
-  if (g_realtime && !set_calling_thread(g_dds_policy, g_priority)) {
+  if (g_realtime && !set_calling_thread(g_policy, g_priority)) {
     spdlog::warn("scheduling: the thread that created the participant stays at priority {}: {}", g_dds_priority,
                  std::strerror(errno));
   }
@@ -317,7 +317,7 @@ void raise_delivery_thread() {
   {
     std::lock_guard<std::mutex> lock(g_mutex);
     if (!g_realtime || g_dds_priority == 0) return;
-    policy = g_dds_policy;
+    policy = g_policy;
     priority = g_priority;
   }
   if (!set_calling_thread(policy, priority)) {
