@@ -9,7 +9,7 @@
 /// | topic                        | type                | realtime profile        | lockstep profile |
 /// | ---------------------------- | ------------------- | ----------------------- | ---------------- |
 /// | skyarm/plant/state           | PlantState          | periodic                | lockstep         |
-/// | skyarm/plant/truth           | PlantTruth          | periodic                | lockstep         |
+/// | skyarm/plant/truth           | PlantTruth          | telemetry               | lockstep         |
 /// | skyarm/plant/status          | PlantStatus         | status                  | status           |
 /// | skyarm/reference/trajectory  | ReferenceSegment    | status                  | status           |
 /// | skyarm/observer/estimate     | DisturbanceEstimate | periodic                | lockstep         |
@@ -69,7 +69,7 @@ inline constexpr const char* kParticipantUdp = "skyarm_participant_udp";
 inline constexpr const char* kParticipantRecorder = "skyarm_participant_recorder";
 
 // Realtime endpoint profiles.
-/// Best-effort, keep-last 1, DEADLINE 5 ms (5 periods of 1 kHz): state, truth, estimate.
+/// Best-effort, keep-last 1, DEADLINE 5 ms (5 periods of 1 kHz): state, estimate.
 inline constexpr const char* kPeriodicWriter = "periodic_writer";
 inline constexpr const char* kPeriodicReader = "periodic_reader";
 /// periodic + EXCLUSIVE ownership; the readers request the DEADLINE (reader KEEP_LAST 1).
@@ -79,8 +79,12 @@ inline constexpr const char* kCommandReader = "command_reader";
 /// reference's trajectory segments (sent when the plan changes, read by late joiners too).
 inline constexpr const char* kStatusWriter = "status_writer";
 inline constexpr const char* kStatusReader = "status_reader";
-/// Best-effort, keep-last 1, no deadline: per-step telemetry (controller status, published
-/// every control step so a recorder can rebuild rho and the surface norm step by step).
+/// Best-effort, keep-last 1, no deadline: per-step telemetry, read by the monitor and the
+/// recorders but not by the loop: the controller's status (published every control step so a
+/// recorder can rebuild rho and the surface norm step by step) and the plant's truth. No
+/// offered DEADLINE: Fast DDS 2.9.1 restarts a timer on the event thread for every sample such
+/// a writer writes, and the monitor checks these topics' arrival on its own clock anyway
+/// (docs/architecture.md, "Deadlines").
 inline constexpr const char* kTelemetryWriter = "telemetry_writer";
 inline constexpr const char* kTelemetryReader = "telemetry_reader";
 /// Reliable, VOLATILE, keep-last 16, 10 ms heartbeat: run-time requests (controller switch) that
@@ -139,7 +143,7 @@ struct Topic;
   }
 
 SKYARM_TOPIC(PlantState, "skyarm/plant/state", "periodic", "lockstep");
-SKYARM_TOPIC(PlantTruth, "skyarm/plant/truth", "periodic", "lockstep");
+SKYARM_TOPIC(PlantTruth, "skyarm/plant/truth", "telemetry", "lockstep");
 SKYARM_TOPIC(PlantStatus, "skyarm/plant/status", "status", "status");
 SKYARM_TOPIC(ReferenceSegment, "skyarm/reference/trajectory", "status", "status");
 SKYARM_TOPIC(DisturbanceEstimate, "skyarm/observer/estimate", "periodic", "lockstep");

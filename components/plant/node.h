@@ -6,7 +6,7 @@
 ///
 /// I/O contract
 ///   publishes  skyarm/plant/state    PlantState   periodic_writer  | lockstep_writer
-///              skyarm/plant/truth    PlantTruth   periodic_writer  | lockstep_writer
+///              skyarm/plant/truth    PlantTruth   telemetry_writer | lockstep_writer
 ///              skyarm/plant/status   PlantStatus  status_writer (every status_period, on change)
 ///              skyarm/sim/control    SimControl   status_writer (SIM_SHUTDOWN at the end of a run)
 ///   reads      skyarm/controller/command  ControlCommand  command_reader | lockstep_command_reader

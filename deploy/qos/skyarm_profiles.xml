@@ -5,7 +5,7 @@
   controller's OWNERSHIP_STRENGTH (option strength overrides the command writers' default 10).
 
   Timing choices (1 kHz loop, period h = 1 ms):
-  - DEADLINE 5 ms = 5 h offered on state, truth, estimate and command. Timer
+  - DEADLINE 5 ms = 5 h offered on the loop's topics: state, estimate and command. Timer
     wake-ups on these VMs are ~0.1 ms late at median but a few ms at p99, so 1-2 h would
     report misses the loop never noticed; 5 h stays quiet in a healthy realtime run and still
     bounds controller failover (ownership passes ~one deadline after the owner's last
@@ -90,7 +90,7 @@
       </rtps>
     </participant>
 
-    <!-- Realtime periodic data (state, truth, estimate) at 1 kHz: best-effort, keep-last 1, DEADLINE 5 ms. -->
+    <!-- The loop's periodic data (state, estimate) at 1 kHz: best-effort, keep-last 1, DEADLINE 5 ms. -->
     <data_writer profile_name="periodic_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -282,6 +282,10 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_reader>
+    <!-- Per-step telemetry at 1 kHz, read by the monitor and the recorders but not by the loop:
+         the controller's status and the plant's truth. Best-effort, keep-last 1 and no
+         DEADLINE: Fast DDS 2.9.1 restarts a timer on the event thread for every sample a
+         deadline writer writes, and the monitor times these topics on its own clock. -->
     <data_writer profile_name="telemetry_writer">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

@@ -79,6 +79,21 @@ TEST_F(Profiles, PeriodicDataIsBestEffortKeepLastOneWithA5msDeadline) {
   EXPECT_EQ(p_.reader_qos("periodic_reader").deadline().period, eprosima::fastrtps::c_TimeInfinite);
 }
 
+// The loop's topics offer the DEADLINE; the per-step telemetry that only the monitor and the
+// recorders read (controller status, truth) offers none: in Fast DDS 2.9.1 each write on a
+// deadline writer wakes the event thread (docs/architecture.md, "Deadlines").
+TEST_F(Profiles, TheLoopsTopicsOfferTheDeadlineAndTheTelemetryNone) {
+  const auto offered = [&](const char* profile) { return p_.writer_qos(profile).deadline().period; };
+  EXPECT_DOUBLE_EQ(seconds(offered(runtime::Topic<msg::PlantState>::kRealtimeWriter)), 0.005);
+  EXPECT_DOUBLE_EQ(seconds(offered(runtime::Topic<msg::DisturbanceEstimate>::kRealtimeWriter)), 0.005);
+  EXPECT_DOUBLE_EQ(seconds(offered(runtime::Topic<msg::ControlCommand>::kRealtimeWriter)), 0.005);
+  EXPECT_EQ(offered(runtime::Topic<msg::PlantTruth>::kRealtimeWriter), eprosima::fastrtps::c_TimeInfinite);
+  EXPECT_EQ(offered(runtime::Topic<msg::ControllerStatus>::kRealtimeWriter), eprosima::fastrtps::c_TimeInfinite);
+  const auto truth = p_.writer_qos(runtime::Topic<msg::PlantTruth>::kRealtimeWriter);
+  EXPECT_EQ(truth.reliability().kind, dds::BEST_EFFORT_RELIABILITY_QOS);
+  EXPECT_EQ(truth.history().depth, 1);
+}
+
 TEST_F(Profiles, CommandsAreExclusiveWithNoLivelinessLeaseAndAKeepLastOneReader) {
   const auto w = p_.writer_qos("command_writer");
   EXPECT_EQ(w.ownership().kind, dds::EXCLUSIVE_OWNERSHIP_QOS);
@@ -152,8 +167,8 @@ TEST_F(Profiles, EventWritersAreReliableAndDoNotUseDataSharing) {
 }
 
 // The guarantee monitor (components/monitor) reads state, truth, estimate and command: each of its readers must match the writer profile of its topic (offered deadline <=
-// requested, equal ownership kinds, reliability and durability no stronger than offered). Every
-// writer offers 5 ms; of these readers only the monitor's command reader requests it (its
+// requested, equal ownership kinds, reliability and durability no stronger than offered). The
+// loop's writers offer 5 ms; of these readers only the monitor's command reader requests it (its
 // EXCLUSIVE ownership must follow the plant's), the others decide misses on their own clock.
 TEST_F(Profiles, MonitorReadersMatchTheirWritersThatOfferTheFiveMillisecondDeadline) {
   for (auto [w, r] : {std::pair{"periodic_writer", "monitor_periodic_reader"},
@@ -177,8 +192,9 @@ TEST_F(Profiles, MonitorReadersMatchTheirWritersThatOfferTheFiveMillisecondDeadl
   }
   EXPECT_EQ(p_.reader_qos("monitor_command_reader").history().depth, 1);  // upstream #5182
   {
-    // The controller's per-step status reaches the monitor on the periodic reader too (UDP, its
-    // own history: no data-sharing listener thread woken a thousand times a second).
+    // The controller's per-step status and the plant's truth reach the monitor on the periodic
+    // reader too (UDP, its own history: no data-sharing listener thread woken a thousand times
+    // a second).
     const dds::DataWriterQos wq = p_.writer_qos("telemetry_writer");
     const dds::DataReaderQos rq = p_.reader_qos("monitor_periodic_reader");
     EXPECT_GE(wq.reliability().kind, rq.reliability().kind);
