@@ -3,7 +3,7 @@
 add_library(skyarm_runtime STATIC
   participant.cpp startup.cpp clock.cpp shutdown.cpp logging.cpp
   app.cpp topics.cpp scheduling.cpp config_consensus.cpp
-  security.cpp decimate_filter.cpp)
+  security.cpp decimate_filter.cpp contract_filter.cpp)
 target_include_directories(skyarm_runtime PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(OpenSSL REQUIRED)  # security.cpp: keystore checks (libcrypto)
 target_link_libraries(skyarm_runtime PRIVATE OpenSSL::Crypto)

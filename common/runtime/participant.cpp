@@ -13,6 +13,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/netem/latency_injection.h"
+#include "common/runtime/contract_filter.h"
 #include "common/runtime/decimate_filter.h"
 #include "common/runtime/scheduling.h"
 #include "common/runtime/security.h"
@@ -255,9 +256,12 @@ Participant::Participant(const ParticipantOptions& options) : options_(options) 
       throw;
     }
   }
-  // Before any writer: a writer evaluates a reader's decimation filter only if it knows the class.
+  // Before any writer: a writer evaluates a reader's filter only if it knows the class.
   if (!register_decimate_filter(participant_)) {
     spdlog::warn("content filter {} not registered: readers that decimate filter on arrival", kDecimateFilter);
+  }
+  if (!register_contract_filter(participant_)) {
+    spdlog::warn("content filter {} not registered: the monitor's status reader filters on arrival", kContractFilter);
   }
   publisher_ = participant_->create_publisher(dds::PUBLISHER_QOS_DEFAULT, nullptr,
                                               dds::StatusMask::none());
@@ -308,13 +312,23 @@ dds::Topic* Participant::topic(const char* name, dds::TypeSupport type) {
   return t;
 }
 
-dds::ContentFilteredTopic* Participant::decimated_topic(const char* name, dds::TypeSupport type, std::uint32_t every) {
-  const std::string filtered = std::string(name) + "/every_" + std::to_string(every);
+ReaderFilter ReaderFilter::every(std::uint32_t n) {
+  if (n <= 1) return {};
+  return {kDecimateFilter, decimate_expression(n), "every_" + std::to_string(n)};
+}
+
+ReaderFilter ReaderFilter::contract_changes(std::uint32_t refresh) {
+  return {kContractFilter, contract_expression(refresh), "contract_changes_" + std::to_string(refresh)};
+}
+
+dds::ContentFilteredTopic* Participant::filtered_topic(const char* name, dds::TypeSupport type,
+                                                       const ReaderFilter& filter) {
+  const std::string filtered = std::string(name) + "/" + filter.suffix;
   for (dds::ContentFilteredTopic* t : filtered_topics_) {
     if (t->get_name() == filtered) return t;
   }
   dds::ContentFilteredTopic* t = participant_->create_contentfilteredtopic(
-      filtered, topic(name, type), decimate_expression(every), {}, kDecimateFilter);
+      filtered, topic(name, type), filter.expression, {}, filter.filter_class);
   if (!t) throw DdsError("create_contentfilteredtopic failed: " + filtered);
   filtered_topics_.push_back(t);
   return t;
@@ -447,12 +461,13 @@ dds::DataWriter* create_writer(Participant& participant, const char* topic_name,
 }
 
 dds::DataReader* create_reader(Participant& participant, const char* topic_name, dds::TypeSupport type,
-                               const std::string& profile, dds::DataReaderListener* listener, std::uint32_t every) {
+                               const std::string& profile, dds::DataReaderListener* listener,
+                               const ReaderFilter& filter) {
   dds::DataReaderQos qos = participant.reader_qos(profile);
   if (participant.options().netem || !participant.options().shared_memory) qos.data_sharing().off();
-  dds::TopicDescription* topic = every > 1 ? static_cast<dds::TopicDescription*>(
-                                                 participant.decimated_topic(topic_name, type, every))
-                                           : participant.topic(topic_name, type);
+  dds::TopicDescription* topic = filter.filter_class ? static_cast<dds::TopicDescription*>(
+                                                          participant.filtered_topic(topic_name, type, filter))
+                                                    : participant.topic(topic_name, type);
   dds::DataReader* r =
       participant.subscriber()->create_datareader(topic, qos, listener, dds::StatusMask::all());
   if (!r) {

@@ -144,6 +144,20 @@ struct RemoteEndpoint {
   double lease_s = -1.0;        ///< < 0: infinite
 };
 
+/// A content filter a reader asks its writers to apply; they evaluate it themselves where they
+/// can and send only what passes (Fast DDS 2.9 writer-side filtering, for a writer with an
+/// infinite liveliness lease, which every SkyArm writer has). Every runtime::Participant
+/// registers SkyArm's filter classes before it creates a writer.
+struct ReaderFilter {
+  const char* filter_class = nullptr;  ///< nullptr: no filter, the topic itself
+  std::string expression;
+  std::string suffix;  ///< names the filtered topic: `<topic>/<suffix>`
+  /// Every `n`-th sample of each writer (decimate_filter.h); n <= 1: no filter.
+  static ReaderFilter every(std::uint32_t n);
+  /// The active controller's contract changes, and every `refresh`-th status (contract_filter.h).
+  static ReaderFilter contract_changes(std::uint32_t refresh);
+};
+
 class Participant {
  public:
   /// Loads the profiles file (once per process), creates the participant from
@@ -160,11 +174,11 @@ class Participant {
 
   /// Registers the type and creates (or reuses) the topic. Throws DdsError.
   eprosima::fastdds::dds::Topic* topic(const char* name, eprosima::fastdds::dds::TypeSupport type);
-  /// The topic filtered to every `every`-th sample of each writer (runtime::kDecimateFilter),
-  /// created or reused. Throws DdsError.
-  eprosima::fastdds::dds::ContentFilteredTopic* decimated_topic(const char* name,
-                                                                eprosima::fastdds::dds::TypeSupport type,
-                                                                std::uint32_t every);
+  /// The topic `name` through `filter` (named `<name>/<filter.suffix>`), created or reused.
+  /// Throws DdsError.
+  eprosima::fastdds::dds::ContentFilteredTopic* filtered_topic(const char* name,
+                                                               eprosima::fastdds::dds::TypeSupport type,
+                                                               const ReaderFilter& filter);
 
   /// QoS of a writer / reader profile, with a clear ProfileError if the profile is missing.
   eprosima::fastdds::dds::DataWriterQos writer_qos(const std::string& profile_name) const;
@@ -261,13 +275,13 @@ eprosima::fastdds::dds::DataWriter* create_writer(Participant& participant, cons
                                                   eprosima::fastdds::dds::TypeSupport type,
                                                   const std::string& profile, int strength,
                                                   eprosima::fastdds::dds::DataWriterListener* l);
-/// `every` > 1: the reader gets every `every`-th sample of each writer (runtime::kDecimateFilter,
-/// decimate_filter.h), filtered by the writer where it can.
+/// With a `filter`, the reader reads the topic through it (ReaderFilter), filtered by the
+/// writers where they can.
 eprosima::fastdds::dds::DataReader* create_reader(Participant& participant, const char* topic_name,
                                                   eprosima::fastdds::dds::TypeSupport type,
                                                   const std::string& profile,
                                                   eprosima::fastdds::dds::DataReaderListener* l,
-                                                  std::uint32_t every = 1);
+                                                  const ReaderFilter& filter = {});
 void delete_writer(Participant& participant, eprosima::fastdds::dds::DataWriter* w);
 void delete_reader(Participant& participant, eprosima::fastdds::dds::DataReader* r);
 

@@ -42,7 +42,7 @@ class RelayReader : public dds::DataReaderListener {
       : participant_(participant), profile_(recording::recorder_profile(topic, runtime::ClockMode::kRealtime)),
         decimated_(every > 1) {
     reader_ = runtime::detail::create_reader(participant_, topic.name, recording::make_raw_type(topic), profile_, this,
-                                             every);
+                                             runtime::ReaderFilter::every(every));
   }
   ~RelayReader() override { runtime::detail::delete_reader(participant_, reader_); }
   RelayReader(const RelayReader&) = delete;

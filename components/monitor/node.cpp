@@ -14,6 +14,7 @@
 #include "common/convert/convert.h"
 #include "common/runtime/clock.h"
 #include "common/runtime/config_consensus.h"
+#include "common/runtime/contract_filter.h"
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
@@ -84,12 +85,13 @@ class QueueReader {
   using Keep = std::function<bool(const T&)>;
 
   QueueReader(runtime::Participant& participant, const std::string& profile, runtime::Waker* waker,
-              Delivery delivery = Delivery::kTakeInLoop, Keep keep = nullptr)
+              Delivery delivery = Delivery::kTakeInLoop, Keep keep = nullptr,
+              const runtime::ReaderFilter& filter = {})
       : participant_(participant), profile_(profile), delivery_(delivery), keep_(std::move(keep)),
         listener_(this, waker) {
     reader_ = runtime::detail::create_reader(participant_, Topic<T>::kName,
                                              dds::TypeSupport(new typename Topic<T>::PubSubType()), profile_,
-                                             &listener_);
+                                             &listener_, filter);
   }
   ~QueueReader() { runtime::detail::delete_reader(participant_, reader_); }
   QueueReader(const QueueReader&) = delete;
@@ -232,33 +234,10 @@ monitor::Meta meta_of(const H& h, std::int64_t receive_ns) {
   return m;
 }
 
-/// Keeps a controller status only when it can change what the monitor knows: the active
-/// controller's contract (id, epoch, Tc2, Tc3, t0) differs from the last one kept. The
-/// controller writes its status every control step; Monitor::on_controller_contract ignores
-/// inactive ones and repeats, so dropping them before they are queued changes no verdict.
-class ContractChanges {
- public:
-  bool operator()(const msg::ControllerStatus& m) {
-    if (!m.active()) return false;
-    const auto& h = m.header();
-    if (seen_ && h.epoch() == epoch_ && m.t0() == t0_ && m.tc2() == tc2_ && m.tc3() == tc3_ &&
-        m.controller_id() == id_)
-      return false;
-    seen_ = true;
-    epoch_ = h.epoch();
-    t0_ = m.t0();
-    tc2_ = m.tc2();
-    tc3_ = m.tc3();
-    id_ = m.controller_id();
-    return true;
-  }
-
- private:
-  bool seen_ = false;
-  std::uint32_t epoch_ = 0;
-  double t0_ = 0, tc2_ = 0, tc3_ = 0;
-  eprosima::fastrtps::fixed_string<64> id_;
-};
+/// The monitor's status reader asks each controller for contract changes only, and a refresh
+/// every this many statuses (runtime::ReaderFilter::contract_changes): 20 a second of a 1 kHz
+/// controller instead of 1000, and a lost change repaired 50 ms later (docs/monitor.md).
+constexpr std::uint32_t kContractRefresh = 50;
 
 msg::AlarmKind to_msg(monitor::AlarmKind k) { return static_cast<msg::AlarmKind>(static_cast<int>(k)); }
 /// The alarm topic's cause enum has no host/network split: both travel as CAUSE_LATENCY, and
@@ -324,8 +303,13 @@ struct MonitorNode::Impl {
         command_reader(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
                        &waker, Delivery::kCopyOnArrival),
         observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
+        // Realtime: the controllers send it the contract's changes only (contract_filter.h); it
+        // still drops the refreshes that repeat what it knows. Lockstep reads every status:
+        // nothing is lost there to repair, and CPU is not what a lockstep run measures.
         controller_status_reader(participant, periodic_profile(mode), &waker, Delivery::kTakeInLoop,
-                                 ContractChanges()),
+                                 runtime::ContractChanges(),
+                                 lockstep ? runtime::ReaderFilter{}
+                                          : runtime::ReaderFilter::contract_changes(kContractRefresh)),
         control_reader(participant, Topic<msg::SimControl>::reader_profile(mode), &waker),
         alarm_writer(participant, mode) {}
 

@@ -3,6 +3,7 @@
 // lockstep profiles of its topic. And: deadline misses are counted on both sides when a
 // periodic publisher stops, and never before its first sample.
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -10,6 +11,7 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 
+#include "common/runtime/contract_filter.h"
 #include "common/runtime/decimate_filter.h"
 #include "common/runtime/participant.h"
 #include "tests/integration/test_domain.h"
@@ -284,7 +286,8 @@ DecimatedRun decimated_run(bool over_udp) {
   using Tp = runtime::Topic<msg::PlantState>;
   namespace dds = eprosima::fastdds::dds;
   dds::DataReader* reader = runtime::detail::create_reader(sub, Tp::kName, dds::TypeSupport(new Tp::PubSubType()),
-                                                           runtime::profile::kRecorderReader, nullptr, 10);
+                                                           runtime::profile::kRecorderReader, nullptr,
+                                                           runtime::ReaderFilter::every(10));
   EXPECT_EQ(reader->get_topicdescription()->get_name(), std::string(Tp::kName) + "/every_10");
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
   while (writer.matched() < 1 && std::chrono::steady_clock::now() < deadline) {
@@ -334,6 +337,116 @@ TEST(Decimation, AReaderOfEveryTenthSampleGetsEachWritersTenthWritesAndNothingEl
   EXPECT_GE(remote.seqs.size(), 15u) << "of 20 (best effort over UDP: a few may be lost on a loaded host)";
   EXPECT_LE(remote.seqs.size(), 20u);
   EXPECT_GE(remote.lost, 150) << remote.lost << ": the writer filtered: the reader saw the gaps of what it never sent";
+}
+
+msg::ControllerStatus contract_status(bool active, std::uint32_t epoch, double t0) {
+  msg::ControllerStatus m;
+  m.header().epoch(epoch);
+  m.controller_id("controller/a");
+  m.law("pt-aftsmc");
+  m.active(active);
+  m.tc2(1.0);
+  m.tc3(1.5);
+  m.t0(t0);
+  return m;
+}
+
+// GIVEN the monitor's rule for controller statuses
+// THEN a standby's never passes, an active one's passes when its contract (id, epoch, Tc2, Tc3,
+// t0) changes, and with a refresh also at every refresh-th sequence number; rho and the rest
+// of the per-step telemetry never make a change.
+TEST(ContractFilter, TheRuleKeepsTheActiveControllersContractChangesAndTheRefreshes) {
+  runtime::ContractChanges changes;
+  EXPECT_FALSE(changes(contract_status(false, 1, 0.0)));
+  EXPECT_TRUE(changes(contract_status(true, 1, 0.0)));
+  msg::ControllerStatus same = contract_status(true, 1, 0.0);
+  same.rho(7.0);
+  same.surface_norm(0.3);
+  EXPECT_FALSE(changes(same, 100));  // no refresh: never a repeat
+  EXPECT_TRUE(changes(contract_status(true, 2, 0.0)));    // epoch
+  EXPECT_TRUE(changes(contract_status(true, 2, 0.25)));   // t0
+  msg::ControllerStatus tc = contract_status(true, 2, 0.25);
+  tc.tc3(2.0);
+  EXPECT_TRUE(changes(tc));                               // Tc3
+  msg::ControllerStatus other = tc;
+  other.controller_id("controller/b");
+  EXPECT_TRUE(changes(other));                            // another owner, the same contract
+  EXPECT_FALSE(changes(other));
+
+  runtime::ContractChanges refreshed(50);
+  EXPECT_TRUE(refreshed(contract_status(true, 1, 0.0), 1));
+  EXPECT_FALSE(refreshed(contract_status(true, 1, 0.0), 49));
+  EXPECT_TRUE(refreshed(contract_status(true, 1, 0.0), 50));
+  EXPECT_FALSE(refreshed(contract_status(false, 1, 0.0), 100));  // a standby is never refreshed
+}
+
+/// Writes 200 controller statuses (RTPS sequence numbers 1..200): active with contract A for
+/// header seq 0..129, contract B (a new epoch) for 130..179, standby for 180..199, to a reader
+/// of the contract's changes with a refresh every 50. Returns the header seq of what arrived
+/// and what the reader's DDS counted lost.
+DecimatedRun contract_run(bool over_udp) {
+  const int domain = testing::unique_domain();
+  runtime::ParticipantOptions po = testing::test_participant(domain, "controller"),
+                              so = testing::test_participant(domain, "monitor");
+  po.shared_memory = so.shared_memory = !over_udp;
+  Participant pub(po);
+  Participant sub(so);
+  Waker waker;
+  Writer<msg::ControllerStatus> writer(pub, ClockMode::kRealtime, {}, -1, &waker);
+  using Tp = runtime::Topic<msg::ControllerStatus>;
+  namespace dds = eprosima::fastdds::dds;
+  dds::DataReader* reader = runtime::detail::create_reader(sub, Tp::kName, dds::TypeSupport(new Tp::PubSubType()),
+                                                           runtime::profile::kRecorderReader, nullptr,
+                                                           runtime::ReaderFilter::contract_changes(50));
+  EXPECT_EQ(reader->get_topicdescription()->get_name(), std::string(Tp::kName) + "/contract_changes_50");
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (writer.matched() < 1 && std::chrono::steady_clock::now() < deadline) {
+    waker.wait_for_change(waker.generation(), std::chrono::milliseconds(10));
+  }
+  EXPECT_GE(writer.matched(), 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the reader's side matches too
+  for (std::uint64_t i = 0; i < 200; ++i) {
+    msg::ControllerStatus m = contract_status(i < 180, i < 130 ? 1 : 2, i < 130 ? 0.0 : 0.13);
+    m.header().seq(i);
+    m.rho(static_cast<double>(i));  // per-step telemetry changes every step
+    EXPECT_TRUE(writer.write(m));
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  DecimatedRun out;
+  msg::ControllerStatus m;
+  dds::SampleInfo info;
+  while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) out.seqs.push_back(m.header().seq());
+  }
+  dds::SampleLostStatus lost;
+  reader->get_sample_lost_status(lost);
+  out.lost = lost.total_count;
+  runtime::detail::delete_reader(sub, reader);
+  return out;
+}
+
+// Between processes (UDP between two participants, intraprocess delivery off) the controller
+// evaluates the monitor's filter and sends it only the first status, the new contract and the
+// refreshes; in one process the reader applies the same rule on arrival.
+TEST(ContractFilter, TheMonitorsStatusReaderGetsTheContractsChangesAndRefreshesOnly) {
+  const std::vector<std::uint64_t> expected{0, 49, 99, 130, 149};
+  const DecimatedRun local = contract_run(false);
+  EXPECT_EQ(local.seqs, expected);
+
+  auto library = eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
+  const auto saved = library;
+  library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
+  const DecimatedRun remote = contract_run(true);
+  eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(saved);
+  for (const std::uint64_t seq : remote.seqs) {
+    EXPECT_NE(std::find(expected.begin(), expected.end(), seq), expected.end()) << "status " << seq << " passed";
+  }
+  EXPECT_GE(remote.seqs.size(), 3u) << "of 5 (best effort over UDP: one may be lost on a loaded host)";
+  // The reader counts the gaps up to the last status it got (RTPS 150 of 200, or 131 if that
+  // one was lost): 145 or fewer, never 0.
+  EXPECT_GE(remote.lost, 120) << remote.lost << ": the writer filtered: the reader saw the gaps of what it never sent";
 }
 
 TEST(NoSharedMemory, UdpOnlyDataSharingOffAndStillTalksToADefaultParticipant) {
