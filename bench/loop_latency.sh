@@ -27,7 +27,7 @@
 # Each of those runs twice by default (--rt "off on"): without realtime execution, and with
 # every process SCHED_FIFO and memory locked (docs/realtime.md; needs root, else each process
 # says it was refused and runs without). --dds-priority N sets Fast DDS's own threads' priority
-# in the real loop and the ping-pong alike (default: the launch files', 40; 0 = the process's). Next to every run, bench/proc_cpu.py measures the CPU
+# in the real loop and the ping-pong alike (default: the launch files', 0 = the process's priority; 40 puts them below the loop). Next to every run, bench/proc_cpu.py measures the CPU
 # of each process from 3 s after its launch to 2 s before its end (a process that has exited
 # cannot be sampled).
 # The secured variants run the real loop only (no probe and no ping-pong: the bench tool has
