@@ -17,7 +17,10 @@
 ///
 /// A writer that does not know the class, or a reader in the writer's own process (Fast DDS
 /// 2.9.1 never filters on the writer there), leaves the verdict to the reader, which applies
-/// the same rule on arrival, counting arrivals for the refresh.
+/// the rule on arrival to every writer's statuses together, counting arrivals for the refresh
+/// (nothing is lost there for a refresh to repair). A controller that goes active again with
+/// an unchanged contract is sent at the next refresh; a takeover re-arms t0, so in practice its
+/// first status as the owner is a change (docs/decisions.md, "Takeover re-arms the contract").
 
 #include <cstdint>
 #include <string>
@@ -34,8 +37,8 @@ inline constexpr const char* kContractFilter = "SKYARM_CONTRACT";
 /// controller status only when it can change what the monitor knows.
 class ContractChanges {
  public:
-  /// `refresh_every` > 0: an active controller's status also passes when `sequence_number` is a
-  /// multiple of it. 0: changes only.
+  /// `refresh_every` > 0: an active controller's status also passes when `sequence_number`
+  /// (from 1; 0 = none) is a multiple of it. 0: changes only.
   explicit ContractChanges(std::uint32_t refresh_every = 0) : refresh_every_(refresh_every) {}
   bool operator()(const msg::ControllerStatus& m, std::uint64_t sequence_number = 0);
 

@@ -318,6 +318,7 @@ ReaderFilter ReaderFilter::every(std::uint32_t n) {
 }
 
 ReaderFilter ReaderFilter::contract_changes(std::uint32_t refresh) {
+  if (refresh < 1) throw std::invalid_argument("ReaderFilter::contract_changes: the refresh must be at least 1");
   return {kContractFilter, contract_expression(refresh), "contract_changes_" + std::to_string(refresh)};
 }
 

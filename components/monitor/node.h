@@ -14,8 +14,10 @@
 ///                                           (EXCLUSIVE: the owner's commands only)
 ///              skyarm/observer/status       ObserverStatus      status_reader   (Tc1, t0, sigma)
 ///              skyarm/controller/status     ControllerStatus    monitor_periodic_reader  | lockstep_reader
-///                                           (Tc2, Tc3, t0, active, controller_id; the
-///                                           listener keeps the active one's contract changes)
+///                                           (Tc2, Tc3, t0, active, controller_id; realtime:
+///                                           through the controllers' filter SKYARM_CONTRACT,
+///                                           the active one's contract changes and every 50th;
+///                                           the loop drops repeats. Lockstep: every status)
 ///              skyarm/plant/status          PlantStatus         status_reader   (the plant's loop latency)
 ///              skyarm/sim/control           SimControl          status_reader   (SIM_SHUTDOWN ends it)
 ///              skyarm/config/effective      EffectiveConfig     config_reader   (every process's configuration)

@@ -209,7 +209,6 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
       </qos>
     </data_reader>
-    <!-- Per-step telemetry (controller status every control step): best-effort, keep-last 1, no deadline. -->
     <!-- Run-time requests (skyarm/controller/switch): reliable but VOLATILE, so a controller
          started later never acts on an old request. -->
     <data_writer profile_name="request_writer">

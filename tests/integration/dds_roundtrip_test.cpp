@@ -262,19 +262,29 @@ TEST(Deadline, TheWriterCountsMissesAndTheReaderCountsTheOfferedPeriodsMissedBet
   EXPECT_GE(reader.deadline_missed() - before, 12u);
 }
 
-// GIVEN a participant without shared memory (ParticipantOptions::shared_memory = false, the
-// components' --no-shared-memory) and a default one on the same host
-// WHEN they exchange states both ways
-// THEN every endpoint of the first has data sharing off, its only transport is UDPv4, and
-// samples still pass both ways (in one process possibly by intraprocess delivery; the e2e
-// hot-swap tests run it across processes).
-/// Writes 200 states (RTPS sequence numbers 1..200) to a reader of every tenth sample
-/// (runtime::kDecimateFilter, as the bridge reads the per-step topics). Returns the header
-/// seq of what arrived and what the reader's DDS counted lost.
+/// What a filtered reader got: the header seq of each sample, and what its DDS counted lost.
 struct DecimatedRun {
   std::vector<std::uint64_t> seqs;
   std::int32_t lost = 0;
 };
+/// Takes what `reader` holds and what its DDS counted lost, then deletes it.
+template <class T>
+DecimatedRun take_run(Participant& sub, eprosima::fastdds::dds::DataReader* reader) {
+  DecimatedRun out;
+  T m;
+  eprosima::fastdds::dds::SampleInfo info;
+  while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+    if (info.valid_data) out.seqs.push_back(m.header().seq());
+  }
+  eprosima::fastdds::dds::SampleLostStatus lost;
+  reader->get_sample_lost_status(lost);
+  out.lost = lost.total_count;
+  runtime::detail::delete_reader(sub, reader);
+  return out;
+}
+
+/// Writes 200 states (RTPS sequence numbers 1..200) to a reader of every tenth sample
+/// (runtime::kDecimateFilter, as the bridge reads the per-step topics).
 DecimatedRun decimated_run(bool over_udp) {
   const int domain = testing::unique_domain();
   runtime::ParticipantOptions po = testing::test_participant(domain, "pub"), so = testing::test_participant(domain, "sub");
@@ -303,16 +313,7 @@ DecimatedRun decimated_run(bool over_udp) {
     std::this_thread::sleep_for(std::chrono::microseconds(500));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  DecimatedRun out;
-  dds::SampleInfo info;
-  while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-    if (info.valid_data) out.seqs.push_back(m.header().seq());
-  }
-  dds::SampleLostStatus lost;
-  reader->get_sample_lost_status(lost);
-  out.lost = lost.total_count;
-  runtime::detail::delete_reader(sub, reader);
-  return out;
+  return take_run<msg::PlantState>(sub, reader);
 }
 
 // Between processes (here: UDP between two participants, intraprocess delivery off) the writer
@@ -381,10 +382,10 @@ TEST(ContractFilter, TheRuleKeepsTheActiveControllersContractChangesAndTheRefres
 }
 
 /// Writes 200 controller statuses (RTPS sequence numbers 1..200): active with contract A for
-/// header seq 0..129, contract B (a new epoch) for 130..179, standby for 180..199, to a reader
-/// of the contract's changes with a refresh every 50. Returns the header seq of what arrived
-/// and what the reader's DDS counted lost.
-DecimatedRun contract_run(bool over_udp) {
+/// header seq 0..129, contract B (a new epoch) for 130..179, standby for 180..199, to two
+/// readers (the monitor's profile) of one filtered topic: the contract's changes with a refresh
+/// every 50. Returns, per reader, the header seq of what arrived and what its DDS counted lost.
+std::vector<DecimatedRun> contract_run(bool over_udp) {
   const int domain = testing::unique_domain();
   runtime::ParticipantOptions po = testing::test_participant(domain, "controller"),
                               so = testing::test_participant(domain, "monitor");
@@ -395,16 +396,19 @@ DecimatedRun contract_run(bool over_udp) {
   Writer<msg::ControllerStatus> writer(pub, ClockMode::kRealtime, {}, -1, &waker);
   using Tp = runtime::Topic<msg::ControllerStatus>;
   namespace dds = eprosima::fastdds::dds;
-  dds::DataReader* reader = runtime::detail::create_reader(sub, Tp::kName, dds::TypeSupport(new Tp::PubSubType()),
-                                                           runtime::profile::kRecorderReader, nullptr,
-                                                           runtime::ReaderFilter::contract_changes(50));
-  EXPECT_EQ(reader->get_topicdescription()->get_name(), std::string(Tp::kName) + "/contract_changes_50");
+  std::vector<dds::DataReader*> readers;
+  for (int r = 0; r < 2; ++r) {
+    readers.push_back(runtime::detail::create_reader(sub, Tp::kName, dds::TypeSupport(new Tp::PubSubType()),
+                                                     "monitor_periodic_reader", nullptr,
+                                                     runtime::ReaderFilter::contract_changes(50)));
+    EXPECT_EQ(readers.back()->get_topicdescription()->get_name(), std::string(Tp::kName) + "/contract_changes_50");
+  }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (writer.matched() < 1 && std::chrono::steady_clock::now() < deadline) {
+  while (writer.matched() < 2 && std::chrono::steady_clock::now() < deadline) {
     waker.wait_for_change(waker.generation(), std::chrono::milliseconds(10));
   }
-  EXPECT_GE(writer.matched(), 1);
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the reader's side matches too
+  EXPECT_GE(writer.matched(), 2);
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the readers' side matches too
   for (std::uint64_t i = 0; i < 200; ++i) {
     msg::ControllerStatus m = contract_status(i < 180, i < 130 ? 1 : 2, i < 130 ? 0.0 : 0.13);
     m.header().seq(i);
@@ -413,42 +417,69 @@ DecimatedRun contract_run(bool over_udp) {
     std::this_thread::sleep_for(std::chrono::microseconds(500));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  DecimatedRun out;
-  msg::ControllerStatus m;
-  dds::SampleInfo info;
-  while (reader->take_next_sample(&m, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-    if (info.valid_data) out.seqs.push_back(m.header().seq());
-  }
-  dds::SampleLostStatus lost;
-  reader->get_sample_lost_status(lost);
-  out.lost = lost.total_count;
-  runtime::detail::delete_reader(sub, reader);
+  std::vector<DecimatedRun> out;
+  for (dds::DataReader* reader : readers) out.push_back(take_run<msg::ControllerStatus>(sub, reader));
   return out;
 }
 
 // Between processes (UDP between two participants, intraprocess delivery off) the controller
-// evaluates the monitor's filter and sends it only the first status, the new contract and the
-// refreshes; in one process the reader applies the same rule on arrival.
+// evaluates each of the monitor's readers' filters and sends it only the first status, the new
+// contract and the refreshes; in one process each reader applies the same rule on arrival, each
+// with its own state although they share the filtered topic.
 TEST(ContractFilter, TheMonitorsStatusReaderGetsTheContractsChangesAndRefreshesOnly) {
   const std::vector<std::uint64_t> expected{0, 49, 99, 130, 149};
-  const DecimatedRun local = contract_run(false);
-  EXPECT_EQ(local.seqs, expected);
+  for (const DecimatedRun& local : contract_run(false)) {
+    EXPECT_EQ(local.seqs, expected);
+    EXPECT_EQ(local.lost, 0) << "in one process every status reaches the reader, which filters";
+  }
 
   auto library = eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
   const auto saved = library;
   library.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
   eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(library);
-  const DecimatedRun remote = contract_run(true);
+  const std::vector<DecimatedRun> remote_runs = contract_run(true);
   eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(saved);
-  for (const std::uint64_t seq : remote.seqs) {
-    EXPECT_NE(std::find(expected.begin(), expected.end(), seq), expected.end()) << "status " << seq << " passed";
+  for (const DecimatedRun& remote : remote_runs) {
+    for (const std::uint64_t seq : remote.seqs) {
+      EXPECT_NE(std::find(expected.begin(), expected.end(), seq), expected.end()) << "status " << seq << " passed";
+    }
+    ASSERT_GE(remote.seqs.size(), 3u) << "of 5 (best effort over UDP: one may be lost on a loaded host)";
+    // The reader counts as lost the gaps before the last status it got (RTPS seq = header seq
+    // + 1): what the writer filtered out, never 0 when it did.
+    const std::int32_t last = static_cast<std::int32_t>(remote.seqs.back()) + 1;
+    EXPECT_GE(last, 100);
+    EXPECT_GE(remote.lost, last - static_cast<std::int32_t>(remote.seqs.size()) - 1)
+        << remote.lost << ": the writer filtered: the reader saw the gaps of what it never sent";
   }
-  EXPECT_GE(remote.seqs.size(), 3u) << "of 5 (best effort over UDP: one may be lost on a loaded host)";
-  // The reader counts the gaps up to the last status it got (RTPS 150 of 200, or 131 if that
-  // one was lost): 145 or fewer, never 0.
-  EXPECT_GE(remote.lost, 120) << remote.lost << ": the writer filtered: the reader saw the gaps of what it never sent";
 }
 
+// A filter of another type, a refresh of 0 or an expression that is not one are refused, each
+// with an error before any reader exists.
+TEST(ContractFilter, IsRefusedOnAnotherTypeAndForABadRefresh) {
+  Participant p(testing::test_participant(testing::unique_domain(), "contract-errors"));
+  namespace dds = eprosima::fastdds::dds;
+  EXPECT_THROW((void)runtime::ReaderFilter::contract_changes(0), std::invalid_argument);
+  using State = runtime::Topic<msg::PlantState>;
+  EXPECT_THROW((void)runtime::detail::create_reader(p, State::kName, dds::TypeSupport(new State::PubSubType()),
+                                                    "monitor_periodic_reader", nullptr,
+                                                    runtime::ReaderFilter::contract_changes(50)),
+               runtime::DdsError);
+  using Status = runtime::Topic<msg::ControllerStatus>;
+  dds::Topic* topic = p.topic(Status::kName, dds::TypeSupport(new Status::PubSubType()));
+  for (const char* bad : {"0", "-3", "fifty", "2000000"}) {
+    EXPECT_EQ(p.native()->create_contentfilteredtopic(std::string("bad_") + bad, topic, bad, {},
+                                                      runtime::kContractFilter),
+              nullptr)
+        << bad;
+  }
+}
+
+// GIVEN a participant without shared memory (ParticipantOptions::shared_memory = false, the
+// components' --no-shared-memory) and a default one on the same host
+// WHEN they exchange states both ways
+// THEN every endpoint of the first has data sharing off, its only transport is UDPv4, and
+// samples still pass both ways (in one process possibly by intraprocess delivery; the e2e
+// hot-swap tests run it across processes).
 TEST(NoSharedMemory, UdpOnlyDataSharingOffAndStillTalksToADefaultParticipant) {
   const int domain = testing::unique_domain();
   runtime::ParticipantOptions lone = testing::test_participant(domain, "test/no-shm");

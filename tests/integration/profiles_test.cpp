@@ -166,7 +166,7 @@ TEST_F(Profiles, EventWritersAreReliableAndDoNotUseDataSharing) {
   }
 }
 
-// The guarantee monitor (components/monitor) reads state, truth, estimate and command: each of its readers must match the writer profile of its topic (offered deadline <=
+// The guarantee monitor (components/monitor) reads state, estimate and command (and the truth, on the telemetry profile, below): each of its readers must match the writer profile of its topic (offered deadline <=
 // requested, equal ownership kinds, reliability and durability no stronger than offered). The
 // loop's writers offer 5 ms; of these readers only the monitor's command reader requests it (its
 // EXCLUSIVE ownership must follow the plant's), the others decide misses on their own clock.
