@@ -13,7 +13,7 @@
 /// Why: the controller writes its status every control step for the recorders, which need it
 /// step by step (rho, the surface norm); the monitor needs only the contract, and receiving a
 /// thousand datagrams a second it throws away cost it, and the controller's send path, CPU
-/// (bench/RESULTS.md, "Demo CPU"; docs/monitor.md, "What it reads").
+/// (bench/RESULTS.md, "Demo CPU"; docs/monitor.md, "Deadline misses", the controllers' status).
 ///
 /// A writer that does not know the class, or a reader in the writer's own process (Fast DDS
 /// 2.9.1 never filters on the writer there), leaves the verdict to the reader, which applies
