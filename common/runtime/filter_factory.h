@@ -34,7 +34,6 @@ std::uint64_t sample_number(const eprosima::fastdds::dds::IContentFilter::Filter
 template <class Filter>
 class IntegerFilterFactory : public eprosima::fastdds::dds::IContentFilterFactory {
  public:
-  using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
   explicit IntegerFilterFactory(const char* type_name = nullptr) : type_name_(type_name) {}
 
   ReturnCode_t create_content_filter(const char*, const char* type_name, const eprosima::fastdds::dds::TopicDataType*,

@@ -10,7 +10,7 @@
 ///     scheduling:
 ///       policy: fifo        # other | fifo | rr
 ///       priority: 60        # 1..99 for fifo/rr; not used with other (a log line says so)
-///       dds_priority: 40  # Fast DDS's own threads; 0 (default) = `priority`
+///       dds_priority: 40    # Fast DDS's own threads; 0 (default) = `priority`
 ///       lock_memory: true   # mlockall(MCL_CURRENT | MCL_FUTURE)
 ///       cpus: [1]           # CPU affinity; [] = every CPU
 ///
