@@ -75,6 +75,11 @@ const readers = new Map();  // topic -> MessageReader
 let serverInfo;
 let sinkCount = 0;
 let unadvertisedState = false;
+// Whether the bridge had advertised the reference trajectory when a message arrived. Before it
+// has discovered the reference's writer the bridge draws the plant without eta_d (a live view
+// joins whatever runs); once it has, it draws nothing until the segment is in and the reference
+// in every view after. The socket is ordered, so this flag, taken on arrival, tells them apart.
+let referenceAdvertised = false;
 const statuses = [];
 
 const client = new FoxgloveClient({ ws: new WebSocket(url, [FoxgloveClient.SUPPORTED_SUBPROTOCOL]) });
@@ -85,6 +90,7 @@ client.on("advertise", (channels) => {
   for (const ch of channels) {
     advertised.set(ch.id, ch);
     everAdvertised.set(ch.topic, ch);
+    if (ch.topic === "skyarm/reference/trajectory") referenceAdvertised = true;
     if (phase !== "sink" && !wanted.includes(ch.topic)) continue;
     if (!received.has(ch.topic)) received.set(ch.topic, []);
     if (ch.encoding === "cdr") {
@@ -108,7 +114,7 @@ client.on("message", ({ subscriptionId, timestamp, data }) => {
   if (!topic) return fail(`message for unknown subscription ${subscriptionId}`);
   if (phase === "sink") { sinkCount++; return; }
   const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength).slice();
-  received.get(topic).push({ timestamp, bytes });
+  received.get(topic).push({ timestamp, bytes, afterReference: referenceAdvertised });
 });
 
 // ---- the misbehaving clients (run phase) --------------------------------------------------
@@ -290,18 +296,22 @@ if (phase === "run") {
   const nearVec = (t, e, what) => { near(t.x, e[0], 1e-9, what + ".x"); near(t.y, e[1], 1e-9, what + ".y"); near(t.z, e[2], 1e-9, what + ".z"); };
 
   const scenes = new Map();
-  for (const { bytes: b } of received.get("skyarm/bridge/scene")) {
+  let withoutReference = 0;  // views drawn before the bridge knew of a reference writer
+  for (const { bytes: b, afterReference } of received.get("skyarm/bridge/scene")) {
     const m = JSON.parse(new TextDecoder().decode(b));
     const airframe = m.entities.find((e) => e.id === "airframe");
     if (!airframe) { fail("scene without the airframe entity"); continue; }
     const seq = airframe.metadata.find((kv) => kv.key === "seq")?.value;
     scenes.set(`${airframe.timestamp.sec}.${airframe.timestamp.nsec}`, seq);
     for (const id of ["link1", "link2", "reference", "trails"]) {
-      if (!m.entities.some((e) => e.id === id)) fail(`scene without the ${id} entity`);
+      if (m.entities.some((e) => e.id === id)) continue;
+      if (id === "reference" && !afterReference) { withoutReference++; continue; }
+      fail(`scene without the ${id} entity${id === "reference" ? " after the reference was advertised" : ""}`);
     }
   }
+  if (withoutReference > 0) log(`scenes drawn before the bridge discovered the reference's writer: ${withoutReference}`);
   let tfChecked = 0;
-  for (const { bytes: b } of received.get("skyarm/bridge/tf")) {
+  for (const { bytes: b, afterReference } of received.get("skyarm/bridge/tf")) {
     const m = JSON.parse(new TextDecoder().decode(b));
     const tf = new Map(m.transforms.map((t) => [t.child_frame_id, t]));
     const a = tf.get("airframe");
@@ -329,6 +339,7 @@ if (phase === "run") {
     }
     const ref = referenceAt(rec.msg.header.sim_time);
     const tr = tf.get("reference");
+    if (!tr && !afterReference) continue;  // drawn before the bridge knew of the reference
     if (ref && tr) nearVec(tr.translation, [ref[0], ref[1], ref[2]], `${what} reference`);
     else fail(`${what}: no reference transform or no recorded segment in force at t = ${rec.msg.header.sim_time}`);
     tfChecked++;
@@ -338,10 +349,11 @@ if (phase === "run") {
 
   const names = ["x", "y", "z", "phi", "theta", "psi", "q1", "q2"];
   let trackingChecked = 0, observerChecked = 0;
-  for (const { bytes: b } of received.get("skyarm/bridge/tracking")) {
+  for (const { bytes: b, afterReference } of received.get("skyarm/bridge/tracking")) {
     const m = JSON.parse(new TextDecoder().decode(b));
     const rec = stateBySeq.get(String(m.seq));
     if (!rec) { fail(`tracking of state ${m.seq}: not in the recording`); continue; }
+    if (!m.error && !afterReference) continue;  // drawn before the bridge knew of the reference
     const ref = m.error ? referenceAt(rec.msg.header.sim_time) : undefined;
     if (!ref) { fail(`tracking of state ${m.seq}: no error, or no recorded segment in force at its time`); continue; }
     names.forEach((n, i) => near(m.error[n], rec.msg.eta[i] - ref[i], 1e-9, `tracking ${m.seq} error.${n}`));
