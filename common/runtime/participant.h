@@ -263,8 +263,9 @@ class WriterListener : public eprosima::fastdds::dds::DataWriterListener {
 /// deadline of the offered period would count, measured on the reader's CLOCK_MONOTONIC, except
 /// that a silence is counted when it ends. Fast DDS 2.9.1 cancels and restarts a timer on the
 /// participant's event thread for every sample a reader with a DEADLINE receives; the shipped
-/// profiles keep a requested DEADLINE only on the command readers, whose EXCLUSIVE ownership
-/// hands over on it (docs/architecture.md, "Deadlines"; bench/RESULTS.md, "Demo CPU").
+/// profiles keep a requested DEADLINE only on the plant's command reader, whose EXCLUSIVE
+/// ownership hands over on it (docs/architecture.md, "Deadlines"; bench/RESULTS.md, "Demo
+/// CPU").
 std::int64_t arrival_deadline_ns(const Participant& participant,
                                  const eprosima::fastdds::dds::DataReaderQos& reader_qos,
                                  const std::string& writer_profile);

@@ -27,6 +27,7 @@
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
 #include "common/stats/latency_histogram.h"
+#include "common/supervision/owner_follow.h"
 #include "common/recording/loop_records.h"
 #include "common/recording/raw_topic.h"
 #include "common/recording/recorder_schemas.h"
@@ -92,6 +93,16 @@ class RawChannel : public dds::DataReaderListener {
     reader_ = runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
   }
   ~RawChannel() override { runtime::detail::delete_reader(participant_, reader_); }
+
+  /// Deletes the DDS reader and creates it anew (same topic and profile; the accounting
+  /// continues): an EXCLUSIVE reader without a DEADLINE that must follow the plant's owner.
+  void reopen() {
+    runtime::detail::delete_reader(participant_, reader_);
+    reader_ = nullptr;
+    reader_ = runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
+    ++reopens_;
+  }
+  std::uint64_t reopens() const { return reopens_; }
 
   /// Takes every queued valid sample, calling f(sample, info) for each. Returns how many.
   template <class F>
@@ -167,6 +178,7 @@ class RawChannel : public dds::DataReaderListener {
   dds::DataReader* reader_ = nullptr;
   RawSample sample_;
   std::uint64_t received_ = 0;
+  std::uint64_t reopens_ = 0;
   std::map<eprosima::fastrtps::rtps::GUID_t, WriterSeq> writers_;
 };
 
@@ -197,6 +209,12 @@ struct LoggerNode::Impl {
     std::uint16_t channel_id;
   };
   std::optional<Deferred> status_channel;
+  /// Realtime: the command reader (EXCLUSIVE, no DEADLINE) follows the plant's owner
+  /// (supervision::OwnerFollow, docs/monitor.md "The command reader"); the receive time of the
+  /// sample being used feeds it.
+  RawChannel* command_channel = nullptr;
+  std::optional<supervision::OwnerFollow> owner_follow;
+  std::int64_t sample_rx_ns = 0;
   mcap::Message message;  // reused: its data keeps its capacity
 
   /// The records' slots, epoch rule and build(): shared with `skyarm export` (loop_records.h).
@@ -245,6 +263,26 @@ struct LoggerNode::Impl {
       }
     }
     if (mcap) write_run_configuration();
+    for (const auto& ch : channels) {
+      if (std::string(ch->topic().name) == runtime::topic::kCommand) command_channel = ch.get();
+    }
+    // 0 when the reader requests the DEADLINE itself (DDS hands its ownership over) or no
+    // writer offers one (lockstep).
+    const std::int64_t period = command_channel ? runtime::detail::arrival_deadline_ns(
+        participant, participant.reader_qos(command_channel->profile()),
+        runtime::Topic<msg::ControlCommand>::writer_profile(mode)) : 0;
+    if (period > 0) owner_follow.emplace(period);
+  }
+
+  /// The plant applies another controller's commands while the command reader's owner is
+  /// silent (a killed owner keeps a reader without a DEADLINE until its lease ends).
+  void follow_the_plants_owner() {
+    const std::int64_t now = runtime::wall_ns();
+    if (!owner_follow || !owner_follow->reopen_due(now)) return;
+    spdlog::info("command reader re-created to follow the plant's owner '{}' (its owner '{}' silent)",
+                 owner_follow->plant_owner(), owner_follow->owner());
+    command_channel->reopen();
+    owner_follow->reopened(now);
   }
 
   const RawChannel* channel(const char* topic) const {
@@ -350,11 +388,17 @@ struct LoggerNode::Impl {
       spdlog::warn("{} {}: {}", runtime::Topic<T>::kName, s.header().seq(), error);
     }
   }
-  void on_sample(const msg::PlantState& s) { file(s); }
+  void on_sample(const msg::PlantState& s) {
+    if (owner_follow) owner_follow->on_state(s.applied_controller().to_string(), s.applied_command_seq(), sample_rx_ns);
+    file(s);
+  }
   void on_sample(const msg::PlantTruth& s) { file(s); }
   void on_sample(const msg::DisturbanceEstimate& s) { file(s); }
   void on_sample(const msg::ReferenceSegment& s) { file(s); }
-  void on_sample(const msg::ControlCommand& s) { file(s); }
+  void on_sample(const msg::ControlCommand& s) {
+    if (owner_follow) owner_follow->on_command(s.header().source_id().to_string(), sample_rx_ns);
+    file(s);
+  }
   void on_sample(const msg::ControllerStatus& s) {
     auto& c = controllers[s.controller_id().to_string()];
     if (c.empty()) {
@@ -399,6 +443,8 @@ struct LoggerNode::Impl {
       const std::string name = ch->topic().name;
       n += ch->take([&](const RawSample& s, const dds::SampleInfo& info) {
         record(*ch, s, info);
+        sample_rx_ns = static_cast<std::int64_t>(to_ns(info.reception_timestamp));
+        if (sample_rx_ns == 0) sample_rx_ns = runtime::wall_ns();
         using namespace runtime;
         if (name == Topic<msg::PlantState>::kName) use<msg::PlantState>(s);
         else if (name == Topic<msg::PlantTruth>::kName) use<msg::PlantTruth>(s);
@@ -410,6 +456,7 @@ struct LoggerNode::Impl {
         else if (name == Topic<msg::EffectiveConfig>::kName) use<msg::EffectiveConfig>(s);
       });
     }
+    follow_the_plants_owner();
     if (mcap && !mcap_failed) {
       try {
         mcap->flush_if_due();
@@ -571,6 +618,9 @@ std::string LoggerNode::summary() const {
   s += "; recorded " + std::to_string(received) + " samples on " + std::to_string(m.channels.size()) +
        " topics, lost " + std::to_string(lost) + (per_topic.empty() ? "" : ":" + per_topic);
   if (m.mcap) s += "; mcap " + m.cfg.mcap + " (" + std::to_string(m.mcap_in_file()) + " messages)";
+  if (m.command_channel && m.command_channel->reopens()) {
+    s += "; command reader re-created " + std::to_string(m.command_channel->reopens());
+  }
   return s;
 }
 

@@ -18,7 +18,9 @@
 ///          skyarm/observer/estimate     DisturbanceEstimate recorder_reader | lockstep_reader
 ///          skyarm/observer/status       ObserverStatus      status_reader
 ///          skyarm/controller/command    ControlCommand      recorder_command_reader (EXCLUSIVE: the
-///                                                           owner's commands) | lockstep_recorder_command_reader
+///                                                           owner's commands; re-created to follow
+///                                                           the plant's owner, supervision::OwnerFollow)
+///                                                           | lockstep_recorder_command_reader
 ///          skyarm/controller/status     ControllerStatus    recorder_reader | lockstep_reader (every
 ///                                                           controller's own u, standby ones too)
 ///          skyarm/sim/control           SimControl          status_reader (SIM_SHUTDOWN ends the recording)

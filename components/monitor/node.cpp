@@ -18,6 +18,7 @@
 #include "common/runtime/participant.h"
 #include "common/runtime/shutdown.h"
 #include "common/runtime/startup.h"
+#include "common/supervision/owner_follow.h"
 
 namespace skyarm::components {
 
@@ -265,7 +266,11 @@ struct MonitorNode::Impl {
   QueueReader<msg::PlantTruth> truth_reader;
   QueueReader<msg::DisturbanceEstimate> estimate_reader;
   QueueReader<msg::ReferenceSegment> reference_reader;
-  QueueReader<msg::ControlCommand> command_reader;
+  /// EXCLUSIVE like the plant's, without its DEADLINE: re-created to follow the plant's owner
+  /// (supervision::OwnerFollow, docs/monitor.md "The command reader").
+  std::optional<QueueReader<msg::ControlCommand>> command_reader;
+  supervision::OwnerFollow owner_follow;
+  std::uint64_t command_dropped_before = 0;  // dropped by the readers re-created since
   QueueReader<msg::ObserverStatus> observer_status_reader;
   QueueReader<msg::ControllerStatus> controller_status_reader;
   /// Created once the startup wait holds (run()): the plant waits for its recorders' and its
@@ -300,8 +305,7 @@ struct MonitorNode::Impl {
         truth_reader(participant, periodic_profile(mode), &waker),
         estimate_reader(participant, periodic_profile(mode), &waker),
         reference_reader(participant, Topic<msg::ReferenceSegment>::reader_profile(mode), &waker),
-        command_reader(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
-                       &waker, Delivery::kCopyOnArrival),
+        owner_follow(config::from_seconds(c.checks.deadline_period_s).count()),
         observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
         // Realtime: the controllers send it the contract's changes only (contract_filter.h); it
         // still drops the refreshes that repeat what it knows. Lockstep reads every status:
@@ -311,7 +315,26 @@ struct MonitorNode::Impl {
                                  lockstep ? runtime::ReaderFilter{}
                                           : runtime::ReaderFilter::contract_changes(kContractRefresh)),
         control_reader(participant, Topic<msg::SimControl>::reader_profile(mode), &waker),
-        alarm_writer(participant, mode) {}
+        alarm_writer(participant, mode) {
+    open_command_reader();
+  }
+
+  void open_command_reader() {
+    if (command_reader) command_dropped_before += command_reader->dropped();
+    command_reader.reset();  // the old reader is deleted first: one reader of the topic at a time
+    command_reader.emplace(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
+                           &waker, Delivery::kCopyOnArrival);
+  }
+
+  /// Realtime: the plant applies another controller's commands while this reader's owner is
+  /// silent (a killed owner keeps a reader without a DEADLINE until its lease ends).
+  void follow_the_plants_owner(std::int64_t now) {
+    if (lockstep || !owner_follow.reopen_due(now)) return;
+    spdlog::info("command reader re-created to follow the plant's owner '{}' (its owner '{}' silent for over {:.1f} ms)",
+                 owner_follow.plant_owner(), owner_follow.owner(), cfg.checks.deadline_period_s * 1e3);
+    open_command_reader();
+    owner_follow.reopened(now);
+  }
 
   template <class T, class F>
   void drain(QueueReader<T>& reader, std::vector<typename QueueReader<T>::Item>& buf, F&& feed) {
@@ -398,6 +421,7 @@ struct MonitorNode::Impl {
       s.saturated = m.saturated();
       s.applied_command_seq = m.applied_command_seq();
       s.applied_command_age = m.applied_command_age();
+      owner_follow.on_state(m.applied_controller().to_string(), m.applied_command_seq(), rx);
       epoch = std::max(epoch, s.meta.epoch);
       mon.on_state(s);
     });
@@ -408,10 +432,11 @@ struct MonitorNode::Impl {
       s.s = m.s();
       mon.on_estimate(s);
     });
-    drain(command_reader, command_buf, [&](const msg::ControlCommand& m, std::int64_t rx) {
+    drain(*command_reader, command_buf, [&](const msg::ControlCommand& m, std::int64_t rx) {
       monitor::CommandSample s;
       s.meta = meta_of(m.header(), rx);
       s.controller_id = m.controller_id().to_string();
+      owner_follow.on_command(s.meta.source_id, rx);
       mon.on_command(s);
     });
     drain(control_reader, control_buf, [&](const msg::SimControl& m, std::int64_t) {
@@ -510,7 +535,7 @@ struct MonitorNode::Impl {
     const std::map<std::string, const runtime::ReaderCounters*> readers{
         {monitor::kStateTopic, &state_reader.counters()},     {monitor::kTruthTopic, &truth_reader.counters()},
         {monitor::kEstimateTopic, &estimate_reader.counters()}, {monitor::kReferenceTopic, &reference_reader.counters()},
-        {monitor::kCommandTopic, &command_reader.counters()}};
+        {monitor::kCommandTopic, &command_reader->counters()}};
     for (const auto& topic : cfg.checks.required_topics) {
       const runtime::ReaderCounters* c = readers.at(topic);  // MonitorConfig::validate: loop topics only
       wait.require("a writer of " + topic, [c] { return c->matched.load(); });
@@ -553,6 +578,7 @@ struct MonitorNode::Impl {
       // is fed before the silence rule looks at `now`.
       const std::int64_t now = runtime::wall_ns();
       pump();
+      follow_the_plants_owner(now);
       mon.tick(now);
       publish_alarms();
       flush_console(runtime::wall_ns(), false);
@@ -618,9 +644,10 @@ std::string MonitorNode::summary() const {
                      st.p99() * 1e3, st.max() * 1e3);
   }
   s += "; alarms published " + std::to_string(m.published);
+  if (m.owner_follow.reopens()) s += "; command reader re-created " + std::to_string(m.owner_follow.reopens());
   std::uint64_t dropped = 0;
   for (std::uint64_t d : {m.state_reader.dropped(), m.truth_reader.dropped(), m.estimate_reader.dropped(),
-                          m.reference_reader.dropped(), m.command_reader.dropped(),
+                          m.reference_reader.dropped(), m.command_dropped_before + m.command_reader->dropped(),
                           m.controller_status_reader.dropped()})
     dropped += d;
   if (dropped) s += "; dropped on arrival (queue or history full) " + std::to_string(dropped);

@@ -11,7 +11,9 @@
 ///              skyarm/observer/estimate     DisturbanceEstimate monitor_periodic_reader  | lockstep_reader
 ///              skyarm/reference/trajectory  ReferenceSegment    status_reader            | status_reader
 ///              skyarm/controller/command    ControlCommand      monitor_command_reader   | lockstep_recorder_command_reader
-///                                           (EXCLUSIVE: the owner's commands only)
+///                                           (EXCLUSIVE: the owner's commands only; no DEADLINE:
+///                                           re-created to follow the plant's owner,
+///                                           supervision::OwnerFollow)
 ///              skyarm/observer/status       ObserverStatus      status_reader   (Tc1, t0, sigma)
 ///              skyarm/controller/status     ControllerStatus    monitor_periodic_reader  | lockstep_reader
 ///                                           (Tc2, Tc3, t0, active, controller_id; realtime:

@@ -10,9 +10,9 @@
     report misses the loop never noticed; 5 h stays quiet in a healthy realtime run and still
     bounds controller failover (ownership passes ~one deadline after the owner's last
     command) to about 6 ms. Measured: see the project docs / components report.
-  - Only the command readers request that DEADLINE (ownership hands over on it); the other
-    readers check the offered period on their own clock, because Fast DDS 2.9.1 restarts a
-    timer on the event thread for every sample a reader with a DEADLINE receives
+  - Only the plant's command reader requests that DEADLINE (ownership hands over on it); the
+    other readers check the offered period on their own clock, because Fast DDS 2.9.1 restarts
+    a timer on the event thread for every sample a reader with a DEADLINE receives
     (docs/architecture.md, "Deadlines").
   - No liveliness lease on any topic (AUTOMATIC, infinite): a failed controller is detected by
     the command DEADLINE, which is what hands ownership over. A lease (MANUAL_BY_TOPIC, 20 ms,
@@ -145,8 +145,8 @@
       </qos>
     </data_reader>
     <!-- The guarantee monitor's realtime readers (components/monitor): no requested DEADLINE
-         except on commands (the monitor decides misses on its own clock from arrival and
-         publish times, docs/monitor.md) and data-sharing OFF: it would make the reader read
+         (the monitor decides misses on its own clock from arrival and publish times,
+         docs/monitor.md) and data-sharing OFF: it would make the reader read
          from the writer's keep-last-1 pool and lose the samples the writer overwrites first.
          The monitor's loop takes what the history holds at least once per deadline period,
          each sample stamped with its reception time by Fast DDS: KEEP_ALL up to 2000 samples
@@ -166,7 +166,11 @@
       </qos>
     </data_reader>
     <!-- Commands: EXCLUSIVE like the writers (a SHARED reader would not match), so the monitor
-         sees the owner only; KEEP_LAST 1 (upstream #5182); the command reader's deadline. -->
+         sees the owner only; KEEP_LAST 1 (upstream #5182). No DEADLINE, unlike the plant's
+         command reader (its per-sample timer was 40 % of the monitor's CPU): without one, Fast
+         DDS would keep a killed owner's ownership until its lease ends, so the monitor
+         re-creates this reader when the plant's states show another owner
+         (common/supervision/owner_follow.h). -->
     <data_reader profile_name="monitor_command_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -174,7 +178,6 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>5000000</nanosec></period></deadline>
         <ownership><kind>EXCLUSIVE</kind></ownership>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>

@@ -45,7 +45,7 @@ add_dependencies(multihost_e2e_test plant observer controller reference logger m
 # Hot swap (docs/failover.md): switch, SIGKILL failover, SIGSTOP/SIGCONT, bumpless vs no-shadow.
 skyarm_add_test(hotswap_e2e_test SOURCES hotswap_test.cpp LIBS skyarm_runtime skyarm_config skyarm_sim
   LABELS e2e TIMEOUT 300 RUN_SERIAL)
-add_dependencies(hotswap_e2e_test skyarm plant observer controller reference)
+add_dependencies(hotswap_e2e_test skyarm plant observer controller reference monitor logger)
 
 # DDS Security (docs/security.md): secured lockstep loop, intruders against a realtime plant, bad
 # credentials refuse to start. Keystores from `skyarm keystore create`; the intruder case runs

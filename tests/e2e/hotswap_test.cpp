@@ -64,6 +64,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "common/config/scenario_loader.h"
 #include "common/runtime/participant.h"
@@ -170,10 +171,11 @@ struct ControllerSpec {
 };
 
 /// One realtime loop: observer, reference, controllers, plant, and a recorder of the plant's
-/// states in this process.
+/// states in this process; with `with_recorders`, the guarantee monitor (its report:
+/// monitor_report()) and the logger too.
 class Loop {
  public:
-  Loop(std::vector<ControllerSpec> controllers, double duration)
+  Loop(std::vector<ControllerSpec> controllers, double duration, bool with_recorders = false)
       : domain_(testing::acquire_test_domain()), controllers_(std::move(controllers)) {
     scenario_ = config::load_scenario(source("deploy/scenarios/paper.yaml"));
     runtime::ParticipantOptions po;
@@ -185,7 +187,12 @@ class Loop {
         *participant_, runtime::ClockMode::kRealtime, nullptr, runtime::ReaderMode::kQueue,
         runtime::profile::kRecorderReader);
     const std::string plant_cfg = tmp_.path() + "/plant.yaml";
-    std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << 1 + controllers_.size() << "\n";
+    std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << 1 + controllers_.size() + (with_recorders ? 2 : 0)
+                             << "\n";
+    if (with_recorders) {
+      group_.start("monitor", args("monitor", {"--report", monitor_report_path()}), log("monitor"));
+      group_.start("logger", args("logger", {"--out", tmp_.path() + "/logger", "--no-plots"}), log("logger"));
+    }
     group_.start("observer", args("observer", {}), log("observer"));
     group_.start("reference", args("reference", {}), log("reference"));
     for (const auto& c : controllers_) start_controller(c, c.process());
@@ -216,6 +223,11 @@ class Loop {
   }
   std::string log(const std::string& name) const { return tmp_.path() + "/" + name + ".log"; }
   std::string log_text(const std::string& name) const { return read_file(log(name)); }
+  std::string monitor_report_path() const { return tmp_.path() + "/monitor_report.json"; }
+  nlohmann::json monitor_report() const {
+    const std::string text = read_file(monitor_report_path());
+    return nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+  }
 
   /// Takes the states received so far.
   void poll() {
@@ -534,9 +546,12 @@ TEST(HotSwap, SigstoppedOwnerLosesTheStreamAndNeverTakesItBackWithStaleState) {
 TEST(HotSwap, SigkillOfTheOwnerHandsTheStreamToItsSameLawHotStandbyAtTheDeadlineNotToAnotherLaw) {
   // pt-a owns; pt-b (same law) is its hot standby; FTSMC (another law) sits between them by
   // strength and must not take over while pt-b is live.
+  // The guarantee monitor and the logger watch too: their command readers (EXCLUSIVE, no
+  // DEADLINE) must follow the plant's owner to pt-b, not keep the dead pt-a until its 5 s lease
+  // ends.
   const ControllerSpec pt_a{"pt-aftsmc", 30, kNoSharedMemory, "pt-a"}, ftsmc{"ftsmc", 20, {}, ""},
       pt_b{"pt-aftsmc", 10, {}, "pt-b"};
-  Loop loop({pt_a, ftsmc, pt_b}, 4.0);
+  Loop loop({pt_a, ftsmc, pt_b}, 4.0, /*with_recorders=*/true);
   ASSERT_TRUE(loop.wait_for_time(1.5, 30)) << loop.report();
   const pid_t victim = loop.pid("pt-a");
   ASSERT_GT(victim, 0);
@@ -564,6 +579,35 @@ TEST(HotSwap, SigkillOfTheOwnerHandsTheStreamToItsSameLawHotStandbyAtTheDeadline
     ASSERT_NE(loop.rows()[i].applied, ftsmc.id()) << "at t = " << loop.rows()[i].t << " s";
   }
   expect_owner_after(loop.rows(), plant, *c, pt_b.id(), "after the same-law failover");
+
+  // The monitor and the logger followed: each re-created its command reader for pt-b and
+  // received about a command per state over the run (a reader stuck on pt-a would get none of
+  // the 2.5 s after the kill), and the monitor's longest silence on the command topic stayed
+  // far below the 5 s lease.
+  const std::string followed = "command reader re-created to follow the plant's owner '" + pt_b.id() + "'";
+  for (const char* recorder : {"monitor", "logger"}) {
+    EXPECT_NE(loop.log_text(recorder).find(followed), std::string::npos) << recorder << ":\n" << loop.log_text(recorder);
+  }
+  std::smatch counts;
+  const std::string logger_log = loop.log_text("logger");
+  ASSERT_TRUE(std::regex_search(logger_log, counts, std::regex(R"(samples: state (\d+), .*, command (\d+),)")))
+      << logger_log;
+  const double logged_states = std::stod(counts[1]), logged_commands = std::stod(counts[2]);
+  std::cout << "logger: " << logged_commands << " commands for " << logged_states << " states\n";
+  EXPECT_GE(logged_commands, 0.9 * logged_states);
+  const nlohmann::json report = loop.monitor_report();
+  ASSERT_TRUE(report.is_object()) << "no monitor report at " << loop.monitor_report_path();
+  const double states = report["samples"].value("skyarm/plant/state", 0.0);
+  const double commands = report["samples"].value("skyarm/controller/command", 0.0);
+  double longest_ms = 0.0;
+  for (const auto& e : report["deadline_miss_episodes"]) {
+    if (e.value("topic", "") == "skyarm/controller/command") longest_ms = std::max(longest_ms, e.value("arrival_gap_ms", 0.0));
+  }
+  std::cout << "monitor: " << commands << " commands for " << states << " states; longest command silence "
+            << longest_ms << " ms\n";
+  RecordProperty("monitor_longest_command_silence_ms", std::to_string(longest_ms));
+  EXPECT_GE(commands, 0.9 * states);
+  EXPECT_LT(longest_ms, 1000.0);
 }
 
 /// Bad failover settings: exit 2 naming the key, before any loop starts.

@@ -166,10 +166,12 @@ TEST_F(Profiles, EventWritersAreReliableAndDoNotUseDataSharing) {
   }
 }
 
-// The guarantee monitor (components/monitor) reads state, estimate and command (and the truth, on the telemetry profile, below): each of its readers must match the writer profile of its topic (offered deadline <=
-// requested, equal ownership kinds, reliability and durability no stronger than offered). The
-// loop's writers offer 5 ms; of these readers only the monitor's command reader requests it (its
-// EXCLUSIVE ownership must follow the plant's), the others decide misses on their own clock.
+// The guarantee monitor (components/monitor) reads state, estimate and command (and the truth,
+// on the telemetry profile, below): each of its readers must match the writer profile of its
+// topic (offered deadline <= requested, equal ownership kinds, reliability and durability no
+// stronger than offered). The loop's writers offer 5 ms; none of these readers requests it: the
+// monitor decides misses on its own clock, and its EXCLUSIVE command reader follows the plant's
+// owner by re-creation (common/supervision/owner_follow.h), not by a per-sample DEADLINE timer.
 TEST_F(Profiles, MonitorReadersMatchTheirWritersThatOfferTheFiveMillisecondDeadline) {
   for (auto [w, r] : {std::pair{"periodic_writer", "monitor_periodic_reader"},
                       std::pair{"command_writer", "monitor_command_reader"}}) {
@@ -177,11 +179,7 @@ TEST_F(Profiles, MonitorReadersMatchTheirWritersThatOfferTheFiveMillisecondDeadl
     const dds::DataWriterQos wq = p_.writer_qos(w);
     const dds::DataReaderQos rq = p_.reader_qos(r);
     EXPECT_DOUBLE_EQ(seconds(wq.deadline().period), 0.005);
-    if (std::string(r) == "monitor_command_reader") {
-      EXPECT_DOUBLE_EQ(seconds(rq.deadline().period), 0.005);
-    } else {
-      EXPECT_EQ(rq.deadline().period, eprosima::fastrtps::c_TimeInfinite);
-    }
+    EXPECT_EQ(rq.deadline().period, eprosima::fastrtps::c_TimeInfinite);
     EXPECT_GE(wq.reliability().kind, rq.reliability().kind);
     EXPECT_GE(wq.durability().kind, rq.durability().kind);
     EXPECT_EQ(wq.ownership().kind, rq.ownership().kind);
