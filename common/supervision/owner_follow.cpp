@@ -25,10 +25,11 @@ OwnerFollow::OwnerFollow(std::int64_t silence_ns, std::int64_t retry_ns) : silen
   }
 }
 
-void OwnerFollow::on_command(const std::string& writer, std::int64_t receive_ns) {
-  owner_ = writer;
+void OwnerFollow::on_command(const std::string& controller_id, std::int64_t receive_ns) {
+  owner_ = controller_id;
   last_command_ns_ = receive_ns;
   reopened_ns_ = 0;
+  backoff_ = 1;
 }
 
 void OwnerFollow::on_state(const std::string& applied_controller, std::uint64_t applied_command_seq,
@@ -43,12 +44,16 @@ void OwnerFollow::on_state(const std::string& applied_controller, std::uint64_t 
 bool OwnerFollow::reopen_due(std::int64_t now_ns) const {
   if (reopened_ns_ != 0) {
     // Re-created, and no command since: again after `retry`, if the plant still flies on another.
-    return now_ns - reopened_ns_ >= retry_ns_ && other_applied_ns_ > reopened_ns_;
+    const std::int64_t retry =
+        retry_ns_ > std::numeric_limits<std::int64_t>::max() / backoff_ ? std::numeric_limits<std::int64_t>::max()
+                                                                         : retry_ns_ * backoff_;
+    return now_ns - reopened_ns_ >= retry && other_applied_ns_ > reopened_ns_;
   }
   return !owner_.empty() && other_applied_ns_ > last_command_ns_ && now_ns - last_command_ns_ >= silence_ns_;
 }
 
 void OwnerFollow::reopened(std::int64_t now_ns) {
+  if (reopened_ns_ != 0) backoff_ = std::min(2 * backoff_, kMaxBackoff);  // the last one brought nothing
   reopened_ns_ = std::max<std::int64_t>(now_ns, 1);
   ++reopens_;
 }

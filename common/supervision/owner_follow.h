@@ -17,9 +17,15 @@
 /// period) on the reader's clock, and a state received after the owner's last command shows the
 /// plant applying a new command of another controller, the reader is re-created. A new reader
 /// has no owner; the first writer that writes takes it, and a stronger one takes it from a
-/// weaker one as on the plant. The reader then misses no more than the re-creation's matching
-/// time of the new owner's commands. Re-creating once more needs a command in between, or
-/// `retry` without one (a re-created reader that matched nothing yet).
+/// weaker one as on the plant. The reader then misses the new owner's commands from its first
+/// one until a state naming it reaches the reader's process (the plant's failover plus one
+/// hop), plus the new reader's matching time. Re-creating once more needs a command in between,
+/// or `retry` without one (a re-created reader that matched nothing yet), doubled after each
+/// re-creation that brought no command, up to 32 `retry` (a new owner whose commands never reach
+/// this reader costs a re-creation every 8 s at most, not four a second).
+///
+/// Writers are told apart by their controller_id, the name the plant applies: a controller
+/// restarted under the id of a dead one whose lease has not ended is not followed until then.
 ///
 /// No DDS, no clock of its own: times are the reader's receive times (ns, one clock for both
 /// topics). Lockstep does not use it: a lockstep step has no wall-clock period.
@@ -34,14 +40,16 @@ class OwnerFollow {
   /// A re-created reader that got no command is re-created again after this long (or ten
   /// silences, if longer): ample for a reader to match its writers on any host SkyArm runs on.
   static constexpr std::int64_t kRetryNs = 250'000'000;
+  /// The retry doubles after each re-creation without a command, up to this many times retry.
+  static constexpr int kMaxBackoff = 32;
 
   /// Retry after max(kRetryNs, 10 silence_ns). Throws std::invalid_argument unless silence_ns > 0.
   explicit OwnerFollow(std::int64_t silence_ns);
   /// Throws std::invalid_argument unless 0 < silence_ns < retry_ns.
   OwnerFollow(std::int64_t silence_ns, std::int64_t retry_ns);
 
-  /// A command the reader delivered (its writer is the reader's owner).
-  void on_command(const std::string& writer, std::int64_t receive_ns);
+  /// A command the reader delivered: its controller_id (the reader's owner).
+  void on_command(const std::string& controller_id, std::int64_t receive_ns);
   /// A state: the controller whose command the plant applied ("" none yet; the safe action is
   /// nobody's) and that command's sequence number.
   void on_state(const std::string& applied_controller, std::uint64_t applied_command_seq, std::int64_t receive_ns);
@@ -63,6 +71,7 @@ class OwnerFollow {
   std::uint64_t applied_seq_ = 0;
   std::int64_t other_applied_ns_ = 0;  // receive time of the last state applying a new command of another
   std::int64_t reopened_ns_ = 0;       // 0: no re-creation waiting for its first command
+  int backoff_ = 1;                    // retry multiplier after the current re-creation
   std::uint64_t reopens_ = 0;
 };
 

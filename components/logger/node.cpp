@@ -92,29 +92,35 @@ class RawChannel : public dds::DataReaderListener {
       : participant_(participant), topic_(topic), profile_(std::move(profile)), channel_id_(channel_id) {
     reader_ = runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
   }
-  ~RawChannel() override { runtime::detail::delete_reader(participant_, reader_); }
-
-  /// Deletes the DDS reader and creates it anew (same topic and profile; the accounting
-  /// continues): an EXCLUSIVE reader without a DEADLINE that must follow the plant's owner.
-  void reopen() {
+  ~RawChannel() override {
+    runtime::detail::delete_reader(participant_, retired_);
     runtime::detail::delete_reader(participant_, reader_);
-    reader_ = nullptr;
-    reader_ = runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
+  }
+
+  /// Creates a new DDS reader (same topic and profile; the accounting continues) and retires the
+  /// current one, which the next take() empties and deletes: an EXCLUSIVE reader without a
+  /// DEADLINE that follows the plant's owner. Throws DdsError (the current reader stays).
+  void reopen() {
+    dds::DataReader* fresh =
+        runtime::detail::create_reader(participant_, topic_.name, make_raw_type(topic_), profile_, this);
+    runtime::detail::delete_reader(participant_, retired_);  // emptied by the take() before
+    retired_ = reader_;
+    reader_ = fresh;
     ++reopens_;
   }
   std::uint64_t reopens() const { return reopens_; }
 
-  /// Takes every queued valid sample, calling f(sample, info) for each. Returns how many.
+  /// Takes every queued valid sample (a retired reader's first), calling f(sample, info) for
+  /// each. Returns how many.
   template <class F>
   std::size_t take(F&& f) {
     std::size_t n = 0;
-    dds::SampleInfo info;
-    while (reader_->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      account(info);
-      f(sample_, info);
-      ++n;
+    if (retired_) {
+      n += take_from(retired_, f);
+      runtime::detail::delete_reader(participant_, retired_);
+      retired_ = nullptr;
     }
+    n += take_from(reader_, f);
     received_ += n;
     return n;
   }
@@ -170,12 +176,26 @@ class RawChannel : public dds::DataReaderListener {
     ++w.received;
   }
 
+  template <class F>
+  std::size_t take_from(dds::DataReader* reader, F& f) {
+    std::size_t n = 0;
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      account(info);
+      f(sample_, info);
+      ++n;
+    }
+    return n;
+  }
+
   runtime::Participant& participant_;
   const runtime::TopicDescription& topic_;
   std::string profile_;
   std::uint16_t channel_id_;
   runtime::ReaderCounters counters_;
   dds::DataReader* reader_ = nullptr;
+  dds::DataReader* retired_ = nullptr;  // replaced by reopen(), emptied and deleted by take()
   RawSample sample_;
   std::uint64_t received_ = 0;
   std::uint64_t reopens_ = 0;
@@ -279,10 +299,15 @@ struct LoggerNode::Impl {
   void follow_the_plants_owner() {
     const std::int64_t now = runtime::wall_ns();
     if (!owner_follow || !owner_follow->reopen_due(now)) return;
+    owner_follow->reopened(now);
+    try {
+      command_channel->reopen();
+    } catch (const std::exception& e) {
+      spdlog::error("cannot re-create the command reader (the old one stays, retried later): {}", e.what());
+      return;
+    }
     spdlog::info("command reader re-created to follow the plant's owner '{}' (its owner '{}' silent)",
                  owner_follow->plant_owner(), owner_follow->owner());
-    command_channel->reopen();
-    owner_follow->reopened(now);
   }
 
   const RawChannel* channel(const char* topic) const {
@@ -396,7 +421,7 @@ struct LoggerNode::Impl {
   void on_sample(const msg::DisturbanceEstimate& s) { file(s); }
   void on_sample(const msg::ReferenceSegment& s) { file(s); }
   void on_sample(const msg::ControlCommand& s) {
-    if (owner_follow) owner_follow->on_command(s.header().source_id().to_string(), sample_rx_ns);
+    if (owner_follow) owner_follow->on_command(s.controller_id().to_string(), sample_rx_ns);
     file(s);
   }
   void on_sample(const msg::ControllerStatus& s) {

@@ -268,7 +268,7 @@ struct MonitorNode::Impl {
   QueueReader<msg::ReferenceSegment> reference_reader;
   /// EXCLUSIVE like the plant's, without its DEADLINE: re-created to follow the plant's owner
   /// (supervision::OwnerFollow, docs/monitor.md "The command reader").
-  std::optional<QueueReader<msg::ControlCommand>> command_reader;
+  std::unique_ptr<QueueReader<msg::ControlCommand>> command_reader;
   supervision::OwnerFollow owner_follow;
   std::uint64_t command_dropped_before = 0;  // dropped by the readers re-created since
   QueueReader<msg::ObserverStatus> observer_status_reader;
@@ -305,6 +305,7 @@ struct MonitorNode::Impl {
         truth_reader(participant, periodic_profile(mode), &waker),
         estimate_reader(participant, periodic_profile(mode), &waker),
         reference_reader(participant, Topic<msg::ReferenceSegment>::reader_profile(mode), &waker),
+        command_reader(make_command_reader()),
         owner_follow(config::from_seconds(c.checks.deadline_period_s).count()),
         observer_status_reader(participant, Topic<msg::ObserverStatus>::reader_profile(mode), &waker),
         // Realtime: the controllers send it the contract's changes only (contract_filter.h); it
@@ -315,25 +316,32 @@ struct MonitorNode::Impl {
                                  lockstep ? runtime::ReaderFilter{}
                                           : runtime::ReaderFilter::contract_changes(kContractRefresh)),
         control_reader(participant, Topic<msg::SimControl>::reader_profile(mode), &waker),
-        alarm_writer(participant, mode) {
-    open_command_reader();
-  }
+        alarm_writer(participant, mode) {}
 
-  void open_command_reader() {
-    if (command_reader) command_dropped_before += command_reader->dropped();
-    command_reader.reset();  // the old reader is deleted first: one reader of the topic at a time
-    command_reader.emplace(participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader",
-                           &waker, Delivery::kCopyOnArrival);
+  std::unique_ptr<QueueReader<msg::ControlCommand>> make_command_reader() {
+    return std::make_unique<QueueReader<msg::ControlCommand>>(
+        participant, lockstep ? "lockstep_recorder_command_reader" : "monitor_command_reader", &waker,
+        Delivery::kCopyOnArrival);
   }
 
   /// Realtime: the plant applies another controller's commands while this reader's owner is
-  /// silent (a killed owner keeps a reader without a DEADLINE until its lease ends).
+  /// silent (a killed owner keeps a reader without a DEADLINE until its lease ends). The new
+  /// reader exists before the old one is deleted, and what the old one still holds is fed.
   void follow_the_plants_owner(std::int64_t now) {
     if (lockstep || !owner_follow.reopen_due(now)) return;
+    owner_follow.reopened(now);
+    std::unique_ptr<QueueReader<msg::ControlCommand>> fresh;
+    try {
+      fresh = make_command_reader();
+    } catch (const std::exception& e) {
+      spdlog::error("cannot re-create the command reader (the old one stays, retried later): {}", e.what());
+      return;
+    }
     spdlog::info("command reader re-created to follow the plant's owner '{}' (its owner '{}' silent for over {:.1f} ms)",
                  owner_follow.plant_owner(), owner_follow.owner(), cfg.checks.deadline_period_s * 1e3);
-    open_command_reader();
-    owner_follow.reopened(now);
+    drain_commands();
+    command_dropped_before += command_reader->dropped();
+    command_reader = std::move(fresh);
   }
 
   template <class T, class F>
@@ -356,6 +364,16 @@ struct MonitorNode::Impl {
   std::vector<QueueReader<msg::ControllerStatus>::Item> controller_status_buf;
   std::vector<QueueReader<msg::PlantStatus>::Item> plant_status_buf;
   std::vector<QueueReader<msg::SimControl>::Item> control_buf;
+
+  void drain_commands() {
+    drain(*command_reader, command_buf, [&](const msg::ControlCommand& m, std::int64_t rx) {
+      monitor::CommandSample s;
+      s.meta = meta_of(m.header(), rx);
+      s.controller_id = m.controller_id().to_string();
+      owner_follow.on_command(s.controller_id, rx);
+      mon.on_command(s);
+    });
+  }
 
   /// Feeds everything queued, contracts first, then in the loop's data-flow order.
   void pump() {
@@ -432,13 +450,7 @@ struct MonitorNode::Impl {
       s.s = m.s();
       mon.on_estimate(s);
     });
-    drain(*command_reader, command_buf, [&](const msg::ControlCommand& m, std::int64_t rx) {
-      monitor::CommandSample s;
-      s.meta = meta_of(m.header(), rx);
-      s.controller_id = m.controller_id().to_string();
-      owner_follow.on_command(s.meta.source_id, rx);
-      mon.on_command(s);
-    });
+    drain_commands();
     drain(control_reader, control_buf, [&](const msg::SimControl& m, std::int64_t) {
       if (m.command() == msg::SIM_SHUTDOWN && !shutdown_seen) {
         shutdown_seen = true;

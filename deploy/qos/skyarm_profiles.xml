@@ -107,8 +107,8 @@
          (common/runtime/participant.h, arrival_deadline_ns). A requested DEADLINE costs a timer
          cancel + restart on the event thread per received sample in Fast DDS 2.9.1; without
          them on the non-command readers the loop's processes used 10-20 % less CPU
-         (bench/RESULTS.md, "Demo CPU"). Only the command readers request one: EXCLUSIVE
-         ownership hands the stream over on the owner's missed deadline. -->
+         (bench/RESULTS.md, "Demo CPU"). Only the plant's command reader requests one:
+         EXCLUSIVE ownership hands the stream over on the owner's missed deadline. -->
     <data_reader profile_name="periodic_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>

@@ -187,11 +187,21 @@ class Loop {
         *participant_, runtime::ClockMode::kRealtime, nullptr, runtime::ReaderMode::kQueue,
         runtime::profile::kRecorderReader);
     const std::string plant_cfg = tmp_.path() + "/plant.yaml";
-    std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << 1 + controllers_.size() + (with_recorders ? 2 : 0)
+    // The observer and the controllers (and, with the recorders, every reader: this test's, the
+    // monitor's and the logger's too, so that both record from the first state).
+    std::ofstream(plant_cfg) << "plant:\n  min_state_readers: " << 1 + controllers_.size() + (with_recorders ? 3 : 0)
                              << "\n";
     if (with_recorders) {
-      group_.start("monitor", args("monitor", {"--report", monitor_report_path()}), log("monitor"));
-      group_.start("logger", args("logger", {"--out", tmp_.path() + "/logger", "--no-plots"}), log("logger"));
+      // Below the loop, as in the demo (the loop at FIFO 46-50, the monitor at 30, the logger at
+      // 20): here every process runs at normal priority, so nice 10 keeps the two from taking
+      // the loop's CPU in the failover's timing bounds.
+      const std::vector<std::string> below{"/usr/bin/nice", "-n", "10"};
+      auto monitor = args("monitor", {"--report", monitor_report_path()});
+      auto logger = args("logger", {"--out", tmp_.path() + "/logger", "--no-plots"});
+      monitor.insert(monitor.begin(), below.begin(), below.end());
+      logger.insert(logger.begin(), below.begin(), below.end());
+      group_.start("monitor", monitor, log("monitor"));
+      group_.start("logger", logger, log("logger"));
     }
     group_.start("observer", args("observer", {}), log("observer"));
     group_.start("reference", args("reference", {}), log("reference"));
