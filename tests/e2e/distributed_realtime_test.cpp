@@ -132,6 +132,22 @@ CommandAge command_age(const std::string& launch_out) {
   return {std::stod(m[1]) * 1e-3, std::stod(m[2]) * 1e-3, std::stod(m[3]) * 1e-3};
 }
 
+/// The processes' summary, warning and error lines of a launch's output: what a failed
+/// tracking bound needs to be explained (which process was late, what the controller did).
+std::string diagnostics(const std::string& launch_output) {
+  std::istringstream in(launch_output);
+  std::string line, out;
+  int n = 0;
+  while (std::getline(in, line) && n < 80) {
+    if (line.find("summary:") != std::string::npos || line.find("[warning]") != std::string::npos ||
+        line.find("[error]") != std::string::npos || line.find("promise ") != std::string::npos) {
+      out += line + "\n";
+      ++n;
+    }
+  }
+  return out;
+}
+
 std::string demo_file() { return std::string(SKYARM_SOURCE_DIR) + "/deploy/launch/demo.yaml"; }
 
 int exit_code(int status) { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
@@ -233,7 +249,7 @@ TEST(DistributedRealtime, PaperScenarioConvergesWithinThePtAftsmcGuarantee) {
   std::cout << "after t = " << deadline << " s: max_i |w_i| p50 " << p50 << ", p99 " << p99 << ", max "
             << worst << " over " << errors.after.size() << " measured rows (" << errors.filled << " of "
             << errors.rows << " rows filled by the logger); max applied command age " << age << " s\n";
-  EXPECT_LE(p50, kTrackingBand + kMaxReferenceSpeed * ages.p50);
+  EXPECT_LE(p50, kTrackingBand + kMaxReferenceSpeed * ages.p50) << diagnostics(launch.all());
   EXPECT_LE(p99, kTrackingBand + kMaxReferenceSpeed * std::max(kStalenessBudget, ages.p99));
   EXPECT_LE(worst, kTrackingBand + kMaxReferenceSpeed * age);
   EXPECT_LE(errors.filled * 10, errors.rows) << "the logger missed too much to judge the run";
