@@ -25,14 +25,14 @@ OwnerFollow::OwnerFollow(std::int64_t silence_ns, std::int64_t retry_ns) : silen
   }
 }
 
-void OwnerFollow::on_command(const std::string& controller_id, std::int64_t receive_ns) {
+void OwnerFollow::on_command(std::string_view controller_id, std::int64_t receive_ns) {
   owner_ = controller_id;
   last_command_ns_ = receive_ns;
   reopened_ns_ = 0;
   backoff_ = 1;
 }
 
-void OwnerFollow::on_state(const std::string& applied_controller, std::uint64_t applied_command_seq,
+void OwnerFollow::on_state(std::string_view applied_controller, std::uint64_t applied_command_seq,
                            std::int64_t receive_ns) {
   if (applied_controller.empty() || applied_controller == FailoverPolicy::kSafeAction) return;
   const bool fresh = applied_controller != applied_ || applied_command_seq != applied_seq_;

@@ -32,6 +32,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace skyarm::supervision {
 
@@ -48,11 +49,12 @@ class OwnerFollow {
   /// Throws std::invalid_argument unless 0 < silence_ns < retry_ns.
   OwnerFollow(std::int64_t silence_ns, std::int64_t retry_ns);
 
-  /// A command the reader delivered: its controller_id (the reader's owner).
-  void on_command(const std::string& controller_id, std::int64_t receive_ns);
+  /// A command the reader delivered: its controller_id (the reader's owner). Views, so that the
+  /// 1 kHz callers pass the message's own characters (no copy once the names are known).
+  void on_command(std::string_view controller_id, std::int64_t receive_ns);
   /// A state: the controller whose command the plant applied ("" none yet; the safe action is
   /// nobody's) and that command's sequence number.
-  void on_state(const std::string& applied_controller, std::uint64_t applied_command_seq, std::int64_t receive_ns);
+  void on_state(std::string_view applied_controller, std::uint64_t applied_command_seq, std::int64_t receive_ns);
   /// Whether the reader should be re-created now (see the file comment).
   bool reopen_due(std::int64_t now_ns) const;
   /// The reader was re-created at now_ns.

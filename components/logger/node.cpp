@@ -414,14 +414,14 @@ struct LoggerNode::Impl {
     }
   }
   void on_sample(const msg::PlantState& s) {
-    if (owner_follow) owner_follow->on_state(s.applied_controller().to_string(), s.applied_command_seq(), sample_rx_ns);
+    if (owner_follow) owner_follow->on_state(s.applied_controller().c_str(), s.applied_command_seq(), sample_rx_ns);
     file(s);
   }
   void on_sample(const msg::PlantTruth& s) { file(s); }
   void on_sample(const msg::DisturbanceEstimate& s) { file(s); }
   void on_sample(const msg::ReferenceSegment& s) { file(s); }
   void on_sample(const msg::ControlCommand& s) {
-    if (owner_follow) owner_follow->on_command(s.controller_id().to_string(), sample_rx_ns);
+    if (owner_follow) owner_follow->on_command(s.controller_id().c_str(), sample_rx_ns);
     file(s);
   }
   void on_sample(const msg::ControllerStatus& s) {

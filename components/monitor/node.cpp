@@ -439,7 +439,7 @@ struct MonitorNode::Impl {
       s.saturated = m.saturated();
       s.applied_command_seq = m.applied_command_seq();
       s.applied_command_age = m.applied_command_age();
-      owner_follow.on_state(m.applied_controller().to_string(), m.applied_command_seq(), rx);
+      owner_follow.on_state(m.applied_controller().c_str(), m.applied_command_seq(), rx);
       epoch = std::max(epoch, s.meta.epoch);
       mon.on_state(s);
     });
